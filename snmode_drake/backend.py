@@ -1,0 +1,286 @@
+"""One array namespace for numpy and torch.
+
+The manifold and solver code is written once against the small set of operations below and
+works on whatever arrays it is handed: numpy arrays (the deployment runtime, never importing
+torch) or torch tensors (training, differentiable). The namespace is picked from the inputs, not
+from a global switch: ``ops = get_ops(x, y)``.
+
+Thresholds that guard series expansions and divisions are chosen per dtype (`small_angle`,
+`safe_eps`), following geoopt's convention of one value per floating type.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+Array = Any  # numpy.ndarray or torch.Tensor
+
+
+def is_torch(x: Any) -> bool:
+    """True when ``x`` is a torch tensor (checked without importing torch)."""
+    return type(x).__module__.startswith("torch")
+
+
+class NumpyOps:
+    """The numpy namespace."""
+
+    name = "numpy"
+
+    @staticmethod
+    def asarray(x, like=None):
+        dtype = like.dtype if like is not None else None
+        return np.asarray(x, dtype=dtype)
+
+    sqrt = staticmethod(np.sqrt)
+    cos = staticmethod(np.cos)
+    sin = staticmethod(np.sin)
+    exp = staticmethod(np.exp)
+    log = staticmethod(np.log)
+    tanh = staticmethod(np.tanh)
+    abs = staticmethod(np.abs)
+    arctan2 = staticmethod(np.arctan2)
+    where = staticmethod(np.where)
+    maximum = staticmethod(np.maximum)
+    matmul = staticmethod(np.matmul)
+    einsum = staticmethod(np.einsum)
+    zeros_like = staticmethod(np.zeros_like)
+    ones_like = staticmethod(np.ones_like)
+
+    @staticmethod
+    def sum(x, axis=None, keepdims=False):
+        return np.sum(x, axis=axis, keepdims=keepdims)
+
+    @staticmethod
+    def clip(x, lo=None, hi=None):
+        return np.clip(x, lo, hi)
+
+    @staticmethod
+    def concat(xs, axis=-1):
+        return np.concatenate(xs, axis=axis)
+
+    @staticmethod
+    def stack(xs, axis=0):
+        return np.stack(xs, axis=axis)
+
+    @staticmethod
+    def mT(x):
+        return np.swapaxes(x, -1, -2)
+
+    @staticmethod
+    def eye(n, like):
+        return np.eye(n, dtype=like.dtype)
+
+    @staticmethod
+    def diag_embed(d):
+        n = d.shape[-1]
+        out = np.zeros((*d.shape, n), dtype=d.dtype)
+        idx = np.arange(n)
+        out[..., idx, idx] = d
+        return out
+
+    @staticmethod
+    def diagonal(x):
+        return np.diagonal(x, axis1=-2, axis2=-1)
+
+    @staticmethod
+    def eigh(x):
+        return np.linalg.eigh(x)
+
+    @staticmethod
+    def all_finite(x) -> bool:
+        return bool(np.all(np.isfinite(x)))
+
+    cholesky = staticmethod(np.linalg.cholesky)
+    solve = staticmethod(np.linalg.solve)
+    expm1 = staticmethod(np.expm1)
+    log1p = staticmethod(np.log1p)
+
+    @staticmethod
+    def to_numpy(x):
+        return np.asarray(x)
+
+    @staticmethod
+    def sym_fn(M, kind: str):
+        """``Q fn(L) Q^T`` for symmetric ``M = Q diag(L) Q^T``, ``fn`` named by ``kind``."""
+        w, Q = np.linalg.eigh(M)
+        return (Q * _SPECTRAL[kind][0](np, w)[..., None, :]) @ np.swapaxes(Q, -1, -2)
+
+
+class TorchOps:
+    """The torch namespace (imported lazily so the numpy path never loads torch)."""
+
+    name = "torch"
+
+    def __init__(self):
+        import torch
+
+        self.torch = torch
+        self.sqrt = torch.sqrt
+        self.cos = torch.cos
+        self.sin = torch.sin
+        self.exp = torch.exp
+        self.log = torch.log
+        self.tanh = torch.tanh
+        self.abs = torch.abs
+        self.arctan2 = torch.atan2
+        self.where = torch.where
+        self.maximum = torch.maximum
+        self.matmul = torch.matmul
+        self.einsum = torch.einsum
+        self.zeros_like = torch.zeros_like
+        self.ones_like = torch.ones_like
+        self.diag_embed = torch.diag_embed
+        self._sym_fn = None
+
+    def asarray(self, x, like=None):
+        if like is not None:
+            return self.torch.as_tensor(x, dtype=like.dtype, device=like.device)
+        return self.torch.as_tensor(x)
+
+    def sum(self, x, axis=None, keepdims=False):
+        if axis is None:
+            return self.torch.sum(x)
+        return self.torch.sum(x, dim=axis, keepdim=keepdims)
+
+    def clip(self, x, lo=None, hi=None):
+        return self.torch.clamp(x, lo, hi)
+
+    def concat(self, xs, axis=-1):
+        return self.torch.cat(list(xs), dim=axis)
+
+    def stack(self, xs, axis=0):
+        return self.torch.stack(list(xs), dim=axis)
+
+    @staticmethod
+    def mT(x):
+        return x.transpose(-1, -2)
+
+    def eye(self, n, like):
+        return self.torch.eye(n, dtype=like.dtype, device=like.device)
+
+    @staticmethod
+    def diagonal(x):
+        return x.diagonal(dim1=-2, dim2=-1)
+
+    def eigh(self, x):
+        return self.torch.linalg.eigh(x)
+
+    def all_finite(self, x) -> bool:
+        return bool(self.torch.isfinite(x).all())
+
+    def cholesky(self, x):
+        return self.torch.linalg.cholesky(x)
+
+    def solve(self, A, B):
+        return self.torch.linalg.solve(A, B)
+
+    def expm1(self, x):
+        return self.torch.expm1(x)
+
+    def log1p(self, x):
+        return self.torch.log1p(x)
+
+    @staticmethod
+    def to_numpy(x):
+        return x.detach().cpu().numpy()
+
+    def sym_fn(self, M, kind: str):
+        """``Q fn(L) Q^T`` with a Daleckii–Krein backward that stays finite at repeated eigenvalues.
+
+        ``torch.linalg.eigh``'s own backward divides by eigenvalue gaps and returns NaN at
+        ``M = c I`` — exactly the SPD equilibrium. The first derivative of a spectral function
+        is ``Q (Gamma o (Q^T G Q)) Q^T`` with the divided differences ``Gamma_ij`` of ``fn``,
+        evaluated in a cancellation-free form. Second derivatives are not provided
+        (``once_differentiable``); the model computes the gradient of ``d(x, x_e)^2`` in closed
+        form, so training never needs them.
+        """
+        if self._sym_fn is None:
+            self._sym_fn = _make_torch_sym_fn(self.torch)
+        return self._sym_fn.apply(M, kind)
+
+
+def _make_torch_sym_fn(torch):
+    from torch.autograd.function import once_differentiable
+
+    class SymFn(torch.autograd.Function):
+        @staticmethod
+        def forward(ctx, M, kind):
+            w, Q = torch.linalg.eigh(M)
+            ctx.save_for_backward(w, Q)
+            ctx.kind = kind
+            return (Q * _SPECTRAL[kind][0](torch, w).unsqueeze(-2)) @ Q.transpose(-1, -2)
+
+        @staticmethod
+        @once_differentiable
+        def backward(ctx, G):
+            w, Q = ctx.saved_tensors
+            gamma = _SPECTRAL[ctx.kind][1](torch, w.unsqueeze(-1), w.unsqueeze(-2))
+            Gs = 0.5 * (G + G.transpose(-1, -2))
+            inner = Q.transpose(-1, -2) @ Gs @ Q
+            return Q @ (gamma * inner) @ Q.transpose(-1, -2), None
+
+    return SymFn
+
+
+def _dd_exp(xp, a, b):
+    # (e^a - e^b) / (a - b) = e^b expm1(d) / d, d = a - b; series for small d.
+    d = a - b
+    small = xp.abs(d) < 1e-4
+    ds = xp.where(small, xp.ones_like(d), d)
+    return xp.exp(b) * xp.where(small, 1 + d / 2 + d * d / 6, xp.expm1(ds) / ds)
+
+
+def _dd_log(xp, a, b):
+    # (log a - log b) / (a - b) = log1p(r) / (b r), r = (a - b) / b; series for small r.
+    r = (a - b) / b
+    small = xp.abs(r) < 1e-4
+    rs = xp.where(small, xp.ones_like(r), r)
+    return xp.where(small, 1 - r / 2 + r * r / 3, xp.log1p(rs) / rs) / b
+
+
+def _dd_sqrt(xp, a, b):
+    return 1 / (xp.sqrt(a) + xp.sqrt(b))
+
+
+def _dd_invsqrt(xp, a, b):
+    sa, sb = xp.sqrt(a), xp.sqrt(b)
+    return -1 / (sa * sb * (sa + sb))
+
+
+# kind -> (fn(xp, w), divided differences(xp, w_i, w_j)); ``xp`` is numpy or torch itself.
+_SPECTRAL = {
+    "exp": (lambda xp, w: xp.exp(w), _dd_exp),
+    "log": (lambda xp, w: xp.log(w), _dd_log),
+    "sqrt": (lambda xp, w: xp.sqrt(w), _dd_sqrt),
+    "invsqrt": (lambda xp, w: 1 / xp.sqrt(w), _dd_invsqrt),
+}
+
+
+_NUMPY = NumpyOps()
+_TORCH: TorchOps | None = None
+
+
+def get_ops(*arrays) -> NumpyOps | TorchOps:
+    """The namespace for ``arrays``: torch if any of them is a tensor, numpy otherwise."""
+    global _TORCH
+    if any(is_torch(a) for a in arrays):
+        if _TORCH is None:
+            _TORCH = TorchOps()
+        return _TORCH
+    return _NUMPY
+
+
+def small_angle(dtype) -> float:
+    """Below this angle, series expansions replace ``sin(t)/t``-type quotients."""
+    return 1e-2 if _is_single(dtype) else 1e-4
+
+
+def safe_eps(dtype) -> float:
+    """Smallest denominator that is still trusted (about sqrt of machine epsilon)."""
+    return 1e-6 if _is_single(dtype) else 1e-12
+
+
+def _is_single(dtype) -> bool:
+    return "float32" in str(dtype) or "float16" in str(dtype) or "bfloat16" in str(dtype)

@@ -1,0 +1,164 @@
+"""Closed forms, numerical safety near singular points, and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from snmode_drake.manifolds import SPD, Sphere, get_manifold
+
+
+def test_sphere_matches_textbook_formulas():
+    s = Sphere(3)
+    rng = np.random.default_rng(0)
+    x, y = s.random_point(100, rng=rng), s.random_point(100, rng=rng)
+    theta = np.arccos(np.clip(np.sum(x * y, -1), -1, 1))
+    np.testing.assert_allclose(s.dist(x, y), theta, atol=1e-7)
+    expected = (theta / np.sin(theta))[:, None] * (y - np.cos(theta)[:, None] * x)
+    np.testing.assert_allclose(s.log(x, y), expected, atol=1e-9)
+    u = s.proj(x, rng.standard_normal(x.shape))
+    n = np.linalg.norm(u, axis=-1, keepdims=True)
+    np.testing.assert_allclose(s.exp(x, u), np.cos(n) * x + np.sin(n) * u / n, atol=1e-12)
+
+
+def test_spd_matches_eigenvalue_formulas():
+    m = SPD(3)
+    rng = np.random.default_rng(1)
+    S, Y = m.random_point(50, rng=rng), m.random_point(50, rng=rng)
+    # d(S, Y)^2 = sum log^2 of the generalised eigenvalues of (Y, S).
+    lam = np.linalg.eigvals(np.linalg.solve(S, Y)).real
+    np.testing.assert_allclose(m.dist(S, Y), np.sqrt(np.sum(np.log(lam) ** 2, -1)), rtol=1e-9)
+    # exp through the symmetric square root (an independent route to the same map).
+    w, Q = np.linalg.eigh(S)
+    Sh = (Q * np.sqrt(w)[:, None, :]) @ np.swapaxes(Q, -1, -2)
+    Shi = (Q / np.sqrt(w)[:, None, :]) @ np.swapaxes(Q, -1, -2)
+    U = m.proj(S, rng.standard_normal(S.shape))
+    mw, mQ = np.linalg.eigh(Shi @ U @ Shi)
+    E = (mQ * np.exp(mw)[:, None, :]) @ np.swapaxes(mQ, -1, -2)
+    np.testing.assert_allclose(m.exp(S, U), Sh @ E @ Sh, rtol=1e-10, atol=1e-10)
+    # inner = tr(S^-1 U S^-1 W)
+    W = m.proj(S, rng.standard_normal(S.shape))
+    Si = np.linalg.inv(S)
+    np.testing.assert_allclose(
+        m.inner(S, U, W), np.trace(Si @ U @ Si @ W, axis1=-2, axis2=-1), rtol=1e-10
+    )
+
+
+def test_spd_dlog_matches_eigen_divided_differences():
+    m = SPD(2)
+    rng = np.random.default_rng(2)
+    I = np.eye(2)[None].repeat(20, 0)
+    V = m.proj(I, rng.standard_normal((20, 2, 2)))
+    V = (
+        V
+        / np.linalg.norm(V, axis=(-1, -2), keepdims=True)
+        * rng.uniform(0, m.chart_radius, (20, 1, 1))
+    )
+    Y = m.exp(I, V)
+    W = m.proj(I, rng.standard_normal((20, 2, 2)))
+    lam, Q = np.linalg.eigh(Y)
+    li, lj = lam[:, :, None], lam[:, None, :]
+    gap = np.where(np.abs(li - lj) < 1e-14, 1.0, li - lj)
+    gamma = np.where(np.abs(li - lj) < 1e-14, 1 / li, (np.log(li) - np.log(lj)) / gap)
+    exact = Q @ (gamma * (np.swapaxes(Q, -1, -2) @ W @ Q)) @ np.swapaxes(Q, -1, -2)
+    np.testing.assert_allclose(m.dlog(I, Y, W), exact, atol=1e-12)
+    np.testing.assert_allclose(m.dexpinv(I, V, W), exact, atol=1e-12)
+
+
+SINGULAR = ["S3", "SPD2", "R3xS3"]
+
+
+@pytest.mark.parametrize("spec", SINGULAR)
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+@pytest.mark.parametrize("where", ["equal", "near", "antipode", "near_antipode"])
+def test_values_and_gradients_are_finite_near_singular_points(spec, dtype, where):
+    m = get_manifold(spec)
+    x = m.random_point(8, rng=3)
+    off = {"equal": 0.0, "near": 1e-7, "antipode": 0.0, "near_antipode": 1e-7}[where]
+    y = m.exp(x, off * m.random_tangent(x, rng=4))
+    if where.endswith("antipode"):
+        cut = m.cut_point(y)
+        if cut is None:
+            pytest.skip(f"{spec} has no cut locus")
+        y = m.projx(cut + off * np.random.default_rng(5).standard_normal(cut.shape))
+    xt = torch.tensor(x, dtype=dtype, requires_grad=True)
+    yt = torch.tensor(y, dtype=dtype, requires_grad=True)
+    ut = torch.zeros_like(xt, requires_grad=True)
+    outs = {
+        "log": m.log(xt, yt),
+        "sqdist": m.sqdist(xt, yt),
+        "dist": m.dist(xt, yt),
+        "exp(x, 0)": m.exp(xt, ut),
+        "dlog": m.dlog(xt, yt, m.proj(yt, torch.ones_like(yt))),
+    }
+    for name, out in outs.items():
+        assert torch.isfinite(out).all(), (name, where)
+        grads = torch.autograd.grad(out.sum(), [xt, yt, ut], allow_unused=True)
+        for g in grads:
+            assert g is None or torch.isfinite(g).all(), (name, where, g)
+
+
+def test_sqdist_gradient_at_equality_is_zero():
+    # d(x, y)^2 is smooth with a minimum at y = x: its gradient there is exactly 0.
+    for spec in SINGULAR:
+        m = get_manifold(spec)
+        x = torch.tensor(m.random_point(4, rng=6), requires_grad=True)
+        (g,) = torch.autograd.grad(m.sqdist(x, x.detach()).sum(), x)
+        assert g.abs().max() < 1e-10, spec
+
+
+def test_riemannian_gradient_of_sqdist_is_minus_two_log():
+    rng = np.random.default_rng(7)
+    for spec in ["S3", "SPD2", "R3xS3"]:
+        m = get_manifold(spec)
+        x = m.random_point(8, rng=rng, scale=0.5)
+        xe = m.random_point(8, rng=rng, scale=0.5)
+        xt = torch.tensor(x, requires_grad=True)
+        (g,) = torch.autograd.grad(m.sqdist(xt, torch.tensor(xe)).sum(), xt)
+        rg = m.egrad2rgrad(x, g.numpy())
+        np.testing.assert_allclose(rg, -2 * m.log(x, xe), atol=1e-8)
+
+
+def test_points_stay_on_the_manifold_under_repeated_exp():
+    s = Sphere(3)
+    x = s.random_point(100, rng=8)
+    for i in range(1000):
+        x = s.exp(x, s.random_tangent(x, rng=i, scale=0.3))
+    assert np.abs(np.linalg.norm(x, axis=-1) - 1).max() < 1e-14
+
+
+@pytest.mark.parametrize("spec", ["Q3", "", "S", "R0", "SPD", "R3xx S3", "(R3xS3", "(R3xS3)^0", 3])
+def test_unknown_manifold_names_raise(spec):
+    with pytest.raises(ValueError, match="manifold"):
+        get_manifold(spec)
+
+
+def test_manifold_spec_parsing():
+    assert get_manifold("R3 × S3").name == "R3xS3"
+    m = get_manifold("(R3xS3)^9")
+    assert m.point_shape == (63,) and m.dim == 54 and len(m.components) == 18
+    assert get_manifold(m.name) == m
+
+
+def test_wrong_shapes_raise_instead_of_broadcasting():
+    s = Sphere(3)
+    with pytest.raises(ValueError, match=r"Sphere.exp argument 2.*\(\.\.\., 4\).*\(10, 3\)"):
+        s.exp(np.array([1.0, 0, 0, 0]), np.zeros((10, 3)))
+    with pytest.raises(ValueError, match="SPD2"):
+        SPD(2).log(np.eye(2), np.eye(3))
+    with pytest.raises(ValueError, match="R3xS3"):
+        get_manifold("R3xS3").dist(np.zeros(7), np.zeros(6))
+
+
+def test_check_point_names_the_problem():
+    s = Sphere(3)
+    s.check_point(np.array([1.0, 1e-7, 0, 0]))  # within tolerance
+    with pytest.raises(ValueError, match=r"q: not a point of S3 \(off by 0\.1"):
+        s.check_point(np.array([1.1, 0, 0, 0]), "q")
+    with pytest.raises(ValueError, match="x_e: contains non-finite"):
+        s.check_point(np.array([np.nan, 0, 0, 0]), "x_e")
+    with pytest.raises(ValueError, match="eigenvalue <= 0"):
+        SPD(2).check_point(np.diag([1.0, -1.0]))
+    with pytest.raises(ValueError, match=r"x \(component S3\): not a point of S3"):
+        get_manifold("R3xS3").check_point(np.array([0, 0, 0, 2.0, 0, 0, 0]))

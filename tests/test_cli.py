@@ -1,0 +1,64 @@
+"""The ``snmode`` command line: help, version, and the module entry point."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import snmode_drake
+from snmode_drake.cli import main
+
+
+def test_help_exits_zero_and_lists_demo(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: snmode")
+    assert "demo" in out
+
+
+def test_no_command_prints_help_and_returns_zero(capsys):
+    assert main([]) == 0
+    out = capsys.readouterr().out
+    assert "usage: snmode" in out
+    assert "demo" in out
+
+
+def test_version_prints_version(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"snmode {snmode_drake.__version__}"
+
+
+def test_demo_options_parse():
+    from snmode_drake.cli import build_parser
+
+    args = build_parser().parse_args(["demo"])
+    assert (args.manifold, args.steps, args.seed, args.points) == ("S3", 300, 0, 10000)
+    args = build_parser().parse_args(["demo", "--steps", "5", "--points", "7", "--seed", "3"])
+    assert (args.steps, args.points, args.seed) == (5, 7, 3)
+
+
+def test_python_m_snmode_drake_help():
+    proc = subprocess.run(
+        [sys.executable, "-m", "snmode_drake", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "demo" in proc.stdout
+
+
+def test_installed_console_script_help():
+    script = Path(sys.executable).with_name("snmode")
+    exe = str(script) if script.exists() else shutil.which("snmode")
+    if exe is None:
+        pytest.skip("console script `snmode` not installed (run `make venv`)")
+    proc = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "demo" in proc.stdout
