@@ -252,7 +252,9 @@ def _dd_invsqrt(xp, a, b):
 # kind -> (fn(xp, w), divided differences(xp, w_i, w_j)); ``xp`` is numpy or torch itself.
 _SPECTRAL = {
     "exp": (lambda xp, w: xp.exp(w), _dd_exp),
+    "expm1": (lambda xp, w: xp.expm1(w), _dd_exp),
     "log": (lambda xp, w: xp.log(w), _dd_log),
+    "log1p": (lambda xp, w: xp.log1p(w), lambda xp, a, b: _dd_log(xp, 1 + a, 1 + b)),
     "sqrt": (lambda xp, w: xp.sqrt(w), _dd_sqrt),
     "invsqrt": (lambda xp, w: 1 / xp.sqrt(w), _dd_invsqrt),
 }

@@ -60,18 +60,20 @@ class SPD(Manifold):
     def exp(self, x: Array, u: Array) -> Array:
         ops = get_ops(x, u)
         L = ops.cholesky(x)
-        E = ops.sym_fn(self._whiten(ops, L, u), "exp")
-        return _sym(ops, L @ E @ ops.mT(L))
+        # S + L expm1(L^-1 U L^-T) L^T: exactly S at U = 0, no cancellation for small U.
+        E = ops.sym_fn(self._whiten(ops, L, u), "expm1")
+        return _sym(ops, x + L @ E @ ops.mT(L))
 
     def log(self, x: Array, y: Array) -> Array:
         ops = get_ops(x, y)
         L = ops.cholesky(x)
-        G = ops.sym_fn(self._whiten(ops, L, y), "log")
+        # logm(L^-1 Y L^-T) = log1p of the whitened difference: exactly 0 at Y = S.
+        G = ops.sym_fn(self._whiten(ops, L, y - x), "log1p")
         return _sym(ops, L @ G @ ops.mT(L))
 
     def sqdist(self, x: Array, y: Array) -> Array:
         ops = get_ops(x, y)
-        G = ops.sym_fn(self._whiten(ops, ops.cholesky(x), y), "log")
+        G = ops.sym_fn(self._whiten(ops, ops.cholesky(x), y - x), "log1p")
         return ops.sum(ops.sum(G * G, axis=-1), axis=-1)
 
     def inner(self, x: Array, u: Array, v: Array) -> Array:

@@ -58,7 +58,10 @@ class Sphere(Manifold):
     def log(self, x: Array, y: Array) -> Array:
         ops = get_ops(x, y)
         t = self._angle(ops, x, y)[..., None]
-        return self._theta_over_sin(ops, t) * (y - ops.sum(x * y, axis=-1, keepdims=True) * x)
+        # proj_x(y - x) = proj_x(y) on the sphere, but exactly 0 at y = x and free of the
+        # cancellation in y - <x, y> x near it.
+        d = y - x
+        return self._theta_over_sin(ops, t) * (d - ops.sum(x * d, axis=-1, keepdims=True) * x)
 
     def dist(self, x: Array, y: Array) -> Array:
         return self._angle(get_ops(x, y), x, y)

@@ -1,0 +1,319 @@
+"""The stable neural manifold ODE (sNMODE) in torch.
+
+    g(x) = proj_x(h(x) - h(x_e))                                  base field, g(x_e) = 0
+    V(x) = ReHU(C(F(x)) - C(F(x_e))) + eps d(x, x_e)^2            Lyapunov function
+    f(x) = g(x) - grad V(x) ReLU(L_g V(x) + alpha V(x)) / ||grad V(x)||_x^2
+
+with ``F(x) = [H(x), x]`` (invertible: ``x`` is carried over) and ``C`` an input-convex network.
+Then ``L_f V = <grad V, f>_x <= -alpha V``: ``x_e`` is alpha-exponentially stable (quasi-globally
+where the manifold has a cut locus, e.g. the antipode of ``x_e`` on S^3, where ``f = 0``).
+
+``grad V`` is written out by hand (a backward pass through ``C`` and ``H`` expressed in
+ordinary differentiable torch operations, plus the closed form ``-2 log_x(x_e)`` for the
+distance term) rather than taken with ``torch.autograd.grad(create_graph=True)``: training then
+needs only a first-order backward through ``f``, which is what makes it cheap (see
+``benchmarks/gradient_cost.py``).
+
+This module imports torch; the deployment runtime does not use it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional as Fn
+
+from snmode_drake.manifolds import Manifold, Product, get_manifold
+from snmode_drake.solvers import odeint
+
+
+@dataclass(frozen=True)
+class SNMODEConfig:
+    """Architecture and stability parameters (all documented defaults).
+
+    Attributes:
+        hidden: width of the base network ``h`` (tanh MLP ``R^m -> R^m``).
+        depth: hidden layers of ``h``.
+        features: output size ``k'`` of the feature network ``H`` (``F(x) = [H(x), x]``).
+        feature_hidden: width of ``H``'s one hidden layer (tanh).
+        icnn_hidden: width of the ICNN ``C`` (softplus activations, non-negative hidden weights).
+        icnn_depth: hidden layers of ``C``.
+        alpha: exponential rate: ``L_f V <= -alpha V``  (1/s, in the time unit of the data).
+        eps: weight of ``d(x, x_e)^2`` in ``V`` (``V >= eps d^2``).
+        rehu_d: width of the smoothed ReLU's quadratic zone.
+        manek_kolter: use the unconstrained base field ``g(x) = proj_x(h(x))`` of Manek & Kolter
+            (2019), whose equilibrium is not fixed — kept for the comparison experiment only.
+    """
+
+    hidden: int = 64
+    depth: int = 2
+    features: int = 16
+    feature_hidden: int = 64
+    icnn_hidden: int = 64
+    icnn_depth: int = 2
+    alpha: float = 0.1
+    eps: float = 1e-3
+    rehu_d: float = 0.1
+    manek_kolter: bool = False
+
+    def __post_init__(self):
+        for name in ("hidden", "depth", "features", "feature_hidden", "icnn_hidden", "icnn_depth"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ValueError(f"SNMODEConfig.{name}: must be a positive integer, got {v!r}")
+        for name, lo, strict in (("alpha", 0.0, False), ("eps", 0.0, True), ("rehu_d", 0.0, True)):
+            v = getattr(self, name)
+            if (
+                not isinstance(v, int | float)
+                or not math.isfinite(v)
+                or v < lo
+                or (strict and v == lo)
+            ):
+                rel = ">" if strict else ">="
+                raise ValueError(
+                    f"SNMODEConfig.{name}: must be a finite number {rel} {lo}, got {v!r}"
+                )
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class _MLP(nn.Module):
+    """tanh MLP with a hand-written vector-Jacobian product."""
+
+    def __init__(self, n_in: int, width: int, depth: int, n_out: int):
+        super().__init__()
+        sizes = [n_in] + [width] * depth + [n_out]
+        self.layers = nn.ModuleList(
+            nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:], strict=True)
+        )
+
+    def forward(self, x, keep: bool = False):
+        acts = []
+        for layer in self.layers[:-1]:
+            x = torch.tanh(layer(x))
+            acts.append(x)
+        out = self.layers[-1](x)
+        return (out, acts) if keep else out
+
+    def vjp(self, acts, v):
+        """``J^T v`` at the input whose hidden activations are ``acts``."""
+        v = v @ self.layers[-1].weight
+        for layer, a in zip(reversed(self.layers[:-1]), reversed(acts), strict=True):
+            v = (v * (1 - a * a)) @ layer.weight
+        return v
+
+
+class _ICNN(nn.Module):
+    """Input-convex network ``C: R^p -> R`` (Amos et al. 2017) with its input gradient.
+
+    ``z_0 = s(W_0 y + b_0)``, ``z_l = s(U_l z_(l-1) + W_l y + b_l)``, ``C = u^T z_L + w^T y``;
+    ``s`` = softplus (convex, non-decreasing), ``U_l, u >= 0`` through a softplus
+    reparametrisation. Convex in ``y``.
+    """
+
+    def __init__(self, n_in: int, width: int, depth: int):
+        super().__init__()
+        self.W = nn.ModuleList(nn.Linear(n_in, width) for _ in range(depth))
+        self.U_raw = nn.ParameterList(
+            nn.Parameter(torch.randn(width, width) / width - 1.0) for _ in range(depth - 1)
+        )
+        self.u_raw = nn.Parameter(torch.randn(width) / width - 1.0)
+        self.w = nn.Parameter(torch.zeros(n_in))
+
+    def forward(self, y):
+        """``(C(y), dC/dy)``."""
+        pre = []
+        a = self.W[0](y)
+        pre.append(a)
+        z = Fn.softplus(a)
+        Us = [Fn.softplus(U) for U in self.U_raw]
+        for U, W in zip(Us, self.W[1:], strict=True):
+            a = z @ U.T + W(y)
+            pre.append(a)
+            z = Fn.softplus(a)
+        u = Fn.softplus(self.u_raw)
+        c = z @ u + y @ self.w
+        # backward: delta_l = dC/da_l
+        delta = u * torch.sigmoid(pre[-1])
+        grad = self.w + delta @ self.W[-1].weight
+        for l in range(len(Us) - 1, -1, -1):
+            delta = (delta @ Us[l]) * torch.sigmoid(pre[l])
+            grad = grad + delta @ self.W[l].weight
+        return c, grad
+
+
+def rehu(z, d: float):
+    """Smoothed ReLU: 0 for z <= 0, z^2/(2d) on (0, d), z - d/2 beyond; and its derivative."""
+    zc = torch.clamp(z, 0.0, d)
+    val = torch.where(z >= d, z - d / 2, zc * zc / (2 * d))
+    return val, zc / d
+
+
+class SNMODE(nn.Module):
+    """sNMODE on a manifold with equilibrium ``x_e`` (fixed by construction).
+
+    Points are ``(..., *manifold.point_shape)`` tensors (e.g. ``(..., 4)`` unit quaternions
+    ``[w, x, y, z]`` on S^3, ``(..., 2, 2)`` on SPD(2), flat 7-vectors on R^3 x S^3).
+
+    Methods: ``g(x)``, ``V(x)``, ``grad_V(x)`` (Riemannian), ``f(x)`` (= ``forward``),
+    ``lie_derivative(x, field)``, ``solve(x0, t, ...)``.
+    """
+
+    def __init__(
+        self,
+        manifold: Manifold | str,
+        x_e,
+        config: SNMODEConfig | None = None,
+        *,
+        dtype: torch.dtype = torch.float64,
+        seed: int | None = None,
+    ):
+        super().__init__()
+        self.manifold = get_manifold(manifold)
+        self.config = config if config is not None else SNMODEConfig()
+        if not isinstance(self.config, SNMODEConfig):
+            raise ValueError(f"config: expected an SNMODEConfig, got {type(config).__name__}")
+        x_e = torch.as_tensor(x_e, dtype=dtype)
+        if tuple(x_e.shape) != self.manifold.point_shape:
+            raise ValueError(
+                f"x_e: expected one point of {self.manifold.name} with shape "
+                f"{self.manifold.point_shape}, got shape {tuple(x_e.shape)}"
+            )
+        self.manifold.check_point(x_e, "x_e")
+        self.register_buffer("x_e", self.manifold.projx(x_e))
+        m = self.manifold.ambient_size
+        c = self.config
+        if seed is not None:
+            state = torch.random.get_rng_state()
+            torch.manual_seed(seed)
+        self.h = _MLP(m, c.hidden, c.depth, m)
+        self.H = _MLP(m, c.feature_hidden, 1, c.features)
+        self.C = _ICNN(c.features + m, c.icnn_hidden, c.icnn_depth)
+        if seed is not None:
+            torch.random.set_rng_state(state)
+        self.to(dtype)
+
+    # --- pieces -------------------------------------------------------------------------------
+    @property
+    def alpha(self) -> float:
+        return self.config.alpha
+
+    @property
+    def variant(self) -> str:
+        return "manek_kolter" if self.config.manek_kolter else "snmode"
+
+    def _flat(self, x):
+        self.manifold.check_shape(x, "x")
+        return self.manifold.to_flat(x)
+
+    def constants(self) -> dict:
+        """``h(x_e)`` and ``C(F(x_e))`` for the current parameters. Every public method
+        recomputes them (never frozen); `solve` computes them once per solution, during which
+        the parameters do not change."""
+        xe = self.manifold.to_flat(self.x_e)
+        hF = self.H(xe)
+        c_e, _ = self.C(torch.cat([hF, xe], dim=-1))
+        return {"h_e": self.h(xe), "C_e": c_e}
+
+    def g(self, x, consts: dict | None = None):
+        """Base field ``proj_x(h(x) - h(x_e))`` (Manek–Kolter: ``proj_x(h(x))``)."""
+        out = self.h(self._flat(x))
+        if not self.config.manek_kolter:
+            out = out - (consts or self.constants())["h_e"]
+        return self.manifold.proj(x, self.manifold.from_flat(out))
+
+    def lyapunov(self, x, consts: dict | None = None):
+        """``(V(x), grad V(x))``: value (batch shape) and Riemannian gradient (point shape)."""
+        m = self.manifold
+        consts = consts or self.constants()
+        xf = self._flat(x)
+        hF, acts = self.H(xf, keep=True)
+        c, dc = self.C(torch.cat([hF, xf], dim=-1))
+        k = self.config.features
+        egrad = self.H.vjp(acts, dc[..., :k]) + dc[..., k:]
+        s, ds = rehu(c - consts["C_e"], self.config.rehu_d)
+        xe = self.x_e.expand_as(x)
+        eps = self.config.eps
+        V = s + eps * m.sqdist(x, xe)
+        # grad d(x, x_e)^2 = -2 log_x(x_e)
+        grad = m.egrad2rgrad(x, m.from_flat(ds[..., None] * egrad)) - (2 * eps) * m.log(x, xe)
+        return V, grad
+
+    def V(self, x):
+        return self.lyapunov(x)[0]
+
+    def grad_V(self, x):
+        return self.lyapunov(x)[1]
+
+    def f(self, x, consts: dict | None = None):
+        """The stable field (paper eq. stable-nmode): ``g`` corrected along ``grad V``; 0 on the
+        cut locus of ``x_e`` where ``grad V`` is undefined, and 0 at ``x_e``."""
+        m = self.manifold
+        consts = consts or self.constants()
+        g = self.g(x, consts)
+        V, gV = self.lyapunov(x, consts)
+        n2 = m.inner(x, gV, gV)
+        lg = m.inner(x, gV, g)
+        # Convention 0 * x / 0 = 0 where grad V vanishes (for sNMODE only at x_e, where g = 0
+        # too; for Manek-Kolter f(x_e) = g(x_e) != 0, the discontinuity the paper points out).
+        tiny = torch.finfo(n2.dtype).tiny ** 0.5
+        ok = n2 > tiny
+        scale = torch.relu(lg + self.config.alpha * V) / torch.where(ok, n2, torch.ones_like(n2))
+        scale = torch.where(ok, scale, torch.zeros_like(scale))
+        b = (...,) + (None,) * len(m.point_shape)
+        out = g - gV * scale[b]
+        cut = self._on_cut_locus(x)
+        if cut is None:
+            return out
+        return torch.where(cut[b], torch.zeros_like(out), out)
+
+    forward = f
+
+    def _on_cut_locus(self, x):
+        """Mask of points within sqrt(machine eps) of the cut locus of ``x_e`` (None if the
+        manifold has none): there ``log_x(x_e)``, hence ``grad V``, is undefined or unreliable."""
+        m = self.manifold
+        if isinstance(m, Product):
+            parts = zip(m.components, m.split(x), m.split(self.x_e), strict=True)
+        else:
+            parts = [(m, x, self.x_e)]
+        tol = torch.finfo(x.dtype).eps ** 0.5
+        mask = None
+        for comp, part, xe in parts:
+            cut = comp.cut_point(xe)
+            if cut is None:
+                continue
+            near = comp.dist(part, cut.expand_as(part)) < tol
+            mask = near if mask is None else mask | near
+        return mask
+
+    def lie_derivative(self, x, field: str = "f"):
+        """``L_v V(x) = <grad V(x), v(x)>_x`` for ``v`` = ``"f"`` or ``"g"``."""
+        consts = self.constants()
+        v = self.f(x, consts) if field == "f" else self.g(x, consts)
+        return self.manifold.inner(x, self.lyapunov(x, consts)[1], v)
+
+    def field(self, which: str = "f"):
+        """``x -> f(x)`` (or ``g``) with the constants computed once, for a solver."""
+        if which not in ("f", "g"):
+            raise ValueError(f"field: must be 'f' or 'g', got {which!r}")
+        consts = self.constants()
+        fn = self.f if which == "f" else self.g
+        return lambda x: fn(x, consts)
+
+    def solve(self, x0, t, *, solver: str = "exp", method: str = "rk4", field: str = "f", **kwargs):
+        """Solutions from ``x0`` on the grid ``t``: ``(len(t), *x0.shape)`` (see ``odeint``)."""
+        return odeint(
+            self.field(field),
+            x0,
+            t,
+            self.manifold,
+            solver=solver,
+            method=method,
+            x_ref=self.x_e,
+            **kwargs,
+        )

@@ -1,0 +1,227 @@
+"""Stability properties of sNMODE, fresh and after training on random targets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from snmode_drake.manifolds import Product, Sphere, get_manifold
+from snmode_drake.nmode import SNMODE, SNMODEConfig
+
+SPECS = ["S3", "SPD2", "R3xS3", "(R3xS3)^3"]
+N_RANDOM = 10_000
+
+
+def xe_for(m):
+    return m.random_point(rng=100, scale=0.6)
+
+
+def fit_random_targets(model, steps=300, seed=0, which="f"):
+    """A few hundred AdamW steps pulling ``f`` (or ``g``) towards random tangent vectors at
+    random points — including ``x_e`` itself, so a NaN gradient there would show."""
+    m = model.manifold
+    rng = np.random.default_rng(seed)
+    x = torch.tensor(m.random_point(255, rng=rng, scale=0.8))
+    x = torch.cat([x, model.x_e[None]], dim=0)
+    target = torch.tensor(m.random_tangent(x.numpy(), rng=rng, scale=1.0))
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    for _ in range(steps):
+        opt.zero_grad()
+        out = model.f(x) if which == "f" else model.g(x)
+        loss = ((out - target) ** 2).mean()
+        loss.backward()
+        for p in model.parameters():
+            assert torch.isfinite(p.grad).all()
+        opt.step()
+    return model
+
+
+@pytest.fixture(
+    scope="module",
+    params=[(s, t) for s in SPECS for t in ("fresh", "trained")],
+    ids=lambda p: f"{p[0]}-{p[1]}",
+)
+def model(request):
+    spec, state = request.param
+    m = get_manifold(spec)
+    mod = SNMODE(m, xe_for(m), seed=1)
+    if state == "trained":
+        fit_random_targets(mod)
+    return mod
+
+
+def sample_points(model):
+    """>= 10,000 uniform/random points, plus points within 1e-6 (and closer) of x_e and of the
+    cut locus (antipode of the sphere parts)."""
+    m = model.manifold
+    xe = model.x_e.numpy()
+    pts = [m.random_point(N_RANDOM, rng=7, scale=1.0)]
+    rng = np.random.default_rng(8)
+    for r in (1e-6, 1e-8, 1e-10):
+        v = m.random_tangent(np.broadcast_to(xe, (200, *xe.shape)).copy(), rng=rng)
+        v = v / np.sqrt(m.inner(xe, v, v))[(...,) + (None,) * len(m.point_shape)]
+        pts.append(m.exp(np.broadcast_to(xe, v.shape), r * v))
+    cut = m.cut_point(xe)
+    if cut is not None:
+        for r in (1e-4, 1e-6):
+            v = m.random_tangent(np.broadcast_to(cut, (200, *cut.shape)).copy(), rng=rng)
+            v = v / np.sqrt(m.inner(cut, v, v))[(...,) + (None,) * len(m.point_shape)]
+            pts.append(m.exp(np.broadcast_to(cut, v.shape), r * v))
+    return torch.tensor(np.concatenate(pts))
+
+
+def test_equilibrium_is_fixed(model):
+    xe = model.x_e
+    assert torch.equal(model.g(xe), torch.zeros_like(xe))
+    assert torch.equal(model.f(xe), torch.zeros_like(xe))
+    assert model.V(xe).item() == 0.0
+    assert torch.equal(model.grad_V(xe), torch.zeros_like(xe))
+
+
+def test_lyapunov_decrease_everywhere(model):
+    m = model.manifold
+    x = sample_points(model)
+    assert x.shape[0] >= N_RANDOM
+    with torch.no_grad():
+        consts = model.constants()
+        V, gV = model.lyapunov(x, consts)
+        f = model.f(x, consts)
+        g = model.g(x, consts)
+        lf = m.inner(x, gV, f)
+        lg = m.inner(x, gV, g)
+    assert torch.isfinite(f).all() and torch.isfinite(V).all()
+    tol = 1e-12 * (1 + lg.abs() + model.alpha * V)
+    excess = lf + model.alpha * V - tol
+    assert excess.max().item() <= 0, f"L_f V + alpha V up to {excess.max().item():.3g}"
+    # V > 0 away from x_e, and V >= eps d^2 (the lower bound of the stability theorem).
+    d2 = m.sqdist(x, model.x_e.expand_as(x))
+    away = d2 > 0
+    assert (V[away] > 0).all()
+    assert (V - model.config.eps * d2 >= -1e-15).all()
+
+
+def test_hand_written_gradient_matches_autograd(model):
+    m = model.manifold
+    x = sample_points(model)[:2000].clone().requires_grad_(True)
+    V, gV = model.lyapunov(x)
+    (eg,) = torch.autograd.grad(V.sum(), x)
+    rg = m.egrad2rgrad(x.detach(), eg)
+    err = (rg - gV.detach()).abs().max().item()
+    assert err < 1e-9 * (1 + gV.abs().max().item()), err
+
+
+@pytest.mark.parametrize("which", ["g", "f"])
+def test_lie_derivative_identity(model, which):
+    # (V(exp_x(t v)) - V(x)) / t -> L_v V(x) as t -> 0, at first order in t.
+    m = model.manifold
+    x = torch.tensor(m.random_point(64, rng=9, scale=0.8))
+    with torch.no_grad():
+        v = model.f(x) if which == "f" else model.g(x)
+        lie = model.lie_derivative(x, which)
+        V0 = model.V(x)
+        errs = []
+        for t in (1e-3, 1e-4, 1e-5):
+            fd = (model.V(m.exp(x, t * v)) - V0) / t
+            errs.append(((fd - lie).abs() / (1 + lie.abs())).max().item())
+        # the symmetric quotient converges at O(t^2): a sharp check of the value itself
+        h = 1e-4
+        central = (model.V(m.exp(x, h * v)) - model.V(m.exp(x, -h * v))) / (2 * h)
+        central_err = ((central - lie).abs() / (1 + lie.abs())).max().item()
+    assert errs[-1] < 1e-3, errs
+    assert errs[0] / errs[1] > 5 and errs[1] / errs[2] > 5, errs  # O(t) convergence
+    assert central_err < 1e-6, central_err
+
+
+def test_training_through_the_solver_keeps_the_guarantee():
+    m = get_manifold("S3")
+    model = SNMODE(m, m.origin(), seed=3)
+    rng = np.random.default_rng(10)
+    x0 = torch.tensor(m.random_point(4, rng=rng, scale=0.6))
+    goal_path = torch.tensor(m.random_point(rng=rng))
+    t = torch.linspace(0, 1, 21, dtype=torch.float64)
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    for _ in range(30):
+        opt.zero_grad()
+        traj = model.solve(x0, t, solver="exp", method="euler")
+        loss = m.sqdist(traj, goal_path.expand_as(traj)).mean()
+        loss.backward()
+        opt.step()
+    x = torch.tensor(m.random_point(5000, rng=11))
+    with torch.no_grad():
+        V = model.V(x)
+        lf = model.lie_derivative(x, "f")
+    assert (lf + model.alpha * V).max().item() <= 1e-12
+
+
+def test_manek_kolter_variant_moves_the_equilibrium():
+    # Train g towards a constant nonzero tangent field around x_e: the unconstrained base field
+    # of Manek & Kolter learns g(x_e) != 0 and f inherits it; sNMODE keeps f(x_e) = 0.
+    m = Sphere(3)
+    xe = m.origin()
+    results = {}
+    for mk in (False, True):
+        model = SNMODE(m, xe, SNMODEConfig(manek_kolter=mk), seed=4)
+        rng = np.random.default_rng(12)
+        x = torch.tensor(
+            m.exp(
+                np.broadcast_to(xe, (256, 4)),
+                0.3 * m.random_tangent(np.broadcast_to(xe, (256, 4)).copy(), rng=rng),
+            )
+        )
+        drift = torch.tensor([0.0, 0.5, -0.2, 0.1], dtype=torch.float64)
+        opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+        for _ in range(300):
+            opt.zero_grad()
+            loss = ((model.g(x) - m.proj(x, drift.expand_as(x))) ** 2).mean()
+            loss.backward()
+            opt.step()
+        with torch.no_grad():
+            results[mk] = (model.g(model.x_e).norm().item(), model.f(model.x_e).norm().item())
+    assert model.variant == "manek_kolter"
+    assert results[False] == (0.0, 0.0)
+    g_e, f_e = results[True]
+    assert g_e > 0.1 and f_e > 0.1, results
+
+
+def test_float32_model_keeps_the_guarantee():
+    m = get_manifold("R3xS3")
+    model = SNMODE(m, m.origin(), dtype=torch.float32, seed=5)
+    x = torch.tensor(m.random_point(10_000, rng=13), dtype=torch.float32)
+    with torch.no_grad():
+        V = model.V(x)
+        lf = model.lie_derivative(x, "f")
+        lg = model.lie_derivative(x, "g")
+    assert (lf + model.alpha * V - 1e-5 * (1 + lg.abs())).max().item() <= 0
+    assert torch.equal(model.f(model.x_e), torch.zeros(7))
+
+
+def test_f_is_zero_on_the_cut_locus():
+    m = get_manifold("R3xS3")
+    model = SNMODE(m, m.origin(), seed=6)
+    anti = torch.tensor(m.cut_point(m.origin()))
+    assert torch.equal(model.f(anti), torch.zeros(7))
+    assert isinstance(m, Product)
+
+
+def test_bad_model_input_raises():
+    m = get_manifold("S3")
+    with pytest.raises(ValueError, match=r"x_e: not a point of S3"):
+        SNMODE(m, [2.0, 0, 0, 0])
+    with pytest.raises(ValueError, match=r"x_e: expected one point of S3 with shape \(4,\)"):
+        SNMODE(m, np.zeros((2, 4)))
+    with pytest.raises(ValueError, match="x_e: contains non-finite"):
+        SNMODE(m, [np.nan, 0, 0, 0])
+    with pytest.raises(ValueError, match="unknown manifold"):
+        SNMODE("S3xQ2", [1.0, 0, 0, 0])
+    with pytest.raises(ValueError, match=r"SNMODEConfig.eps: must be a finite number > 0"):
+        SNMODEConfig(eps=0.0)
+    with pytest.raises(ValueError, match=r"SNMODEConfig.hidden: must be a positive integer"):
+        SNMODEConfig(hidden=0)
+    with pytest.raises(ValueError, match=r"SNMODEConfig.alpha"):
+        SNMODEConfig(alpha=float("nan"))
+    model = SNMODE(m, m.origin())
+    with pytest.raises(ValueError, match=r"x: expected an array of shape \(\.\.\., 4\)"):
+        model.f(torch.zeros(10, 3, dtype=torch.float64))
+    with pytest.raises(ValueError, match="field: must be 'f' or 'g'"):
+        model.field("h")
