@@ -26,7 +26,7 @@ import torch
 from torch import nn
 from torch.nn import functional as Fn
 
-from snmode_drake.manifolds import Manifold, Product, get_manifold
+from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.solvers import odeint
 
 
@@ -112,45 +112,46 @@ class _ICNN(nn.Module):
 
     ``z_0 = s(W_0 y + b_0)``, ``z_l = s(U_l z_(l-1) + W_l y + b_l)``, ``C = u^T z_L + w^T y``;
     ``s`` = softplus (convex, non-decreasing), ``U_l, u >= 0`` through a softplus
-    reparametrisation. Convex in ``y``.
+    reparametrisation. Convex in ``y``. The input layers ``W_l`` of all depths are one matmul.
     """
 
     def __init__(self, n_in: int, width: int, depth: int):
         super().__init__()
-        self.W = nn.ModuleList(nn.Linear(n_in, width) for _ in range(depth))
+        self.width, self.depth = width, depth
+        self.W = nn.Linear(n_in, width * depth)
         self.U_raw = nn.ParameterList(
             nn.Parameter(torch.randn(width, width) / width - 1.0) for _ in range(depth - 1)
         )
         self.u_raw = nn.Parameter(torch.randn(width) / width - 1.0)
         self.w = nn.Parameter(torch.zeros(n_in))
 
-    def forward(self, y):
-        """``(C(y), dC/dy)``."""
-        pre = []
-        a = self.W[0](y)
-        pre.append(a)
-        z = Fn.softplus(a)
-        Us = [Fn.softplus(U) for U in self.U_raw]
-        for U, W in zip(Us, self.W[1:], strict=True):
-            a = z @ U.T + W(y)
-            pre.append(a)
-            z = Fn.softplus(a)
-        u = Fn.softplus(self.u_raw)
+    def positive_weights(self):
+        """``([U_1, ..., U_L], u)`` after the non-negativity reparametrisation."""
+        return [Fn.softplus(U) for U in self.U_raw], Fn.softplus(self.u_raw)
+
+    def forward(self, y, weights=None):
+        """``(C(y), dC/dy)``; ``weights`` = `positive_weights()` when already computed."""
+        Us, u = weights if weights is not None else self.positive_weights()
+        Wy = self.W(y)
+        k = self.width
+        pre = [Wy[..., :k]]
+        z = Fn.softplus(pre[0])
+        for l, U in enumerate(Us, start=1):
+            pre.append(z @ U.T + Wy[..., l * k : (l + 1) * k])
+            z = Fn.softplus(pre[-1])
         c = z @ u + y @ self.w
-        # backward: delta_l = dC/da_l
-        delta = u * torch.sigmoid(pre[-1])
-        grad = self.w + delta @ self.W[-1].weight
+        # Backward by hand, delta_l = dC/d(pre_l); the W_l blocks again in one matmul.
+        deltas = [u * torch.sigmoid(pre[-1])]
         for l in range(len(Us) - 1, -1, -1):
-            delta = (delta @ Us[l]) * torch.sigmoid(pre[l])
-            grad = grad + delta @ self.W[l].weight
-        return c, grad
+            deltas.append((deltas[-1] @ Us[l]) * torch.sigmoid(pre[l]))
+        delta = torch.cat(deltas[::-1], dim=-1) if len(deltas) > 1 else deltas[0]
+        return c, self.w + delta @ self.W.weight
 
 
 def rehu(z, d: float):
     """Smoothed ReLU: 0 for z <= 0, z^2/(2d) on (0, d), z - d/2 beyond; and its derivative."""
     zc = torch.clamp(z, 0.0, d)
-    val = torch.where(z >= d, z - d / 2, zc * zc / (2 * d))
-    return val, zc / d
+    return zc * zc / (2 * d) + torch.relu(z - d), zc / d
 
 
 class SNMODE(nn.Module):
@@ -211,13 +212,14 @@ class SNMODE(nn.Module):
         return self.manifold.to_flat(x)
 
     def constants(self) -> dict:
-        """``h(x_e)`` and ``C(F(x_e))`` for the current parameters. Every public method
-        recomputes them (never frozen); `solve` computes them once per solution, during which
-        the parameters do not change."""
+        """What does not depend on ``x``: ``h(x_e)``, ``C(F(x_e))`` and the ICNN's non-negative
+        weights, for the current parameters. Every public method recomputes them (``C(F(x_e))``
+        is never frozen); `field` / `solve` compute them once per solution, during which the
+        parameters do not change."""
         xe = self.manifold.to_flat(self.x_e)
-        hF = self.H(xe)
-        c_e, _ = self.C(torch.cat([hF, xe], dim=-1))
-        return {"h_e": self.h(xe), "C_e": c_e}
+        weights = self.C.positive_weights()
+        c_e, _ = self.C(torch.cat([self.H(xe), xe], dim=-1), weights)
+        return {"h_e": self.h(xe), "C_e": c_e, "icnn": weights}
 
     def g(self, x, consts: dict | None = None):
         """Base field ``proj_x(h(x) - h(x_e))`` (Manek–Kolter: ``proj_x(h(x))``)."""
@@ -232,15 +234,15 @@ class SNMODE(nn.Module):
         consts = consts or self.constants()
         xf = self._flat(x)
         hF, acts = self.H(xf, keep=True)
-        c, dc = self.C(torch.cat([hF, xf], dim=-1))
+        c, dc = self.C(torch.cat([hF, xf], dim=-1), consts["icnn"])
         k = self.config.features
         egrad = self.H.vjp(acts, dc[..., :k]) + dc[..., k:]
         s, ds = rehu(c - consts["C_e"], self.config.rehu_d)
-        xe = self.x_e.expand_as(x)
         eps = self.config.eps
-        V = s + eps * m.sqdist(x, xe)
+        log_e, d2 = m.log_sqdist(x, self.x_e.expand_as(x))
+        V = s + eps * d2
         # grad d(x, x_e)^2 = -2 log_x(x_e)
-        grad = m.egrad2rgrad(x, m.from_flat(ds[..., None] * egrad)) - (2 * eps) * m.log(x, xe)
+        grad = m.egrad2rgrad(x, m.from_flat(ds[..., None] * egrad)) - (2 * eps) * log_e
         return V, grad
 
     def V(self, x):
@@ -259,37 +261,19 @@ class SNMODE(nn.Module):
         n2 = m.inner(x, gV, gV)
         lg = m.inner(x, gV, g)
         # Convention 0 * x / 0 = 0 where grad V vanishes (for sNMODE only at x_e, where g = 0
-        # too; for Manek-Kolter f(x_e) = g(x_e) != 0, the discontinuity the paper points out).
+        # too; for Manek-Kolter f(x_e) = g(x_e) != 0, the discontinuity the paper points out):
+        # a denominator offset far below any attainable ||grad V||^2 > 0 implements it.
         tiny = torch.finfo(n2.dtype).tiny ** 0.5
-        ok = n2 > tiny
-        scale = torch.relu(lg + self.config.alpha * V) / torch.where(ok, n2, torch.ones_like(n2))
-        scale = torch.where(ok, scale, torch.zeros_like(scale))
+        scale = torch.relu(lg + self.config.alpha * V) / (n2 + tiny)
         b = (...,) + (None,) * len(m.point_shape)
         out = g - gV * scale[b]
-        cut = self._on_cut_locus(x)
-        if cut is None:
-            return out
-        return torch.where(cut[b], torch.zeros_like(out), out)
+        # On the cut locus of x_e (the antipode on S^3) grad V is undefined: f = 0 there.
+        cut = m.near_cut(self.x_e, x, torch.finfo(x.dtype).eps ** 0.5)
+        if cut is not None:
+            out = out * (~cut)[b]
+        return out
 
     forward = f
-
-    def _on_cut_locus(self, x):
-        """Mask of points within sqrt(machine eps) of the cut locus of ``x_e`` (None if the
-        manifold has none): there ``log_x(x_e)``, hence ``grad V``, is undefined or unreliable."""
-        m = self.manifold
-        if isinstance(m, Product):
-            parts = zip(m.components, m.split(x), m.split(self.x_e), strict=True)
-        else:
-            parts = [(m, x, self.x_e)]
-        tol = torch.finfo(x.dtype).eps ** 0.5
-        mask = None
-        for comp, part, xe in parts:
-            cut = comp.cut_point(xe)
-            if cut is None:
-                continue
-            near = comp.dist(part, cut.expand_as(part)) < tol
-            mask = near if mask is None else mask | near
-        return mask
 
     def lie_derivative(self, x, field: str = "f"):
         """``L_v V(x) = <grad V(x), v(x)>_x`` for ``v`` = ``"f"`` or ``"g"``."""

@@ -51,6 +51,7 @@ class Manifold:
         "egrad2rgrad",
         "dlog",
         "dexpinv",
+        "log_sqdist",
     )
 
     def __init_subclass__(cls, **kwargs):
@@ -115,6 +116,16 @@ class Manifold:
         """Squared geodesic distance ``d(x, y)^2`` (smooth at ``x = y``, unlike ``dist``)."""
         u = self.log(x, y)
         return self.inner(x, u, u)
+
+    def log_sqdist(self, x: Array, y: Array) -> tuple[Array, Array]:
+        """``(log_x(y), d(x, y)^2)`` computed together (what the Lyapunov function needs)."""
+        u = self.log(x, y)
+        return u, self.inner(x, u, u)
+
+    def near_cut(self, x: Array, y: Array, tol: float) -> Array | None:
+        """Mask of ``y`` within about ``tol`` of the cut locus of ``x`` (where ``log_x`` is
+        undefined); None for manifolds without one."""
+        return None
 
     def dist(self, x: Array, y: Array) -> Array:
         """Geodesic distance ``d(x, y)``."""

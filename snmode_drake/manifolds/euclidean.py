@@ -32,6 +32,10 @@ class Euclidean(Manifold):
         d = y - x
         return get_ops(d).sum(d * d, axis=-1)
 
+    def log_sqdist(self, x: Array, y: Array):
+        d = y - x
+        return d, get_ops(d).sum(d * d, axis=-1)
+
     def proj(self, x: Array, v: Array) -> Array:
         return v
 

@@ -87,6 +87,22 @@ class Product(Manifold):
     def sqdist(self, x, y):
         return self._sum("sqdist", x, y)
 
+    def log_sqdist(self, x, y):
+        logs, total = [], None
+        for c, a, b in zip(self.components, self.split(x), self.split(y), strict=True):
+            u, d2 = c.log_sqdist(a, b)
+            logs.append(u)
+            total = d2 if total is None else total + d2
+        return self._join(logs), total
+
+    def near_cut(self, x, y, tol):
+        mask = None
+        for c, a, b in zip(self.components, self.split(x), self.split(y), strict=True):
+            near = c.near_cut(a, b, tol)
+            if near is not None:
+                mask = near if mask is None else mask | near
+        return mask
+
     def cut_point(self, x):
         parts = self.split(x)
         cuts = [c.cut_point(p) for c, p in zip(self.components, parts, strict=True)]

@@ -71,6 +71,12 @@ class SPD(Manifold):
         G = ops.sym_fn(self._whiten(ops, L, y - x), "log1p")
         return _sym(ops, L @ G @ ops.mT(L))
 
+    def log_sqdist(self, x: Array, y: Array):
+        ops = get_ops(x, y)
+        L = ops.cholesky(x)
+        G = ops.sym_fn(self._whiten(ops, L, y - x), "log1p")
+        return _sym(ops, L @ G @ ops.mT(L)), ops.sum(ops.sum(G * G, axis=-1), axis=-1)
+
     def sqdist(self, x: Array, y: Array) -> Array:
         ops = get_ops(x, y)
         G = ops.sym_fn(self._whiten(ops, ops.cholesky(x), y - x), "log1p")

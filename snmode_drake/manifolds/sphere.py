@@ -6,8 +6,13 @@ import math
 
 import numpy as np
 
-from snmode_drake.backend import Array, get_ops, safe_eps, small_angle
+from snmode_drake.backend import Array, get_ops, safe_eps
 from snmode_drake.manifolds.base import Manifold, _like, _safe_sqrt
+
+
+# tau^2 in `_log_parts` / `exp`: far below the square of any resolvable norm, above underflow.
+_TAU2_64 = 1e-300
+_TAU2_32 = 1e-37
 
 
 class Sphere(Manifold):
@@ -28,46 +33,58 @@ class Sphere(Manifold):
         self.point_shape = (self.n + 1,)
         self.dim = self.n
 
-    def _angle(self, ops, x, y):
-        # theta = 2 atan2(|x - y|, |x + y|): accurate near 0 and near pi, unlike arccos <x, y>.
-        d, s = y - x, y + x
-        return 2 * ops.arctan2(
-            _safe_sqrt(ops, ops.sum(d * d, axis=-1)), _safe_sqrt(ops, ops.sum(s * s, axis=-1))
-        )
+    def _log_parts(self, ops, x, y):
+        """``(theta/sin theta, v, theta^2, theta)`` with ``v = proj_x(y - x)`` (so ``|v| = sin theta``
+        and ``log_x(y) = theta/sin(theta) v``).
 
-    def _theta_over_sin(self, ops, t):
-        """``t / sin t`` (and 1 at 0); ``sin t`` floored near pi so the antipode stays finite."""
-        thr = small_angle(t.dtype)
-        small = t < thr
-        ts = ops.where(small, ops.ones_like(t), t)
-        sin = ops.maximum(ops.sin(ts), ops.zeros_like(t) + safe_eps(t.dtype))
-        return ops.where(small, 1 + t * t / 6 + 7 * t**4 / 360, ts / sin)
+        ``v`` is formed from ``y - x``: exactly 0 at ``y = x``, free of the cancellation of
+        ``y - <x,y> x``. ``theta = atan2(|v|, 1 + <x, y - x>)`` is accurate near 0 and near pi.
+        ``|v|`` is taken as ``sqrt(|v|^2 + tau^2)`` with ``tau`` far below rounding (finite at
+        ``v = 0``) and, in the quotient, floored near the antipode, so ``|log| <= theta`` and the
+        gradients stay finite everywhere.
+        """
+        d = y - x
+        xd = ops.sum(x * d, axis=-1, keepdims=True)
+        v = d - xd * x
+        tau2 = _TAU2_32 if "float32" in str(v.dtype) else _TAU2_64
+        r = ops.sqrt(ops.sum(v * v, axis=-1, keepdims=True) + tau2)
+        c = 1 + xd
+        theta = ops.arctan2(r, c)
+        # Past pi/2 the quotient theta / |v| blows up towards the antipode: floor |v| there.
+        r_div = ops.where(c > 0, r, ops.maximum(r, ops.zeros_like(r) + safe_eps(r.dtype)))
+        # theta^2 - tau^2: exactly 0 at v = 0 (theta = tau there), else unchanged.
+        t2 = ops.maximum(theta * theta - tau2, ops.zeros_like(theta))
+        return theta / r_div, v, t2, theta
 
     def exp(self, x: Array, u: Array) -> Array:
         ops = get_ops(x, u)
-        n2 = ops.sum(u * u, axis=-1, keepdims=True)
-        thr = small_angle(u.dtype)
-        small = n2 < thr * thr
-        ns = ops.sqrt(ops.where(small, ops.ones_like(n2), n2))
-        c = ops.where(small, 1 - n2 / 2 + n2 * n2 / 24, ops.cos(ns))
-        s = ops.where(small, 1 - n2 / 6 + n2 * n2 / 120, ops.sin(ns) / ns)
-        y = c * x + s * u
+        tau2 = _TAU2_32 if "float32" in str(u.dtype) else _TAU2_64
+        n = ops.sqrt(ops.sum(u * u, axis=-1, keepdims=True) + tau2)  # sin(n)/n: 1 at u = 0
+        y = ops.cos(n) * x + (ops.sin(n) / n) * u
         # Renormalise: keeps solver iterates on the sphere to rounding error.
         return y / ops.sqrt(ops.sum(y * y, axis=-1, keepdims=True))
 
     def log(self, x: Array, y: Array) -> Array:
-        ops = get_ops(x, y)
-        t = self._angle(ops, x, y)[..., None]
-        # proj_x(y - x) = proj_x(y) on the sphere, but exactly 0 at y = x and free of the
-        # cancellation in y - <x, y> x near it.
-        d = y - x
-        return self._theta_over_sin(ops, t) * (d - ops.sum(x * d, axis=-1, keepdims=True) * x)
+        ratio, v, _, _ = self._log_parts(get_ops(x, y), x, y)
+        return ratio * v
 
-    def dist(self, x: Array, y: Array) -> Array:
-        return self._angle(get_ops(x, y), x, y)
+    def log_sqdist(self, x: Array, y: Array):
+        ratio, v, t2, _ = self._log_parts(get_ops(x, y), x, y)
+        return ratio * v, t2[..., 0]
 
     def sqdist(self, x: Array, y: Array) -> Array:
-        return self.dist(x, y) ** 2
+        return self._log_parts(get_ops(x, y), x, y)[2][..., 0]
+
+    def dist(self, x: Array, y: Array) -> Array:
+        ops = get_ops(x, y)
+        d = y - x
+        xd = ops.sum(x * d, axis=-1, keepdims=True)
+        v = d - xd * x
+        return ops.arctan2(_safe_sqrt(ops, ops.sum(v * v, axis=-1)), 1 + xd[..., 0])
+
+    def near_cut(self, x: Array, y: Array, tol: float) -> Array:
+        # |x + y|^2 = 2 + 2 <x, y>: y within ~tol of the antipode of x.
+        return get_ops(x, y).sum(x * y, axis=-1) < -1 + 0.5 * tol * tol
 
     def inner(self, x: Array, u: Array, v: Array) -> Array:
         return get_ops(u, v).sum(u * v, axis=-1)
@@ -86,7 +103,8 @@ class Sphere(Manifold):
         # with dt = -<x, w> / sin t gives a (w - <x,w> x) - b <x,w> (y - cos t x), where
         # b = (sin t - t cos t) / sin^3 t  (-> 1/3 + 2 t^2 / 15 as t -> 0).
         ops = get_ops(x, y, w)
-        t = self._angle(ops, x, y)[..., None]
+        ratio, _, _, t = self._log_parts(ops, x, y)
+        t2 = t * t
         c = ops.sum(x * y, axis=-1, keepdims=True)
         xw = ops.sum(x * w, axis=-1, keepdims=True)
         # b's quotient loses ~eps/t^3 to cancellation: use its Taylor series up to t^10
@@ -94,12 +112,11 @@ class Sphere(Manifold):
         small = t < (1.0 if "float32" in str(t.dtype) else 0.3)
         ts = ops.where(small, ops.ones_like(t), t)
         sin = ops.maximum(ops.sin(ts), ops.zeros_like(t) + safe_eps(t.dtype))
-        t2 = t * t
         series = 1 / 3 + t2 * (
             2 / 15 + t2 * (2 / 63 + t2 * (4 / 675 + t2 * (2 / 2079 + t2 * 2764 / 19348875)))
         )
         b = ops.where(small, series, (sin - ts * ops.cos(ts)) / sin**3)
-        return self._theta_over_sin(ops, t) * (w - xw * x) - b * xw * (y - c * x)
+        return ratio * (w - xw * x) - b * xw * (y - c * x)
 
     def cut_point(self, x: Array) -> Array:
         return -x

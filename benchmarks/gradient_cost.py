@@ -1,0 +1,67 @@
+"""Gradient cost of a solution loss through the base field g vs the stable field f.
+
+Side by side in one run, on S^3 with 4 trajectories: the time of forward + backward of the loss
+of a 100-step Exp-Euler solution, for g and for f, and their ratio (the paper: 0.18 s vs 0.85 s,
+ratio 4.7, on a 24-core CPU).
+
+    python benchmarks/gradient_cost.py [--reps 100] [--threads N] [--dtype float64]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+import torch
+
+from snmode_drake.manifolds import Sphere
+from snmode_drake.nmode import SNMODE, SNMODEConfig
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--reps", type=int, default=100)
+    ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--trajectories", type=int, default=4)
+    ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
+    ap.add_argument("--dtype", choices=["float32", "float64"], default="float64")
+    args = ap.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    dtype = getattr(torch, args.dtype)
+    m = Sphere(3)
+    model = SNMODE(m, m.origin(), SNMODEConfig(), dtype=dtype, seed=0)
+    rng = np.random.default_rng(0)
+    x0 = torch.tensor(m.random_point(args.trajectories, rng=rng, scale=0.6), dtype=dtype)
+    demo = torch.tensor(m.random_point(args.steps + 1, args.trajectories, rng=rng), dtype=dtype)
+    t = torch.linspace(0, 1, args.steps + 1, dtype=dtype)
+
+    def grad_time(which: str) -> float:
+        model.zero_grad()
+        t0 = time.perf_counter()
+        traj = model.solve(x0, t, solver="exp", method="euler", field=which)
+        loss = m.sqdist(traj, demo).mean()
+        loss.backward()
+        return time.perf_counter() - t0
+
+    for which in ("g", "f"):  # warm-up
+        for _ in range(3):
+            grad_time(which)
+    times = {"g": [], "f": []}
+    for _ in range(args.reps):  # interleaved, so machine noise hits both alike
+        for which in ("g", "f"):
+            times[which].append(grad_time(which))
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(f"S^3, {args.trajectories} trajectories, {args.steps} Exp-Euler steps, {args.dtype}, "
+          f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.reps} reps")
+    print(f"{'field':<8}{'median s':>10}{'min s':>10}{'max s':>10}")
+    for k in ("g", "f"):
+        print(f"{k:<8}{med[k]:>10.4f}{min(times[k]):>10.4f}{max(times[k]):>10.4f}")
+    print(f"ratio f/g (median): {med['f'] / med['g']:.2f}   (paper: 0.85 s / 0.18 s = 4.7; "
+          f"target <= 2.5 with f <= 0.2 s)")
+
+
+if __name__ == "__main__":
+    main()
