@@ -1,7 +1,8 @@
 """Gradient cost of a solution loss through the base field g vs the stable field f.
 
 Side by side in one run, on S^3 with 4 trajectories: the time of forward + backward of the loss
-of a 100-step Exp-Euler solution, for g and for f, and their ratio (the paper: 0.18 s vs 0.85 s,
+of a 100-step Exp-Euler solution, for g, for f (hand-written grad V), and for f with grad V by
+torch.autograd.grad(create_graph=True) as a baseline; ratios to g (the paper: 0.18 s vs 0.85 s,
 ratio 4.7, on a 24-core CPU).
 
     python benchmarks/gradient_cost.py [--reps 100] [--threads N] [--dtype float64]
@@ -21,7 +22,9 @@ from snmode_drake.nmode import SNMODE, SNMODEConfig
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--reps", type=int, default=100)
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--trajectories", type=int, default=4)
@@ -38,29 +41,53 @@ def main() -> None:
     demo = torch.tensor(m.random_point(args.steps + 1, args.trajectories, rng=rng), dtype=dtype)
     t = torch.linspace(0, 1, args.steps + 1, dtype=dtype)
 
+    def naive_f(x):
+        """f with grad V from torch.autograd.grad(create_graph=True): the naive double backward
+        (DESIGN.md §10 measured ratio 9.0 with it); same function as model.f."""
+        x = x if x.requires_grad else x.detach().requires_grad_(True)
+        V = model.V(x)
+        (eg,) = torch.autograd.grad(V.sum(), x, create_graph=True)
+        gV = m.egrad2rgrad(x, eg)
+        g = model.g(x)
+        scale = torch.relu((gV * g).sum(-1) + model.alpha * V) / ((gV * gV).sum(-1) + 1e-150)
+        return g - gV * scale[..., None]
+
     def grad_time(which: str) -> float:
         model.zero_grad()
         t0 = time.perf_counter()
-        traj = model.solve(x0, t, solver="exp", method="euler", field=which)
+        if which == "f (naive)":
+            from snmode_drake.solvers import odeint
+
+            traj = odeint(naive_f, x0, t, m, solver="exp", method="euler", check=False)
+        else:
+            traj = model.solve(x0, t, solver="exp", method="euler", field=which)
         loss = m.sqdist(traj, demo).mean()
         loss.backward()
         return time.perf_counter() - t0
 
-    for which in ("g", "f"):  # warm-up
+    fields = ("g", "f", "f (naive)")
+    for which in fields:  # warm-up
         for _ in range(3):
             grad_time(which)
-    times = {"g": [], "f": []}
-    for _ in range(args.reps):  # interleaved, so machine noise hits both alike
-        for which in ("g", "f"):
+    times = {k: [] for k in fields}
+    for _ in range(args.reps):  # interleaved, so machine noise hits all alike
+        for which in fields:
             times[which].append(grad_time(which))
     med = {k: statistics.median(v) for k, v in times.items()}
-    print(f"S^3, {args.trajectories} trajectories, {args.steps} Exp-Euler steps, {args.dtype}, "
-          f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.reps} reps")
-    print(f"{'field':<8}{'median s':>10}{'min s':>10}{'max s':>10}")
-    for k in ("g", "f"):
-        print(f"{k:<8}{med[k]:>10.4f}{min(times[k]):>10.4f}{max(times[k]):>10.4f}")
-    print(f"ratio f/g (median): {med['f'] / med['g']:.2f}   (paper: 0.85 s / 0.18 s = 4.7; "
-          f"target <= 2.5 with f <= 0.2 s)")
+    print(
+        f"S^3, {args.trajectories} trajectories, {args.steps} Exp-Euler steps, {args.dtype}, "
+        f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.reps} reps"
+    )
+    print(f"{'field':<12}{'median s':>10}{'min s':>10}{'max s':>10}{'ratio to g':>12}")
+    for k in fields:
+        print(
+            f"{k:<12}{med[k]:>10.4f}{min(times[k]):>10.4f}{max(times[k]):>10.4f}"
+            f"{med[k] / med['g']:>12.2f}"
+        )
+    print(
+        f"ratio f/g (median): {med['f'] / med['g']:.2f}   (paper: 0.85 s / 0.18 s = 4.7; "
+        f"target <= 2.5 with f <= 0.2 s); f (naive) = grad V by double backward"
+    )
 
 
 if __name__ == "__main__":

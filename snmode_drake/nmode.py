@@ -268,12 +268,19 @@ class SNMODE(nn.Module):
         b = (...,) + (None,) * len(m.point_shape)
         out = g - gV * scale[b]
         # On the cut locus of x_e (the antipode on S^3) grad V is undefined: f = 0 there.
-        cut = m.near_cut(self.x_e, x, torch.finfo(x.dtype).eps ** 0.5)
+        cut = self.on_cut_locus(x)
         if cut is not None:
             out = out * (~cut)[b]
         return out
 
     forward = f
+
+    def on_cut_locus(self, x):
+        """Mask of points within ``sqrt(machine eps)`` of the cut locus of ``x_e`` — on a
+        product, of any component's (e.g. one quaternion at the antipode of its goal) — where
+        ``grad V`` is undefined and ``f = 0``; None if the manifold has no cut locus. The
+        guarantee ``L_f V <= -alpha V`` holds off this set."""
+        return self.manifold.near_cut(self.x_e, x, torch.finfo(x.dtype).eps ** 0.5)
 
     def lie_derivative(self, x, field: str = "f"):
         """``L_v V(x) = <grad V(x), v(x)>_x`` for ``v`` = ``"f"`` or ``"g"``."""

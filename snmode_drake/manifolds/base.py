@@ -159,10 +159,14 @@ class Manifold:
 
     def to_flat(self, x: Array) -> Array:
         """``(..., *point_shape) -> (..., ambient_size)`` (a view where possible)."""
+        if len(self.point_shape) == 1:
+            return x
         return x.reshape(*x.shape[: x.ndim - len(self.point_shape)], self.ambient_size)
 
     def from_flat(self, x: Array) -> Array:
         """Inverse of `to_flat`."""
+        if len(self.point_shape) == 1:
+            return x
         return x.reshape(*x.shape[:-1], *self.point_shape)
 
     # --- validation ---------------------------------------------------------------------------

@@ -83,8 +83,9 @@ class Sphere(Manifold):
         return ops.arctan2(_safe_sqrt(ops, ops.sum(v * v, axis=-1)), 1 + xd[..., 0])
 
     def near_cut(self, x: Array, y: Array, tol: float) -> Array:
-        # |x + y|^2 = 2 + 2 <x, y>: y within ~tol of the antipode of x.
-        return get_ops(x, y).sum(x * y, axis=-1) < -1 + 0.5 * tol * tol
+        # |x + y| (the chord to the antipode, ~ its distance): y within ~tol of -x.
+        s = x + y
+        return get_ops(s).sum(s * s, axis=-1) < tol * tol
 
     def inner(self, x: Array, u: Array, v: Array) -> Array:
         return get_ops(u, v).sum(u * v, axis=-1)

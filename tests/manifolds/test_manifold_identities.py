@@ -170,3 +170,27 @@ def test_random_points_are_on_the_manifold_and_reproducible(manifold):
     manifold.check_point(a)
     t = manifold.random_point(4, rng=1, like=torch.zeros(1, dtype=torch.float32))
     assert isinstance(t, torch.Tensor) and t.dtype == torch.float32
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_log_sqdist_is_log_and_sqdist_together(manifold, backend):
+    x, y, _ = pair(manifold, seed=12)
+    xb, yb = as_backend(x, backend, "float64"), as_backend(y, backend, "float64")
+    u, d2 = manifold.log_sqdist(xb, yb)
+    np.testing.assert_allclose(to_np(u), to_np(manifold.log(xb, yb)), atol=1e-12)
+    np.testing.assert_allclose(to_np(d2), to_np(manifold.sqdist(xb, yb)), atol=1e-12)
+    # exactly zero on the diagonal: V(x_e) = 0 and f(x_e) = 0 rely on it
+    u0, d0 = manifold.log_sqdist(xb, xb)
+    assert np.all(to_np(u0) == 0) and np.all(to_np(d0) == 0)
+
+
+def test_near_cut_marks_the_cut_locus_only(manifold):
+    x = manifold.random_point(50, rng=13)
+    cut = manifold.cut_point(x)
+    if cut is None:
+        assert manifold.near_cut(x, x, 1e-6) is None
+        return
+    assert np.all(manifold.near_cut(x, cut, 1e-6))
+    near = manifold.exp(cut, 1e-3 * manifold.random_tangent(cut, rng=14))
+    assert not np.any(manifold.near_cut(x, near, 1e-6))
+    assert not np.any(manifold.near_cut(x, manifold.random_point(50, rng=15), 1e-6))

@@ -8,6 +8,7 @@ import torch
 
 from snmode_drake.manifolds import Product, Sphere, get_manifold
 from snmode_drake.nmode import SNMODE, SNMODEConfig
+from snmode_drake.sampling import NEAR_CUT, NEAR_EQUILIBRIUM, certificate_points
 
 SPECS = ["S3", "SPD2", "R3xS3", "(R3xS3)^3"]
 N_RANDOM = 10_000
@@ -52,23 +53,16 @@ def model(request):
 
 
 def sample_points(model):
-    """>= 10,000 uniform/random points, plus points within 1e-6 (and closer) of x_e and of the
-    cut locus (antipode of the sphere parts)."""
-    m = model.manifold
-    xe = model.x_e.numpy()
-    pts = [m.random_point(N_RANDOM, rng=7, scale=1.0)]
-    rng = np.random.default_rng(8)
-    for r in (1e-6, 1e-8, 1e-10):
-        v = m.random_tangent(np.broadcast_to(xe, (200, *xe.shape)).copy(), rng=rng)
-        v = v / np.sqrt(m.inner(xe, v, v))[(...,) + (None,) * len(m.point_shape)]
-        pts.append(m.exp(np.broadcast_to(xe, v.shape), r * v))
-    cut = m.cut_point(xe)
-    if cut is not None:
-        for r in (1e-4, 1e-6):
-            v = m.random_tangent(np.broadcast_to(cut, (200, *cut.shape)).copy(), rng=rng)
-            v = v / np.sqrt(m.inner(cut, v, v))[(...,) + (None,) * len(m.point_shape)]
-            pts.append(m.exp(np.broadcast_to(cut, v.shape), r * v))
-    return torch.tensor(np.concatenate(pts))
+    """>= 10,000 random points, plus shells within 1e-6 (and closer) of x_e and of the cut
+    locus (antipode of the sphere parts)."""
+    groups = certificate_points(model.manifold, model.x_e.numpy(), N_RANDOM, rng=7)
+    return torch.tensor(np.concatenate(list(groups.values())))
+
+
+def _parts(m, x, xe):
+    if isinstance(m, Product):
+        return m.components, m.split(x), m.split(xe)
+    return (m,), (x,), (xe,)
 
 
 def test_equilibrium_is_fixed(model):
@@ -83,6 +77,7 @@ def test_lyapunov_decrease_everywhere(model):
     m = model.manifold
     x = sample_points(model)
     assert x.shape[0] >= N_RANDOM
+    assert min(NEAR_EQUILIBRIUM) <= 1e-6 and min(NEAR_CUT) <= 1e-6
     with torch.no_grad():
         consts = model.constants()
         V, gV = model.lyapunov(x, consts)
@@ -91,8 +86,20 @@ def test_lyapunov_decrease_everywhere(model):
         lf = m.inner(x, gV, f)
         lg = m.inner(x, gV, g)
     assert torch.isfinite(f).all() and torch.isfinite(V).all()
+    # Off the cut locus E of x_e (where grad V is undefined and f = 0 by definition).
+    cut = model.on_cut_locus(x)
+    off = torch.ones_like(V, dtype=torch.bool) if cut is None else ~cut
+    if cut is not None:
+        assert torch.equal(f[cut], torch.zeros_like(f[cut]))
+        assert cut.sum() <= 0.01 * len(cut)  # only the rare samples within 1.5e-8 of E
+        dmin = None  # distance of each masked point to the nearest component cut locus
+        for comp, part, xe in zip(*_parts(m, x[cut], model.x_e), strict=True):
+            if comp.cut_point(xe) is not None:
+                d = comp.dist(part, comp.cut_point(xe).expand_as(part))
+                dmin = d if dmin is None else torch.minimum(dmin, d)
+        assert dmin is None or (dmin < 1.6e-8).all()
     tol = 1e-12 * (1 + lg.abs() + model.alpha * V)
-    excess = lf + model.alpha * V - tol
+    excess = (lf + model.alpha * V - tol)[off]
     assert excess.max().item() <= 0, f"L_f V + alpha V up to {excess.max().item():.3g}"
     # V > 0 away from x_e, and V >= eps d^2 (the lower bound of the stability theorem).
     d2 = m.sqdist(x, model.x_e.expand_as(x))
