@@ -9,7 +9,6 @@ import numpy as np
 from snmode_drake.backend import Array, get_ops, safe_eps
 from snmode_drake.manifolds.base import Manifold, _like, _safe_sqrt
 
-
 # tau^2 in `_log_parts` / `exp`: far below the square of any resolvable norm, above underflow.
 _TAU2_64 = 1e-300
 _TAU2_32 = 1e-37
@@ -34,8 +33,8 @@ class Sphere(Manifold):
         self.dim = self.n
 
     def _log_parts(self, ops, x, y):
-        """``(theta/sin theta, v, theta^2, theta)`` with ``v = proj_x(y - x)`` (so ``|v| = sin theta``
-        and ``log_x(y) = theta/sin(theta) v``).
+        """``(theta/sin theta, v, theta^2, theta)`` with ``v = proj_x(y - x)``, so that
+        ``|v| = sin theta`` and ``log_x(y) = theta/sin(theta) v``.
 
         ``v`` is formed from ``y - x``: exactly 0 at ``y = x``, free of the cancellation of
         ``y - <x,y> x``. ``theta = atan2(|v|, 1 + <x, y - x>)`` is accurate near 0 and near pi.
