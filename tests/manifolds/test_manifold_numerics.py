@@ -69,9 +69,17 @@ def test_spd_dlog_matches_eigen_divided_differences():
 SINGULAR = ["S3", "SPD2", "R3xS3"]
 
 
-@pytest.mark.parametrize("spec", SINGULAR)
+CASES = [
+    (spec, where)
+    for spec in SINGULAR
+    for where in ("equal", "near", "antipode", "near_antipode")
+    if get_manifold(spec).cut_point(get_manifold(spec).origin()) is not None
+    or "antipode" not in where
+]
+
+
+@pytest.mark.parametrize(("spec", "where"), CASES)
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
-@pytest.mark.parametrize("where", ["equal", "near", "antipode", "near_antipode"])
 def test_values_and_gradients_are_finite_near_singular_points(spec, dtype, where):
     m = get_manifold(spec)
     x = m.random_point(8, rng=3)
@@ -79,8 +87,6 @@ def test_values_and_gradients_are_finite_near_singular_points(spec, dtype, where
     y = m.exp(x, off * m.random_tangent(x, rng=4))
     if where.endswith("antipode"):
         cut = m.cut_point(y)
-        if cut is None:
-            pytest.skip(f"{spec} has no cut locus")
         y = m.projx(cut + off * np.random.default_rng(5).standard_normal(cut.shape))
     xt = torch.tensor(x, dtype=dtype, requires_grad=True)
     yt = torch.tensor(y, dtype=dtype, requires_grad=True)

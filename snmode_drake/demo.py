@@ -1,0 +1,157 @@
+"""``snmode demo``: fit an sNMODE to synthetic demonstrations and check its certificate.
+
+An embedded default that needs no data: three demonstrations on the chosen manifold, spirals
+into the goal drawn in its tangent space and mapped onto the manifold. An sNMODE is fitted to
+their tangents for a few hundred AdamW steps; the report gives the RMSE of its solutions
+against the demonstrations on the same time grid and a sampled stability certificate
+(``V(x_e)``, ``f(x_e)``, ``min V / d^2``, ``max L_f V + alpha V`` off the cut locus). Exit
+status 0 when the certificate holds. The Drake demo replaces this as the main job once the
+Drake issue lands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from snmode_drake.manifolds import Euclidean, Manifold, get_manifold
+from snmode_drake.nmode import SNMODE, SNMODEConfig
+from snmode_drake.sampling import certificate_points
+from snmode_drake.solvers import odeint
+
+
+def synthetic_demos(
+    m: Manifold,
+    x_e: np.ndarray,
+    *,
+    n_demos: int = 3,
+    n_samples: int = 60,
+    duration: float = 5.0,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Demonstrations ``(n_demos, n_samples, *point_shape)`` ending near ``x_e`` and their times
+    ``(n_samples,)``: spirals ``zeta' = proj(-zeta + A zeta)`` (``A`` skew) in the tangent space
+    at ``x_e``, started at norm 1.2, mapped onto the manifold by ``exp_{x_e}``."""
+    rng = np.random.default_rng(seed)
+    n = m.ambient_size
+    A = rng.standard_normal((n, n))
+    A = 1.5 * (A - A.T) / np.sqrt(n)
+    xe = np.broadcast_to(x_e, (n_demos, *m.point_shape))
+
+    def spiral(z):
+        return m.to_flat(m.proj(xe, m.from_flat(z @ (A.T - np.eye(n)))))
+
+    v = m.random_tangent(xe.copy(), rng=rng)
+    v = 1.2 * v / np.sqrt(m.inner(xe, v, v))[(...,) + (None,) * len(m.point_shape)]
+    t = np.linspace(0.0, duration, n_samples)
+    zeta = odeint(spiral, m.to_flat(v), t, Euclidean(n), method="rk4", substeps=4)
+    demos = m.exp(np.broadcast_to(x_e, (n_samples, *xe.shape)), m.from_flat(zeta))
+    return np.moveaxis(demos, 0, 1), t
+
+
+def certificate(model: SNMODE, n_points: int, seed: int = 0) -> dict[str, float]:
+    """Sampled stability figures of a torch model (float64)."""
+    m = model.manifold
+    groups = certificate_points(m, model.x_e.detach().numpy(), n_points, rng=seed)
+    x = torch.tensor(np.concatenate(list(groups.values())), dtype=model.x_e.dtype)
+    with torch.no_grad():
+        xe = model.x_e
+        consts = model.constants()
+        V, gV = model.lyapunov(x, consts)
+        f = model.f(x, consts)
+        lf = m.inner(x, gV, f)
+        lg = m.inner(x, gV, model.g(x, consts))
+        d2 = m.sqdist(x, xe.expand_as(x))
+        cut = model.on_cut_locus(x)
+        off = torch.ones_like(V, dtype=torch.bool) if cut is None else ~cut
+        away = off & (d2 > 0)
+        excess = lf + model.alpha * V
+        rounding = 1e-12 * (1 + lg.abs() + model.alpha * V)
+        return {
+            "points": float(len(x)),
+            "V(x_e)": float(model.V(xe)),
+            "|f(x_e)|": float(model.f(xe).norm()),
+            "min V/d^2": float((V[away] / d2[away]).min()),
+            "max L_f V + alpha V": float(excess[off].max()),
+            "violations": float((excess > rounding)[off].sum()),
+            "on cut locus (f = 0)": float((~off).sum()),
+        }
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    if args.steps < 0 or args.points < 1:
+        raise SystemExit("snmode demo: --steps must be >= 0 and --points >= 1")
+    try:
+        m = get_manifold(args.manifold)
+    except ValueError as e:
+        raise SystemExit(f"snmode demo: {e}") from None
+    torch.manual_seed(args.seed)
+    x_e = m.random_point(rng=args.seed + 1, scale=0.5)
+    demos, t = synthetic_demos(m, x_e, seed=args.seed)
+    print(
+        f"snmode demo on {m.name}: {demos.shape[0]} synthetic demonstrations x "
+        f"{demos.shape[1]} samples over {t[-1]:.1f} s, goal x_e fixed by construction"
+    )
+
+    model = SNMODE(m, x_e, SNMODEConfig(), seed=args.seed)
+    # Tangent targets u_i = log_{x_i}(x_{i+1}) / dt (paper, stage 1a), fitted through f itself.
+    dt = float(t[1] - t[0])
+    xs = torch.tensor(demos[:, :-1].reshape(-1, *m.point_shape))
+    us = torch.tensor(m.log(demos[:, :-1], demos[:, 1:]).reshape(-1, *m.point_shape) / dt)
+    opt = torch.optim.AdamW(model.parameters(), lr=5e-3, weight_decay=1e-4)
+    t0 = time.perf_counter()
+    with tqdm(
+        range(args.steps),
+        desc="fit f to demo tangents",
+        unit="step",
+        mininterval=0.5,
+        disable=args.steps == 0,
+    ) as bar:
+        for _ in bar:
+            opt.zero_grad()
+            r = model.f(xs) - us
+            loss = m.inner(xs, r, r).mean()
+            loss.backward()
+            opt.step()
+            bar.set_postfix(loss=f"{loss.item():.3g}")
+    fit_s = time.perf_counter() - t0
+
+    with torch.no_grad():
+        sol = model.solve(torch.tensor(demos[:, 0]), torch.tensor(t), solver="exp", method="rk4")
+    sol = np.moveaxis(sol.numpy(), 0, 1)
+    err = m.dist(sol, demos)
+    rmse = float(np.sqrt(np.mean(err**2)))
+    scale = float(np.mean(m.dist(demos, np.broadcast_to(x_e, demos.shape))))
+    cert = certificate(model, args.points, seed=args.seed)
+
+    ok = (
+        cert["V(x_e)"] == 0.0
+        and cert["|f(x_e)|"] == 0.0
+        and cert["min V/d^2"] >= model.config.eps * (1 - 1e-9)
+        and cert["violations"] == 0
+    )
+    print(f"fitted in {fit_s:.1f} s ({args.steps} steps)")
+    print(
+        f"solution RMSE vs demonstrations (manifold distance, same grid): {rmse:.4f} "
+        f"(mean distance to goal {scale:.3f}; relative {rmse / scale:.3f})"
+    )
+    print(
+        f"stability certificate, alpha = {model.alpha:g}, eps = {model.config.eps:g}, "
+        f"{int(cert['points'])} sampled points:"
+    )
+    rows = [
+        ("V(x_e)", cert["V(x_e)"], "= 0"),
+        ("|f(x_e)|", cert["|f(x_e)|"], "= 0"),
+        ("min V/d^2 (x != x_e)", cert["min V/d^2"], f">= eps = {model.config.eps:g}"),
+        ("max L_f V + alpha V", cert["max L_f V + alpha V"], "<= 0 up to rounding"),
+        ("points beyond rounding", cert["violations"], "= 0 (tol 1e-12 (1 + |L_g V|))"),
+        ("points on the cut locus", cert["on cut locus (f = 0)"], "excluded, f = 0 there"),
+    ]
+    for name, val, req in rows:
+        print(f"  {name:<26}{val:>14.4g}   {req}")
+    print("certificate: " + ("PASS" if ok else "FAIL"))
+    return 0 if ok else 1
