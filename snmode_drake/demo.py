@@ -117,7 +117,7 @@ def run_demo(args: argparse.Namespace) -> int:
             loss = m.inner(xs, r, r).mean()
             loss.backward()
             opt.step()
-            bar.set_postfix(loss=f"{loss.item():.3g}")
+            bar.set_postfix(loss=f"{loss.item():.3g}", refresh=False)
     fit_s = time.perf_counter() - t0
 
     with torch.no_grad():
