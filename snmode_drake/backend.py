@@ -18,6 +18,11 @@ import numpy as np
 Array = Any  # numpy.ndarray or torch.Tensor
 
 
+#: softplus(x) is taken as x above this (torch's default of 20 leaves a jump of e^-20 ~ 2e-9, too
+#: coarse for numpy/torch agreement at 1e-10; at 40 the jump is e^-40 ~ 4e-18).
+SOFTPLUS_THRESHOLD = 40.0
+
+
 def is_torch(x: Any) -> bool:
     """True when ``x`` is a torch tensor (checked without importing torch)."""
     return type(x).__module__.startswith("torch")
@@ -50,7 +55,8 @@ class NumpyOps:
 
     @staticmethod
     def sum(x, axis=None, keepdims=False):
-        return np.sum(x, axis=axis, keepdims=keepdims)
+        # np.add.reduce skips np.sum's Python-level dispatch (~1 us, which matters on tiny arrays)
+        return np.add.reduce(x, axis=axis, keepdims=keepdims)
 
     @staticmethod
     def clip(x, lo=None, hi=None):
@@ -91,6 +97,27 @@ class NumpyOps:
     @staticmethod
     def all_finite(x) -> bool:
         return bool(np.all(np.isfinite(x)))
+
+    @staticmethod
+    def softplus(x):
+        t = SOFTPLUS_THRESHOLD
+        return np.where(x > t, x, np.log1p(np.exp(np.minimum(x, t))))
+
+    @staticmethod
+    def sigmoid(x):
+        return 0.5 * (1.0 + np.tanh(0.5 * x))
+
+    @staticmethod
+    def relu(x):
+        return np.maximum(x, 0.0)
+
+    @staticmethod
+    def zeros(shape, like):
+        return np.zeros(shape, dtype=like.dtype)
+
+    @staticmethod
+    def cast(mask, like):
+        return mask.astype(like.dtype)
 
     cholesky = staticmethod(np.linalg.cholesky)
     solve = staticmethod(np.linalg.solve)
@@ -169,6 +196,22 @@ class TorchOps:
 
     def all_finite(self, x) -> bool:
         return bool(self.torch.isfinite(x).all())
+
+    def softplus(self, x):
+        return self.torch.nn.functional.softplus(x, threshold=SOFTPLUS_THRESHOLD)
+
+    def sigmoid(self, x):
+        return self.torch.sigmoid(x)
+
+    def relu(self, x):
+        return self.torch.relu(x)
+
+    def zeros(self, shape, like):
+        return self.torch.zeros(shape, dtype=like.dtype, device=like.device)
+
+    @staticmethod
+    def cast(mask, like):
+        return mask.to(like.dtype)
 
     def cholesky(self, x):
         return self.torch.linalg.cholesky(x)

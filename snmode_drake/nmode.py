@@ -26,6 +26,8 @@ import torch
 from torch import nn
 from torch.nn import functional as Fn
 
+from snmode_drake.backend import SOFTPLUS_THRESHOLD
+from snmode_drake.fused import StableField, component_kinds
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.solvers import odeint
 
@@ -127,7 +129,7 @@ class _ICNN(nn.Module):
 
     def positive_weights(self):
         """``([U_1, ..., U_L], u)`` after the non-negativity reparametrisation."""
-        return [Fn.softplus(U) for U in self.U_raw], Fn.softplus(self.u_raw)
+        return [_softplus(U) for U in self.U_raw], _softplus(self.u_raw)
 
     def forward(self, y, weights=None):
         """``(C(y), dC/dy)``; ``weights`` = `positive_weights()` when already computed."""
@@ -135,10 +137,10 @@ class _ICNN(nn.Module):
         Wy = self.W(y)
         k = self.width
         pre = [Wy[..., :k]]
-        z = Fn.softplus(pre[0])
+        z = _softplus(pre[0])
         for l, U in enumerate(Us, start=1):
             pre.append(z @ U.T + Wy[..., l * k : (l + 1) * k])
-            z = Fn.softplus(pre[-1])
+            z = _softplus(pre[-1])
         c = z @ u + y @ self.w
         # Backward by hand, delta_l = dC/d(pre_l); the W_l blocks again in one matmul.
         deltas = [u * torch.sigmoid(pre[-1])]
@@ -146,6 +148,10 @@ class _ICNN(nn.Module):
             deltas.append((deltas[-1] @ Us[l]) * torch.sigmoid(pre[l]))
         delta = torch.cat(deltas[::-1], dim=-1) if len(deltas) > 1 else deltas[0]
         return c, self.w + delta @ self.W.weight
+
+
+def _softplus(x):
+    return Fn.softplus(x, threshold=SOFTPLUS_THRESHOLD)
 
 
 def rehu(z, d: float):
@@ -186,6 +192,7 @@ class SNMODE(nn.Module):
             )
         self.manifold.check_point(x_e, "x_e")
         self.register_buffer("x_e", self.manifold.projx(x_e))
+        self._kinds = component_kinds(self.manifold)
         m = self.manifold.ambient_size
         c = self.config
         if seed is not None:
@@ -212,14 +219,32 @@ class SNMODE(nn.Module):
         return self.manifold.to_flat(x)
 
     def constants(self) -> dict:
-        """What does not depend on ``x``: ``h(x_e)``, ``C(F(x_e))`` and the ICNN's non-negative
-        weights, for the current parameters. Every public method recomputes them (``C(F(x_e))``
-        is never frozen); `field` / `solve` compute them once per solution, during which the
-        parameters do not change."""
+        """What does not depend on ``x``, for the current parameters: ``h(x_e)``, ``C(F(x_e))``,
+        the ICNN's non-negative weights, and the folded weights of the fused path. Every public
+        method recomputes them (``C(F(x_e))`` is never frozen); `field` / `solve` compute them
+        once per solution, during which the parameters do not change.
+
+        Folding: ``C``'s input layers act on ``F(x) = [H(x), x]`` with
+        ``H(x) = A_2 tanh(A_1 x + c_1) + c_2``, so ``W F(x) + b = (W_H A_2) a + W_x x +
+        (b + W_H c_2)`` with ``a = tanh(A_1 x + c_1)``: one matmul on ``[a, x]`` gives every
+        ICNN input layer and, as a last row, the linear term ``w^T F(x)``.
+        """
         xe = self.manifold.to_flat(self.x_e)
-        weights = self.C.positive_weights()
-        c_e, _ = self.C(torch.cat([self.H(xe), xe], dim=-1), weights)
-        return {"h_e": self.h(xe), "C_e": c_e, "icnn": weights}
+        Us, u = self.C.positive_weights()
+        c_e, _ = self.C(torch.cat([self.H(xe), xe], dim=-1), (Us, u))
+        k = self.config.features
+        A2, c2 = self.H.layers[1].weight, self.H.layers[1].bias
+        W, b = self.C.W.weight, self.C.W.bias
+        WH, Wx, wH, wx = W[:, :k], W[:, k:], self.C.w[:k], self.C.w[k:]
+        return {
+            "h_e": self.h(xe),
+            "C_e": c_e,
+            "icnn": (Us, u),
+            "U": Us,
+            "u": u,
+            "W": torch.cat([torch.cat([WH @ A2, Wx], 1), torch.cat([wH @ A2, wx])[None]], 0),
+            "b": torch.cat([b + WH @ c2, (wH @ c2)[None]]),
+        }
 
     def g(self, x, consts: dict | None = None):
         """Base field ``proj_x(h(x) - h(x_e))`` (Manek–Kolter: ``proj_x(h(x))``)."""
@@ -253,7 +278,48 @@ class SNMODE(nn.Module):
 
     def f(self, x, consts: dict | None = None):
         """The stable field (paper eq. stable-nmode): ``g`` corrected along ``grad V``; 0 on the
-        cut locus of ``x_e`` where ``grad V`` is undefined, and 0 at ``x_e``."""
+        cut locus of ``x_e`` where ``grad V`` is undefined, and 0 at ``x_e``.
+
+        On products of ``R^n`` and ``S^n`` this runs as one autograd node with a hand-written
+        backward (`snmode_drake.fused`); elsewhere as `f_reference`."""
+        if self._kinds is None:
+            return self.f_reference(x, consts)
+        self.manifold.check_shape(x, "x")
+        consts = consts or self.constants()
+        m = self.manifold.ambient_size
+        xf = x.reshape(-1, m)
+        cut = self.on_cut_locus(xf)
+        keep = None if cut is None else (~cut).to(x.dtype)
+        c = self.config
+        info = (
+            self._kinds,
+            c.alpha,
+            c.eps,
+            c.rehu_d,
+            c.manek_kolter,
+            c.icnn_hidden,
+            len(consts["U"]),
+        )
+        Hin = self.H.layers[0]
+        hp = [t for layer in self.h.layers for t in (layer.weight, layer.bias)]
+        out = StableField.apply(
+            info,
+            xf,
+            self.x_e,
+            keep,
+            consts["W"],
+            consts["b"],
+            consts["u"],
+            *consts["U"],
+            Hin.weight,
+            Hin.bias,
+            *hp,
+        )
+        return out.reshape(x.shape)
+
+    def f_reference(self, x, consts: dict | None = None):
+        """`f` composed of ordinary torch operations (any manifold; the reference the fused
+        version is tested against)."""
         m = self.manifold
         consts = consts or self.constants()
         g = self.g(x, consts)

@@ -132,12 +132,13 @@ def test_lie_derivative_identity(model, which):
             fd = (model.V(m.exp(x, t * v)) - V0) / t
             errs.append(((fd - lie).abs() / (1 + lie.abs())).max().item())
         # the symmetric quotient converges at O(t^2): a sharp check of the value itself
-        h = 1e-4
-        central = (model.V(m.exp(x, h * v)) - model.V(m.exp(x, -h * v))) / (2 * h)
-        central_err = ((central - lie).abs() / (1 + lie.abs())).max().item()
+        central_errs = []
+        for h in (1e-3, 1e-4):
+            central = (model.V(m.exp(x, h * v)) - model.V(m.exp(x, -h * v))) / (2 * h)
+            central_errs.append(((central - lie).abs() / (1 + lie.abs())).max().item())
     assert errs[-1] < 1e-3, errs
     assert errs[0] / errs[1] > 5 and errs[1] / errs[2] > 5, errs  # O(t) convergence
-    assert central_err < 1e-6, central_err
+    assert central_errs[1] < 1e-5 and central_errs[0] / central_errs[1] > 30, central_errs
 
 
 def test_training_through_the_solver_keeps_the_guarantee():

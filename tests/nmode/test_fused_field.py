@@ -1,0 +1,105 @@
+"""The fused stable field (hand-written backward) against the plain-torch reference."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from snmode_drake import fused
+from snmode_drake.backend import get_ops
+from snmode_drake.manifolds import get_manifold
+from snmode_drake.nmode import SNMODE, SNMODEConfig
+from snmode_drake.sampling import certificate_points
+
+CONFIGS = {
+    "default": SNMODEConfig(),
+    "shallow": SNMODEConfig(depth=1, icnn_depth=1, features=4),
+    "deep-mk": SNMODEConfig(depth=3, icnn_depth=3, manek_kolter=True, rehu_d=0.01),
+}
+
+
+def points(m, xe, n=300):
+    g = certificate_points(m, xe, n, per_shell=20, rng=3)
+    return torch.tensor(np.concatenate(list(g.values())))
+
+
+@pytest.mark.parametrize("spec", ["S3", "R3", "S2xR2", "R3xS3", "(R3xS3)^3"])
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_fused_matches_reference_values_and_gradients(spec, name):
+    m = get_manifold(spec)
+    model = SNMODE(m, m.random_point(rng=0, scale=0.5), CONFIGS[name], seed=1)
+    assert model._kinds is not None
+    x = points(m, model.x_e.numpy()).requires_grad_(True)
+    R = torch.randn(x.shape, dtype=torch.float64, generator=torch.Generator().manual_seed(2))
+    outs = {}
+    for path in ("fused", "reference"):
+        f = model.f(x) if path == "fused" else model.f_reference(x)
+        params = [x, *model.parameters()]
+        grads = torch.autograd.grad((f * R).sum(), params, allow_unused=True)
+        outs[path] = (f.detach(), grads)
+    f1, g1 = outs["fused"]
+    f2, g2 = outs["reference"]
+    assert (f1 - f2).abs().max() <= 1e-12 * (1 + f2.abs().max())
+    # d f / d x grows like 1/d(x, x_e) next to x_e (the projection's kink), where rounding
+    # differences are amplified accordingly: compare x-gradients 1e-4 away from x_e.
+    far = m.dist(x.detach().numpy(), model.x_e.numpy()) > 1e-4
+    a, b = g1[0][far], g2[0][far]
+    assert (a - b).abs().max() <= 1e-9 * (1 + b.abs().max())
+    for a, b in zip(g1[1:], g2[1:], strict=True):
+        if b is None:
+            assert a is None or a.abs().max() == 0
+            continue
+        assert (a - b).abs().max() <= 1e-10 * (1 + b.abs().max())
+
+
+def test_fused_is_exact_at_the_equilibrium_and_zero_on_the_cut_locus():
+    m = get_manifold("R3xS3")
+    model = SNMODE(m, m.random_point(rng=4, scale=0.5), seed=5)
+    assert torch.equal(model.f(model.x_e), torch.zeros(7, dtype=torch.float64))
+    cut = torch.tensor(m.cut_point(model.x_e.numpy()))
+    assert torch.equal(model.f(cut), torch.zeros(7, dtype=torch.float64))
+
+
+def test_torch_backend_of_the_fused_code_matches_numpy():
+    # Non-CPU tensors run the same code on torch ops: exercise that path on the CPU.
+    m = get_manifold("R3xS3")
+    model = SNMODE(m, m.origin(), seed=6)
+    c = model.constants()
+    x = points(m, model.x_e.numpy(), 50)
+    hp = [t for layer in model.h.layers for t in (layer.weight, layer.bias)]
+    args = [
+        c["W"],
+        c["b"],
+        c["u"],
+        list(c["U"]),
+        model.H.layers[0].weight,
+        model.H.layers[0].bias,
+        hp,
+    ]
+    cfg = model.config
+    info = (model._kinds, cfg.alpha, cfg.eps, cfg.rehu_d, False, cfg.icnn_hidden, 1e-150)
+    with torch.no_grad():
+        args = [a.detach() if torch.is_tensor(a) else [t.detach() for t in a] for a in args]
+        ft, cache_t = fused.stable_field_forward(get_ops(x), info, x, model.x_e, None, *args)
+    np_args = [
+        a.detach().numpy() if torch.is_tensor(a) else [t.detach().numpy() for t in a] for a in args
+    ]
+    fn, cache_n = fused.stable_field_forward(
+        get_ops(x.numpy()), info, x.numpy(), model.x_e.numpy(), None, *np_args
+    )
+    assert np.abs(ft.numpy() - fn).max() < 1e-13
+    fb = np.random.default_rng(7).standard_normal(fn.shape)
+    gt = fused.stable_field_backward(get_ops(x), info, cache_t, torch.tensor(fb))
+    gn = fused.stable_field_backward(get_ops(fn), info, cache_n, fb)
+    flat_t = [gt[0], gt[1], gt[2], gt[3], *gt[4], gt[5], gt[6], *gt[7]]
+    flat_n = [gn[0], gn[1], gn[2], gn[3], *gn[4], gn[5], gn[6], *gn[7]]
+    for a, b in zip(flat_t, flat_n, strict=True):
+        assert np.abs(a.numpy() - b).max() < 1e-12 * (1 + np.abs(b).max())
+
+
+def test_spd_uses_the_reference_path():
+    model = SNMODE("SPD2", np.eye(2), seed=8)
+    assert model._kinds is None
+    x = torch.tensor(get_manifold("SPD2").random_point(10, rng=9))
+    assert torch.equal(model.f(x), model.f_reference(x))
