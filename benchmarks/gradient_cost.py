@@ -84,10 +84,12 @@ def main() -> None:
             f"{k:<12}{med[k]:>10.4f}{min(times[k]):>10.4f}{max(times[k]):>10.4f}"
             f"{med[k] / med['g']:>12.2f}"
         )
+    paired = statistics.median(a / b for a, b in zip(times["f"], times["g"], strict=True))
     print(
-        f"ratio f/g (median): {med['f'] / med['g']:.2f}   (paper: 0.85 s / 0.18 s = 4.7; "
-        f"target <= 2.5 with f <= 0.2 s); f (naive) = grad V by double backward"
+        f"ratio f/g: {med['f'] / med['g']:.2f} of medians, {paired:.2f} median of paired reps"
+        f"  (paper: 0.85 s / 0.18 s = 4.7; target <= 2.5 with f <= 0.2 s)"
     )
+    print("f (naive): grad V by torch.autograd.grad(create_graph=True), the double backward")
 
 
 if __name__ == "__main__":

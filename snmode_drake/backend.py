@@ -60,7 +60,10 @@ class NumpyOps:
 
     @staticmethod
     def clip(x, lo=None, hi=None):
-        return np.clip(x, lo, hi)
+        # maximum / minimum: np.clip's dispatch costs more than the work on small arrays
+        if lo is not None:
+            x = np.maximum(x, lo)
+        return x if hi is None else np.minimum(x, hi)
 
     @staticmethod
     def concat(xs, axis=-1):

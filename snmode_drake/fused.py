@@ -29,6 +29,13 @@ _TAU2 = {"float64": 1e-300, "float32": 1e-37}
 _FLOOR = {"float64": 1e-12, "float32": 1e-6}
 
 
+# (sqrt eps)^2 as `SNMODE.on_cut_locus` forms it, so both masks agree bit for bit
+_CUT_TOL2 = {
+    k: (torch.finfo(d).eps ** 0.5) ** 2
+    for k, d in (("float64", torch.float64), ("float32", torch.float32))
+}
+
+
 def _dt(x) -> str:
     return "float32" if "float32" in str(x.dtype) else "float64"
 
@@ -91,11 +98,11 @@ def _log_sqdist(xp, kinds, x, y):
             r = xp.sqrt(xp.sum(v * v, axis=-1, keepdims=True) + tau2)
             c = 1 + xd
             theta = xp.arctan2(r, c)
-            rdiv = xp.where(c > 0, r, xp.maximum(r, xp.zeros_like(r) + floor))
+            rdiv = xp.where(c > 0, r, xp.clip(r, floor, None))
             ratio = theta / rdiv
             logs.append(ratio * v)
             t2 = theta * theta - tau2
-            t2c = xp.maximum(t2, xp.zeros_like(t2))[:, 0]
+            t2c = xp.clip(t2, 0.0, None)[:, 0]
             cache.append((d, xd, v, r, c, theta, rdiv, ratio, t2 > 0))
         else:
             logs.append(d)
@@ -116,10 +123,8 @@ def _log_sqdist_vjp(xp, kinds, x, cache, log_bar, d2_bar):
             xs = x[:, s]
             ratio_b = xp.sum(lb * v, axis=-1, keepdims=True)
             v_b = ratio * lb
-            theta_b = ratio_b / rdiv + xp.where(
-                t2pos, 2 * theta * d2_bar[:, None], xp.zeros_like(theta)
-            )
-            r_b = xp.where(rdiv == r, -ratio_b * theta / (rdiv * rdiv), xp.zeros_like(r))
+            theta_b = ratio_b / rdiv + xp.where(t2pos, 2 * theta * d2_bar[:, None], 0.0)
+            r_b = xp.where(rdiv == r, -ratio_b * theta / (rdiv * rdiv), 0.0)
             den = r * r + c * c
             r_b = r_b + theta_b * c / den
             xd_b = -theta_b * r / den
@@ -134,14 +139,36 @@ def _log_sqdist_vjp(xp, kinds, x, cache, log_bar, d2_bar):
     return xb[0] if len(xb) == 1 else xp.concat(xb, axis=-1)
 
 
-def stable_field_forward(xp, info, x, x_e, keep, W, bW, u, Us, A1, c1, hp):
-    """``(f, cache)``: the stable field on a flat batch ``x (N, m)`` (see `StableField`)."""
+def _off_cut_locus(xp, kinds, x, x_e):
+    """1 off, 0 within sqrt(machine eps) of the cut locus of ``x_e`` (a sphere component at
+    the antipode of its goal), as `Sphere.near_cut`; None without sphere components."""
+    tol2 = _CUT_TOL2[_dt(x)]
+    cut = None
+    for kind, s in kinds:
+        if kind == "S":
+            sm = x[:, s] + x_e[s]
+            near = xp.sum(sm * sm, axis=-1) < tol2
+            cut = near if cut is None else cut | near
+    return None if cut is None else xp.cast(~cut, x)
+
+
+def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp):
+    """``(f, cache)``: the stable field on a flat batch ``x (N, m)`` (see `StableField`).
+
+    ``Wt, bt``: the first layers of ``h`` and ``H`` stacked (``[B_1; A_1]``, ``[b_1; c_1]``);
+    ``hp``: the later weights and biases of ``h``."""
     kinds, alpha, eps, dr, mk, width, tiny = info
-    N = x.shape[0]
+    N, m = x.shape
+    keep = _off_cut_locus(xp, kinds, x, x_e)
+    nH = W.shape[1] - m
+    h1 = Wt.shape[0] - nH
+    A1 = Wt[h1:]
     X = xp.concat([x, x_e[None]], axis=0)  # the last row is x_e: h(x_e), C(F(x_e)) alike
+    T = xp.tanh(X @ Wt.T + bt)  # first hidden layers of h and H in one matmul
+    aH = T[:, h1:]
     # base network h on all rows
-    ys = [X]
-    a = X
+    ys = [X, T[:, :h1]]
+    a = ys[1]
     for i in range(len(hp) // 2 - 1):
         a = xp.tanh(a @ hp[2 * i].T + hp[2 * i + 1])
         ys.append(a)
@@ -149,7 +176,6 @@ def stable_field_forward(xp, info, x, x_e, keep, W, bW, u, Us, A1, c1, hp):
     r = hout[:N] - hout[N:] if not mk else hout[:N]
     g = _proj(xp, kinds, x, r)
     # convex part C(F(x)) (folded weights) and its Euclidean gradient, on all rows
-    aH = xp.tanh(X @ A1.T + c1)
     yv = xp.concat([aH, X], axis=-1)
     P = yv @ W.T + bW
     pre = [P[:, :width]]
@@ -168,7 +194,6 @@ def stable_field_forward(xp, info, x, x_e, keep, W, bW, u, Us, A1, c1, hp):
         deltas[l - 1] = ms[l] * sig[l - 1][:N]
     Delta = xp.concat(deltas, axis=-1) if L > 1 else deltas[0]
     gy = Delta @ W[:-1] + W[-1]
-    nH = A1.shape[0]
     gaH = gy[:, :nH]
     om = 1 - aH[:N] * aH[:N]
     tt = gaH * om
@@ -194,6 +219,7 @@ def stable_field_forward(xp, info, x, x_e, keep, W, bW, u, Us, A1, c1, hp):
         keep=keep,
         W=W,
         u=u,
+        Wt=Wt,
         A1=A1,
         Us=Us,
         hp=hp,
@@ -226,7 +252,7 @@ def stable_field_forward(xp, info, x, x_e, keep, W, bW, u, Us, A1, c1, hp):
 
 
 def stable_field_backward(xp, info, c, fb):
-    """Gradients ``(x, W, bW, u, Us, A1, c1, hp)`` of ``<fb, f>`` (reverse mode through
+    """Gradients ``(x, W, bW, u, Us, Wt, bt, hp)`` of ``<fb, f>`` (reverse mode through
     `stable_field_forward`, step by step)."""
     kinds, alpha, eps, dr, mk, width, tiny = info
     x, W, u, A1, Us, hp = c["x"], c["W"], c["u"], c["A1"], c["Us"], c["hp"]
@@ -290,9 +316,7 @@ def stable_field_backward(xp, info, c, fb):
     yv_b = P_b @ W
     aH_b = aH_b + yv_b[:, :nH]
     apre_b = aH_b * (1 - aH * aH)
-    A1_b = A1_b + apre_b.T @ ys[0]
-    c1_b = xp.sum(apre_b, axis=0)
-    X_b = yv_b[:, nH:] + apre_b @ A1
+    X_b = yv_b[:, nH:]
     # base field g = proj_x(r), r = h(x) - h(x_e)
     r_b, xg_b = _proj_vjp(xp, kinds, x, c["r"], g_b)
     x_b = x_b + xg_b
@@ -303,39 +327,60 @@ def stable_field_backward(xp, info, c, fb):
     hp_b[-1] = xp.sum(y_b, axis=0)
     y_b = y_b @ hp[-2]
     for i in range(len(hp) // 2 - 2, -1, -1):
-        ap_b = y_b * (1 - ys[i + 1] * ys[i + 1])
-        hp_b[2 * i] = ap_b.T @ ys[i]
+        ap_b = y_b * (1 - ys[i + 2] * ys[i + 2])
+        hp_b[2 * i] = ap_b.T @ ys[i + 1]
         hp_b[2 * i + 1] = xp.sum(ap_b, axis=0)
         y_b = ap_b @ hp[2 * i]
-    X_b = X_b + y_b
+    # the stacked first layers of h and H
+    T_b = xp.concat([y_b * (1 - ys[1] * ys[1]), apre_b], axis=-1)
+    Wt_b = T_b.T @ ys[0]
+    Wt_b = xp.concat([Wt_b[: Wt_b.shape[0] - nH], Wt_b[Wt_b.shape[0] - nH :] + A1_b], axis=0)
+    bt_b = xp.sum(T_b, axis=0)
+    X_b = X_b + T_b @ c["Wt"]
     x_b = x_b + X_b[:N]
-    return x_b, W_b, bW_b, u_b, U_b, A1_b, c1_b, hp_b
+    return x_b, W_b, bW_b, u_b, U_b, Wt_b, bt_b, hp_b
+
+
+def pack(tensors) -> tuple[torch.Tensor, tuple]:
+    """``(flat, layout)``: the tensors concatenated into one vector, and their shapes."""
+    return torch.cat([t.reshape(-1) for t in tensors]), tuple(tuple(t.shape) for t in tensors)
+
+
+def _unpack(flat, layout):
+    out, i = [], 0
+    for shape in layout:
+        n = 1
+        for d in shape:
+            n *= d
+        out.append(flat[i : i + n].reshape(shape))
+        i += n
+    return out
 
 
 class StableField(torch.autograd.Function):
     """``f(x)`` of `SNMODE` as one autograd node (`SNMODE.f_reference` is the same computation
     in plain torch).
 
-    ``apply(info, x (N, m), x_e (m,), keep (N,) or None, W, bW, u, *Us, A1, c1, *h_params)``:
-    ``info = (kinds, alpha, eps, rehu_d, manek_kolter, icnn_width, n_U)``; ``W, bW, u, Us`` are
-    the folded / non-negative Lyapunov weights of `SNMODE.constants`, ``A1, c1`` the first
-    layer of ``H``, ``h_params`` the weights and biases of ``h``, layer by layer.
+    ``apply(info, x (N, m), x_e (m,), packed)``, ``info = (kinds, alpha,
+    eps, rehu_d, manek_kolter, icnn_width, layout, n_U)``; ``packed`` (`pack`) holds
+    ``W, bW, u, U_1..U_n``, the stacked first layers ``[B_1; A_1], [b_1; c_1]`` of ``h`` and
+    ``H``, and the later weights and biases of ``h``: the folded / non-negative Lyapunov weights
+    of `SNMODE.constants` and the networks' own parameters. One packed input keeps the
+    autograd engine's per-call work to one gradient.
     """
 
     @staticmethod
-    def forward(ctx, info, x, x_e, keep, *tensors):
-        kinds, alpha, eps, dr, mk, width, n_us = info
+    def forward(ctx, info, x, x_e, packed):
+        kinds, alpha, eps, dr, mk, width, layout, n_us = info
         numpy = x.device.type == "cpu"
         conv = (lambda t: None if t is None else t.detach().numpy()) if numpy else (lambda t: t)
-        ts = [conv(t) for t in tensors]
+        ts = _unpack(conv(packed), layout)
         W, bW, u = ts[:3]
-        Us, (A1, c1), hp = ts[3 : 3 + n_us], ts[3 + n_us : 5 + n_us], ts[5 + n_us :]
+        Us, (Wt, bt), hp = ts[3 : 3 + n_us], ts[3 + n_us : 5 + n_us], ts[5 + n_us :]
         xv = conv(x)
         xp = get_ops(xv)
         full = (kinds, alpha, eps, dr, mk, width, float(torch.finfo(x.dtype).tiny) ** 0.5)
-        f, cache = stable_field_forward(
-            xp, full, xv, conv(x_e), conv(keep), W, bW, u, Us, A1, c1, hp
-        )
+        f, cache = stable_field_forward(xp, full, xv, conv(x_e), W, bW, u, Us, Wt, bt, hp)
         ctx.full, ctx.cache, ctx.numpy = full, cache, numpy
         return torch.from_numpy(f) if numpy else f
 
@@ -343,11 +388,12 @@ class StableField(torch.autograd.Function):
     @once_differentiable
     def backward(ctx, fb):
         fbv = fb.detach().numpy() if ctx.numpy else fb
-        x_b, W_b, bW_b, u_b, U_b, A1_b, c1_b, hp_b = stable_field_backward(
-            get_ops(fbv), ctx.full, ctx.cache, fbv
+        xp = get_ops(fbv)
+        x_b, W_b, bW_b, u_b, U_b, Wt_b, bt_b, hp_b = stable_field_backward(
+            xp, ctx.full, ctx.cache, fbv
         )
         ctx.cache = None
-        out = [x_b, W_b, bW_b, u_b, *U_b, A1_b, c1_b, *hp_b]
+        flat = xp.concat([t.reshape(-1) for t in (W_b, bW_b, u_b, *U_b, Wt_b, bt_b, *hp_b)], axis=0)
         if ctx.numpy:
-            out = [torch.from_numpy(o) for o in out]
-        return (None, out[0], None, None, *out[1:])
+            x_b, flat = torch.from_numpy(x_b), torch.from_numpy(flat)
+        return None, x_b, None, flat

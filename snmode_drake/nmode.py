@@ -27,7 +27,7 @@ from torch import nn
 from torch.nn import functional as Fn
 
 from snmode_drake.backend import SOFTPLUS_THRESHOLD
-from snmode_drake.fused import StableField, component_kinds
+from snmode_drake.fused import StableField, component_kinds, pack
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.solvers import odeint
 
@@ -236,7 +236,7 @@ class SNMODE(nn.Module):
         A2, c2 = self.H.layers[1].weight, self.H.layers[1].bias
         W, b = self.C.W.weight, self.C.W.bias
         WH, Wx, wH, wx = W[:, :k], W[:, k:], self.C.w[:k], self.C.w[k:]
-        return {
+        consts = {
             "h_e": self.h(xe),
             "C_e": c_e,
             "icnn": (Us, u),
@@ -245,6 +245,14 @@ class SNMODE(nn.Module):
             "W": torch.cat([torch.cat([WH @ A2, Wx], 1), torch.cat([wH @ A2, wx])[None]], 0),
             "b": torch.cat([b + WH @ c2, (wH @ c2)[None]]),
         }
+        if self._kinds is not None:
+            # everything the fused field reads, as one vector: one autograd input per call
+            Hin, hin = self.H.layers[0], self.h.layers[0]
+            hp = [t for layer in self.h.layers[1:] for t in (layer.weight, layer.bias)]
+            Wt = torch.cat([hin.weight, Hin.weight])
+            bt = torch.cat([hin.bias, Hin.bias])
+            consts["packed"] = pack([consts["W"], consts["b"], u, *Us, Wt, bt, *hp])
+        return consts
 
     def g(self, x, consts: dict | None = None):
         """Base field ``proj_x(h(x) - h(x_e))`` (Manek–Kolter: ``proj_x(h(x))``)."""
@@ -288,8 +296,7 @@ class SNMODE(nn.Module):
         consts = consts or self.constants()
         m = self.manifold.ambient_size
         xf = x.reshape(-1, m)
-        cut = self.on_cut_locus(xf)
-        keep = None if cut is None else (~cut).to(x.dtype)
+        packed, layout = consts["packed"]
         c = self.config
         info = (
             self._kinds,
@@ -298,23 +305,10 @@ class SNMODE(nn.Module):
             c.rehu_d,
             c.manek_kolter,
             c.icnn_hidden,
+            layout,
             len(consts["U"]),
         )
-        Hin = self.H.layers[0]
-        hp = [t for layer in self.h.layers for t in (layer.weight, layer.bias)]
-        out = StableField.apply(
-            info,
-            xf,
-            self.x_e,
-            keep,
-            consts["W"],
-            consts["b"],
-            consts["u"],
-            *consts["U"],
-            Hin.weight,
-            Hin.bias,
-            *hp,
-        )
+        out = StableField.apply(info, xf, self.x_e, packed)
         return out.reshape(x.shape)
 
     def f_reference(self, x, consts: dict | None = None):

@@ -67,26 +67,19 @@ def test_torch_backend_of_the_fused_code_matches_numpy():
     model = SNMODE(m, m.origin(), seed=6)
     c = model.constants()
     x = points(m, model.x_e.numpy(), 50)
-    hp = [t for layer in model.h.layers for t in (layer.weight, layer.bias)]
-    args = [
-        c["W"],
-        c["b"],
-        c["u"],
-        list(c["U"]),
-        model.H.layers[0].weight,
-        model.H.layers[0].bias,
-        hp,
-    ]
+    packed, layout = c["packed"]
+    ts = fused._unpack(packed.detach(), layout)
+    n_us = len(c["U"])
+    args = [*ts[:3], ts[3 : 3 + n_us], *ts[3 + n_us : 5 + n_us], ts[5 + n_us :]]
     cfg = model.config
     info = (model._kinds, cfg.alpha, cfg.eps, cfg.rehu_d, False, cfg.icnn_hidden, 1e-150)
     with torch.no_grad():
-        args = [a.detach() if torch.is_tensor(a) else [t.detach() for t in a] for a in args]
-        ft, cache_t = fused.stable_field_forward(get_ops(x), info, x, model.x_e, None, *args)
+        ft, cache_t = fused.stable_field_forward(get_ops(x), info, x, model.x_e, *args)
     np_args = [
         a.detach().numpy() if torch.is_tensor(a) else [t.detach().numpy() for t in a] for a in args
     ]
     fn, cache_n = fused.stable_field_forward(
-        get_ops(x.numpy()), info, x.numpy(), model.x_e.numpy(), None, *np_args
+        get_ops(x.numpy()), info, x.numpy(), model.x_e.numpy(), *np_args
     )
     assert np.abs(ft.numpy() - fn).max() < 1e-13
     fb = np.random.default_rng(7).standard_normal(fn.shape)
