@@ -22,11 +22,13 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as Fn
 
-from snmode_drake.backend import SOFTPLUS_THRESHOLD
+from snmode_drake.backend import SOFTPLUS_THRESHOLD, get_ops
+from snmode_drake.field import stable_field_forward, unpack
 from snmode_drake.fused import StableField, component_kinds, pack
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.solvers import odeint
@@ -245,13 +247,12 @@ class SNMODE(nn.Module):
             "W": torch.cat([torch.cat([WH @ A2, Wx], 1), torch.cat([wH @ A2, wx])[None]], 0),
             "b": torch.cat([b + WH @ c2, (wH @ c2)[None]]),
         }
-        if self._kinds is not None:
-            # everything the fused field reads, as one vector: one autograd input per call
-            Hin, hin = self.H.layers[0], self.h.layers[0]
-            hp = [t for layer in self.h.layers[1:] for t in (layer.weight, layer.bias)]
-            Wt = torch.cat([hin.weight, Hin.weight])
-            bt = torch.cat([hin.bias, Hin.bias])
-            consts["packed"] = pack([consts["W"], consts["b"], u, *Us, Wt, bt, *hp])
+        # everything the fused field reads, as one vector: one autograd input per call
+        Hin, hin = self.H.layers[0], self.h.layers[0]
+        hp = [t for layer in self.h.layers[1:] for t in (layer.weight, layer.bias)]
+        Wt = torch.cat([hin.weight, Hin.weight])
+        bt = torch.cat([hin.bias, Hin.bias])
+        consts["packed"] = pack([consts["W"], consts["b"], u, *Us, Wt, bt, *hp])
         return consts
 
     def g(self, x, consts: dict | None = None):
@@ -289,9 +290,10 @@ class SNMODE(nn.Module):
         cut locus of ``x_e`` where ``grad V`` is undefined, and 0 at ``x_e``.
 
         On products of ``R^n`` and ``S^n`` this runs as one autograd node with a hand-written
-        backward (`snmode_drake.fused`); elsewhere as `f_reference`."""
+        backward (`snmode_drake.fused`); elsewhere through `evaluate`. Both use the arithmetic
+        of the numpy runtime; `f_reference` is an independent plain-torch formulation."""
         if self._kinds is None:
-            return self.f_reference(x, consts)
+            return self.evaluate(x, consts)["f"]
         self.manifold.check_shape(x, "x")
         consts = consts or self.constants()
         m = self.manifold.ambient_size
@@ -310,6 +312,49 @@ class SNMODE(nn.Module):
         )
         out = StableField.apply(info, xf, self.x_e, packed)
         return out.reshape(x.shape)
+
+    def evaluate(self, x, consts: dict | None = None) -> dict:
+        """``{"f", "V", "grad_V", "g"}`` in one pass of the runtime's arithmetic
+        (`snmode_drake.field`) in torch operations, differentiable by autograd."""
+        mf = self.manifold
+        mf.check_shape(x, "x")
+        consts = consts or self.constants()
+        batch = x.shape[: x.ndim - len(mf.point_shape)]
+        xf = mf.to_flat(x).reshape(-1, mf.ambient_size)
+        packed, layout = consts["packed"]
+        ts = unpack(packed, layout)
+        n_us = len(consts["U"])
+        c = self.config
+        info = (
+            self._kinds,
+            c.alpha,
+            c.eps,
+            c.rehu_d,
+            c.manek_kolter,
+            c.icnn_hidden,
+            torch.finfo(x.dtype).tiny ** 0.5,
+        )
+        f, cache = stable_field_forward(
+            get_ops(xf),
+            info,
+            xf,
+            mf.to_flat(self.x_e),
+            *ts[:3],
+            ts[3 : 3 + n_us],
+            *ts[3 + n_us : 5 + n_us],
+            ts[5 + n_us :],
+            manifold=mf,
+        )
+
+        def shape(a):
+            return mf.from_flat(a.reshape(*batch, mf.ambient_size))
+
+        return {
+            "f": shape(f),
+            "V": cache["V"].reshape(batch),
+            "grad_V": shape(cache["G"]),
+            "g": shape(cache["g"]),
+        }
 
     def f_reference(self, x, consts: dict | None = None):
         """`f` composed of ordinary torch operations (any manifold; the reference the fused
@@ -368,3 +413,55 @@ class SNMODE(nn.Module):
             x_ref=self.x_e,
             **kwargs,
         )
+
+    # --- model files --------------------------------------------------------------------------
+    def save(self, path, *, provenance: dict | None = None, demos=None, demo_times=None):
+        """Write this model to a model file (`snmode_drake.modelfile`; atomic). ``provenance``
+        (dataset, solver, config, seed, date, final_loss, ...) is stored as given, with the date
+        added if absent; ``demos`` / ``demo_times`` let `snmode verify` check along them."""
+        import datetime
+
+        from snmode_drake.modelfile import write_model_file
+
+        arrays = {
+            k: v.detach().cpu().numpy().astype(np.float64) for k, v in self.state_dict().items()
+        }
+        if demos is not None:
+            demos = np.asarray(demos, dtype=np.float64)
+            self.manifold.check_point(demos, "demos")
+            arrays["demos"] = demos
+        if demo_times is not None:
+            arrays["demo_times"] = np.asarray(demo_times, dtype=np.float64)
+        prov = dict(provenance or {})
+        prov.setdefault("date", datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"))
+        meta = {
+            "variant": self.variant,
+            "manifold": self.manifold.name,
+            "config": self.config.to_dict(),
+            "x_e": arrays["x_e"].tolist(),
+            "provenance": prov,
+        }
+        return write_model_file(path, meta, arrays)
+
+    @classmethod
+    def load(cls, path, *, dtype: torch.dtype = torch.float64, allow_unstable: bool = True):
+        """A torch model from a model file, for further training (`save`'s inverse)."""
+        from snmode_drake.modelfile import ModelFileError, read_model_file
+        from snmode_drake.runtime import Model
+
+        content = read_model_file(path)
+        if content.variant == "manek_kolter" and not allow_unstable:
+            raise ModelFileError(f"{path}: holds the Manek-Kolter variant")
+        Model(content, path=str(path))  # the same architecture checks as the runtime
+        config = SNMODEConfig(
+            **{k: content.meta["config"][k] for k in SNMODEConfig.__dataclass_fields__}
+        )
+        model = cls(content.meta["manifold"], content.arrays["x_e"], config, dtype=dtype)
+        state = {
+            k: torch.as_tensor(v, dtype=dtype)
+            for k, v in content.arrays.items()
+            if k not in ("demos", "demo_times")
+        }
+        model.load_state_dict(state)
+        model.provenance = dict(content.meta.get("provenance", {}))
+        return model

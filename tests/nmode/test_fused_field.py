@@ -68,7 +68,7 @@ def test_torch_backend_of_the_fused_code_matches_numpy():
     c = model.constants()
     x = points(m, model.x_e.numpy(), 50)
     packed, layout = c["packed"]
-    ts = fused._unpack(packed.detach(), layout)
+    ts = fused.unpack(packed.detach(), layout)
     n_us = len(c["U"])
     args = [*ts[:3], ts[3 : 3 + n_us], *ts[3 + n_us : 5 + n_us], ts[5 + n_us :]]
     cfg = model.config
@@ -91,8 +91,17 @@ def test_torch_backend_of_the_fused_code_matches_numpy():
         assert np.abs(a.numpy() - b).max() < 1e-12 * (1 + np.abs(b).max())
 
 
-def test_spd_uses_the_reference_path():
-    model = SNMODE("SPD2", np.eye(2), seed=8)
+def test_spd_runs_the_generic_path_and_matches_the_reference():
+    m = get_manifold("SPD2")
+    model = SNMODE(m, m.random_point(rng=7, scale=0.5), seed=8)
     assert model._kinds is None
-    x = torch.tensor(get_manifold("SPD2").random_point(10, rng=9))
-    assert torch.equal(model.f(x), model.f_reference(x))
+    x = torch.tensor(m.random_point(200, rng=9)).requires_grad_(True)
+    R = torch.randn(x.shape, dtype=torch.float64, generator=torch.Generator().manual_seed(3))
+    grads = []
+    for f in (model.f(x), model.f_reference(x)):
+        assert torch.isfinite(f).all()
+        grads.append(torch.autograd.grad((f * R).sum(), [x, *model.parameters()]))
+    assert (model.f(x) - model.f_reference(x)).abs().max() < 1e-11
+    for a, b in zip(*grads, strict=True):
+        assert (a - b).abs().max() <= 1e-9 * (1 + b.abs().max())
+    assert torch.equal(model.f(model.x_e), torch.zeros(2, 2, dtype=torch.float64))

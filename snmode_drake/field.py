@@ -1,0 +1,379 @@
+"""The stable field's arithmetic, written once for numpy and torch (no torch import).
+
+``stable_field_forward`` evaluates ``g``, ``V``, ``grad V`` and ``f`` of an sNMODE from its
+(folded) weights on a flat batch; ``stable_field_backward`` is its reverse mode, step by step,
+for products of ``R^n`` and ``S^n``. `snmode_drake.fused` wraps both as a torch autograd
+Function for training; `snmode_drake.runtime` evaluates deployed models with the forward alone,
+on numpy, for any manifold.
+
+Weights (all arrays of the backend in use):
+    W, bW   folded input layers of the ICNN on ``[tanh(A_1 x + c_1), x]`` plus, as the last
+            row, its linear term (see `SNMODE.constants`);
+    u, Us   the ICNN's non-negative output and hidden weights;
+    Wt, bt  the stacked first layers ``[B_1; A_1]``, ``[b_1; c_1]`` of ``h`` and ``H``;
+    hp      the later weights and biases of ``h``, layer by layer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snmode_drake.manifolds import Euclidean, Manifold, Product, Sphere
+
+_TAU2 = {"float64": 1e-300, "float32": 1e-37}
+_FLOOR = {"float64": 1e-12, "float32": 1e-6}
+
+
+# (sqrt eps)^2 as `SNMODE.on_cut_locus` forms it, so both masks agree bit for bit
+_CUT_TOL2 = {k: (float(np.finfo(k).eps) ** 0.5) ** 2 for k in ("float64", "float32")}
+
+
+def _dt(x) -> str:
+    return "float32" if "float32" in str(x.dtype) else "float64"
+
+
+def component_kinds(m: Manifold) -> list[tuple[str, slice]] | None:
+    """``[("R" | "S", slice), ...]`` for products of Euclidean spaces and spheres, else None."""
+    comps = m.components if isinstance(m, Product) else (m,)
+    slices = m.slices if isinstance(m, Product) else (slice(0, m.ambient_size),)
+    kinds = []
+    for c, s in zip(comps, slices, strict=True):
+        if isinstance(c, Sphere):
+            kinds.append(("S", s))
+        elif isinstance(c, Euclidean):
+            kinds.append(("R", s))
+        else:
+            return None
+    return kinds
+
+
+# --- per-component pieces (forward and vector-Jacobian products in x) --------------------------
+def _proj(xp, kinds, x, v):
+    parts = []
+    for kind, s in kinds:
+        if kind == "S":
+            xs, vs = x[:, s], v[:, s]
+            parts.append(vs - xp.sum(xs * vs, axis=-1, keepdims=True) * xs)
+        else:
+            parts.append(v[:, s])
+    return parts[0] if len(parts) == 1 else xp.concat(parts, axis=-1)
+
+
+def _proj_vjp(xp, kinds, x, v, cot):
+    """``(v_bar, x_bar)`` of ``proj_x(v)`` for the cotangent ``cot``."""
+    vb, xb = [], []
+    for kind, s in kinds:
+        if kind == "S":
+            xs, vs, cs = x[:, s], v[:, s], cot[:, s]
+            xc = xp.sum(xs * cs, axis=-1, keepdims=True)
+            vb.append(cs - xc * xs)
+            xb.append(-(xp.sum(xs * vs, axis=-1, keepdims=True) * cs + xc * vs))
+        else:
+            vb.append(cot[:, s])
+            xb.append(xp.zeros_like(cot[:, s]))
+    if len(vb) == 1:
+        return vb[0], xb[0]
+    return xp.concat(vb, axis=-1), xp.concat(xb, axis=-1)
+
+
+def _log_sqdist(xp, kinds, x, y):
+    """``log_x(y)``, ``d(x, y)^2`` and what the backward needs, exactly as the manifolds
+    compute them (`Sphere._log_parts`)."""
+    logs, d2, cache = [], None, []
+    for kind, s in kinds:
+        xs, ys = x[:, s], y[s]
+        d = ys - xs
+        if kind == "S":
+            tau2, floor = _TAU2[_dt(x)], _FLOOR[_dt(x)]
+            xd = xp.sum(xs * d, axis=-1, keepdims=True)
+            v = d - xd * xs
+            r = xp.sqrt(xp.sum(v * v, axis=-1, keepdims=True) + tau2)
+            c = 1 + xd
+            theta = xp.arctan2(r, c)
+            rdiv = xp.where(c > 0, r, xp.clip(r, floor, None))
+            ratio = theta / rdiv
+            logs.append(ratio * v)
+            t2 = theta * theta - tau2
+            t2c = xp.clip(t2, 0.0, None)[:, 0]
+            cache.append((d, xd, v, r, c, theta, rdiv, ratio, t2 > 0))
+        else:
+            logs.append(d)
+            t2c = xp.sum(d * d, axis=-1)
+            cache.append((d,))
+        d2 = t2c if d2 is None else d2 + t2c
+    log = logs[0] if len(logs) == 1 else xp.concat(logs, axis=-1)
+    return log, d2, cache
+
+
+def _log_sqdist_vjp(xp, kinds, x, cache, log_bar, d2_bar):
+    """``x_bar`` of ``(log_x(y), d(x, y)^2)`` for cotangents ``log_bar`` and ``d2_bar``."""
+    xb = []
+    for (kind, s), cc in zip(kinds, cache, strict=True):
+        lb = log_bar[:, s]
+        if kind == "S":
+            d, xd, v, r, c, theta, rdiv, ratio, t2pos = cc
+            xs = x[:, s]
+            ratio_b = xp.sum(lb * v, axis=-1, keepdims=True)
+            v_b = ratio * lb
+            theta_b = ratio_b / rdiv + xp.where(t2pos, 2 * theta * d2_bar[:, None], 0.0)
+            r_b = xp.where(rdiv == r, -ratio_b * theta / (rdiv * rdiv), 0.0)
+            den = r * r + c * c
+            r_b = r_b + theta_b * c / den
+            xd_b = -theta_b * r / den
+            v_b = v_b + r_b * v / r
+            # v = d - xd x;  xd = <x, d>;  d = y - x
+            xd_b = xd_b - xp.sum(v_b * xs, axis=-1, keepdims=True)
+            d_b = v_b + xd_b * xs
+            xb.append(-xd * v_b + xd_b * d - d_b)
+        else:
+            (d,) = cc
+            xb.append(-lb - 2 * d * d2_bar[:, None])
+    return xb[0] if len(xb) == 1 else xp.concat(xb, axis=-1)
+
+
+def _off_cut_locus(xp, kinds, x, x_e):
+    """1 off, 0 within sqrt(machine eps) of the cut locus of ``x_e`` (a sphere component at
+    the antipode of its goal), as `Sphere.near_cut`; None without sphere components."""
+    tol2 = _CUT_TOL2[_dt(x)]
+    cut = None
+    for kind, s in kinds:
+        if kind == "S":
+            sm = x[:, s] + x_e[s]
+            near = xp.sum(sm * sm, axis=-1) < tol2
+            cut = near if cut is None else cut | near
+    return None if cut is None else xp.cast(~cut, x)
+
+
+class _Generic:
+    """The manifold's own maps on flat arrays, for manifolds without a fast path (SPD)."""
+
+    def __init__(self, m: Manifold, x, x_e):
+        self.m, self.X, self.Xe = m, m.from_flat(x), m.from_flat(x_e)
+
+    def proj(self, v):
+        return self.m.to_flat(self.m.proj(self.X, self.m.from_flat(v)))
+
+    def rgrad(self, q):
+        return self.m.to_flat(self.m.egrad2rgrad(self.X, self.m.from_flat(q)))
+
+    def log_sqdist(self):
+        log, d2 = self.m.log_sqdist(self.X, self.Xe)
+        return self.m.to_flat(log), d2
+
+    def inner(self, a, b):
+        return self.m.inner(self.X, self.m.from_flat(a), self.m.from_flat(b))
+
+
+def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=None):
+    """``(f, cache)``: the stable field on a flat batch ``x (N, m)``; ``cache`` also holds
+    ``V`` and ``G`` (= grad V) and what `stable_field_backward` needs.
+
+    ``info = (kinds, alpha, eps, rehu_d, manek_kolter, icnn_width, tiny)`` with ``kinds`` from
+    `component_kinds`, or None together with ``manifold`` for the generic path (forward only).
+    """
+    kinds, alpha, eps, dr, mk, width, tiny = info
+    N, m = x.shape
+    geo = None if kinds is not None else _Generic(manifold, x, x_e)
+    if geo is None:
+        keep = _off_cut_locus(xp, kinds, x, x_e)
+    else:
+        cut = manifold.near_cut(geo.Xe, geo.X, float(np.finfo(_dt(x)).eps) ** 0.5)
+        keep = None if cut is None else xp.cast(~cut, x)
+    nH = W.shape[1] - m
+    h1 = Wt.shape[0] - nH
+    A1 = Wt[h1:]
+    X = xp.concat([x, x_e[None]], axis=0)  # the last row is x_e: h(x_e), C(F(x_e)) alike
+    T = xp.tanh(X @ Wt.T + bt)  # first hidden layers of h and H in one matmul
+    aH = T[:, h1:]
+    # base network h on all rows
+    ys = [X, T[:, :h1]]
+    a = ys[1]
+    for i in range(len(hp) // 2 - 1):
+        a = xp.tanh(a @ hp[2 * i].T + hp[2 * i + 1])
+        ys.append(a)
+    hout = a @ hp[-2].T + hp[-1]
+    r = hout[:N] - hout[N:] if not mk else hout[:N]
+    g = _proj(xp, kinds, x, r) if geo is None else geo.proj(r)
+    # convex part C(F(x)) (folded weights) and its Euclidean gradient, on all rows
+    yv = xp.concat([aH, X], axis=-1)
+    P = yv @ W.T + bW
+    pre = [P[:, :width]]
+    zs = [xp.softplus(pre[0])]
+    for l in range(1, len(Us) + 1):
+        pre.append(P[:, l * width : (l + 1) * width] + zs[-1] @ Us[l - 1].T)
+        zs.append(xp.softplus(pre[-1]))
+    L = len(Us) + 1
+    sig = [xp.sigmoid(p_) for p_ in pre]
+    cval = zs[-1] @ u + P[:, -1]
+    deltas = [None] * L
+    ms = [None] * L
+    deltas[L - 1] = u * sig[L - 1][:N]
+    for l in range(L - 1, 0, -1):
+        ms[l] = deltas[l] @ Us[l - 1]
+        deltas[l - 1] = ms[l] * sig[l - 1][:N]
+    Delta = xp.concat(deltas, axis=-1) if L > 1 else deltas[0]
+    gy = Delta @ W[:-1] + W[-1]
+    gaH = gy[:, :nH]
+    om = 1 - aH[:N] * aH[:N]
+    tt = gaH * om
+    e = gy[:, nH:] + tt @ A1
+    zc = cval[:N] - cval[N:]
+    zcl = xp.clip(zc, 0.0, dr)
+    s = zcl * zcl / (2 * dr) + xp.relu(zc - dr)
+    ds = zcl / dr
+    if geo is None:
+        log_e, d2, lcache = _log_sqdist(xp, kinds, x, x_e)
+    else:
+        (log_e, d2), lcache = geo.log_sqdist(), None
+    V = s + eps * d2
+    q = ds[:, None] * e
+    G = (_proj(xp, kinds, x, q) if geo is None else geo.rgrad(q)) - (2 * eps) * log_e
+    # stability projection
+    if geo is None:
+        sg = xp.sum(G * g, axis=-1) + alpha * V
+        n = xp.sum(G * G, axis=-1) + tiny
+    else:
+        sg = geo.inner(G, g) + alpha * V
+        n = geo.inner(G, G) + tiny
+    rr = xp.relu(sg)
+    k = rr / n
+    f = g - k[:, None] * G
+    if keep is not None:
+        f = f * keep[:, None]
+    cache = dict(
+        x=x,
+        keep=keep,
+        W=W,
+        u=u,
+        Wt=Wt,
+        A1=A1,
+        Us=Us,
+        hp=hp,
+        ys=ys,
+        pre=pre,
+        zs=zs,
+        sig=sig,
+        deltas=deltas,
+        ms=ms,
+        r=r,
+        yv=yv,
+        aH=aH,
+        om=om,
+        gaH=gaH,
+        tt=tt,
+        Delta=Delta,
+        e=e,
+        q=q,
+        ds=ds,
+        zc=zc,
+        G=G,
+        g=g,
+        V=V,
+        sg=sg,
+        rr=rr,
+        n=n,
+        k=k,
+        lcache=lcache,
+    )
+    return f, cache
+
+
+def stable_field_backward(xp, info, c, fb):
+    """Gradients ``(x, W, bW, u, Us, Wt, bt, hp)`` of ``<fb, f>`` (reverse mode through
+    `stable_field_forward`, step by step)."""
+    kinds, alpha, eps, dr, mk, width, tiny = info
+    x, W, u, A1, Us, hp = c["x"], c["W"], c["u"], c["A1"], c["Us"], c["hp"]
+    ys, zs, sig, deltas, ms = c["ys"], c["zs"], c["sig"], c["deltas"], c["ms"]
+    aH, G, g, n, k = c["aH"], c["G"], c["g"], c["n"], c["k"]
+    N = x.shape[0]
+    L = len(Us) + 1
+    nH = A1.shape[0]
+    if c["keep"] is not None:
+        fb = fb * c["keep"][:, None]
+    # projection f = g - k G, k = relu(<G, g> + alpha V) / (<G, G> + tiny)
+    p = xp.sum(fb * G, axis=-1)
+    on = xp.cast(c["sg"] > 0, x)
+    a_ = p * on / n
+    b_ = p * c["rr"] / (n * n)
+    g_b = fb - a_[:, None] * G
+    G_b = (2 * b_)[:, None] * G - k[:, None] * fb - a_[:, None] * g
+    V_b = -alpha * a_
+    # G = proj_x(q) - 2 eps log_x(x_e);  V = s + eps d2
+    q_b, x_b = _proj_vjp(xp, kinds, x, c["q"], G_b)
+    x_b = x_b + _log_sqdist_vjp(xp, kinds, x, c["lcache"], -2 * eps * G_b, eps * V_b)
+    e_b = c["ds"][:, None] * q_b
+    ds_b = xp.sum(q_b * c["e"], axis=-1)
+    zc = c["zc"]
+    inside = xp.cast((zc > 0) & (zc < dr), x)
+    zc_b = V_b * c["ds"] + ds_b * inside / dr
+    c_b = xp.concat([zc_b, -xp.sum(zc_b, axis=0, keepdims=True)], axis=0)  # rows x, x_e
+    # e = gy[:, nH:] + (gaH * om) A1,  gy = Delta W[:-1] + W[-1]
+    A1_b = c["tt"].T @ e_b
+    t_b = e_b @ A1.T
+    gaH_b = t_b * c["om"]
+    aH_b = xp.concat([-2 * t_b * c["gaH"] * aH[:N], xp.zeros_like(aH[N:])], axis=0)
+    gy_b = xp.concat([gaH_b, e_b], axis=-1)
+    Delta_b = gy_b @ W[:-1].T
+    W_b = xp.concat([c["Delta"].T @ gy_b, xp.sum(gy_b, axis=0, keepdims=True)], axis=0)
+    d_b = [Delta_b[:, l * width : (l + 1) * width] for l in range(L)]
+    sig_b = [xp.zeros_like(s_[:N]) for s_ in sig]
+    U_b = [xp.zeros_like(U) for U in Us]
+    for l in range(1, L):  # delta_{l-1} = (delta_l U_l) * sig_{l-1}
+        m_b = d_b[l - 1] * sig[l - 1][:N]
+        sig_b[l - 1] = sig_b[l - 1] + d_b[l - 1] * ms[l]
+        d_b[l] = d_b[l] + m_b @ Us[l - 1].T
+        U_b[l - 1] = U_b[l - 1] + deltas[l].T @ m_b
+    u_b = xp.sum(d_b[L - 1] * sig[L - 1][:N], axis=0)  # delta_{L-1} = u * sig_{L-1}
+    sig_b[L - 1] = sig_b[L - 1] + d_b[L - 1] * u
+    # forward ICNN chain: c = z_{L-1} u + P[:, -1]
+    u_b = u_b + c_b @ zs[-1]
+    z_b = c_b[:, None] * u
+    P_parts = [None] * L
+    for l in range(L - 1, -1, -1):
+        sl = sig[l]
+        sb = xp.concat([sig_b[l], xp.zeros_like(sl[N:])], axis=0)
+        pre_b = z_b * sl + sb * sl * (1 - sl)
+        P_parts[l] = pre_b
+        if l >= 1:
+            z_b = pre_b @ Us[l - 1]
+            U_b[l - 1] = U_b[l - 1] + pre_b.T @ zs[l - 1]
+    P_b = xp.concat([*P_parts, c_b[:, None]], axis=-1)
+    W_b = W_b + P_b.T @ c["yv"]
+    bW_b = xp.sum(P_b, axis=0)
+    yv_b = P_b @ W
+    aH_b = aH_b + yv_b[:, :nH]
+    apre_b = aH_b * (1 - aH * aH)
+    X_b = yv_b[:, nH:]
+    # base field g = proj_x(r), r = h(x) - h(x_e)
+    r_b, xg_b = _proj_vjp(xp, kinds, x, c["r"], g_b)
+    x_b = x_b + xg_b
+    last = xp.zeros_like(r_b[:1]) if mk else -xp.sum(r_b, axis=0, keepdims=True)
+    y_b = xp.concat([r_b, last], axis=0)
+    hp_b = [None] * len(hp)
+    hp_b[-2] = y_b.T @ ys[-1]
+    hp_b[-1] = xp.sum(y_b, axis=0)
+    y_b = y_b @ hp[-2]
+    for i in range(len(hp) // 2 - 2, -1, -1):
+        ap_b = y_b * (1 - ys[i + 2] * ys[i + 2])
+        hp_b[2 * i] = ap_b.T @ ys[i + 1]
+        hp_b[2 * i + 1] = xp.sum(ap_b, axis=0)
+        y_b = ap_b @ hp[2 * i]
+    # the stacked first layers of h and H
+    T_b = xp.concat([y_b * (1 - ys[1] * ys[1]), apre_b], axis=-1)
+    Wt_b = T_b.T @ ys[0]
+    Wt_b = xp.concat([Wt_b[: Wt_b.shape[0] - nH], Wt_b[Wt_b.shape[0] - nH :] + A1_b], axis=0)
+    bt_b = xp.sum(T_b, axis=0)
+    X_b = X_b + T_b @ c["Wt"]
+    x_b = x_b + X_b[:N]
+    return x_b, W_b, bW_b, u_b, U_b, Wt_b, bt_b, hp_b
+
+
+def unpack(flat, layout):
+    out, i = [], 0
+    for shape in layout:
+        n = 1
+        for d in shape:
+            n *= d
+        out.append(flat[i : i + n].reshape(shape))
+        i += n
+    return out

@@ -1,0 +1,261 @@
+"""The numpy runtime: evaluate a deployed sNMODE model file without torch.
+
+    model = snmode_drake.load_model("motion.npz")
+    q = model.prepare(measured_pose)      # checks, renormalises quaternions, aligns hemispheres
+    v = model.f(q)                        # tangent velocity, float64
+
+Everything is float64 numpy and batched over leading dimensions. ``grad_V`` is the hand-written
+backward pass through the exported networks (`snmode_drake.field`), the same arithmetic the
+torch model trains with. Importing this module never imports torch.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from snmode_drake.backend import get_ops
+from snmode_drake.field import component_kinds, stable_field_forward
+from snmode_drake.manifolds import Manifold, Product, Sphere, get_manifold
+from snmode_drake.modelfile import ModelFile, ModelFileError, read_model_file
+
+#: |‖q‖ - 1| up to which `prepare` renormalises a quaternion (or any sphere component);
+#: beyond it the input is rejected as not a unit quaternion.
+QUATERNION_NORM_TOLERANCE = 1e-3
+#: asymmetry (max |S - S^T|, relative to max |S|) up to which `prepare` symmetrises an SPD part.
+SPD_SYMMETRY_TOLERANCE = 1e-8
+
+_CONFIG_KEYS = (
+    "hidden",
+    "depth",
+    "features",
+    "feature_hidden",
+    "icnn_hidden",
+    "icnn_depth",
+    "alpha",
+    "eps",
+    "rehu_d",
+    "manek_kolter",
+)
+
+
+def expected_shapes(m: Manifold, config: dict) -> dict[str, tuple[int, ...]]:
+    """The array names and shapes a model of this architecture has (torch ``state_dict``)."""
+    a, c = m.ambient_size, config
+    shapes: dict[str, tuple[int, ...]] = {"x_e": m.point_shape}
+    sizes = [a] + [c["hidden"]] * c["depth"] + [a]
+    for i, (n_in, n_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
+        shapes[f"h.layers.{i}.weight"] = (n_out, n_in)
+        shapes[f"h.layers.{i}.bias"] = (n_out,)
+    shapes["H.layers.0.weight"] = (c["feature_hidden"], a)
+    shapes["H.layers.0.bias"] = (c["feature_hidden"],)
+    shapes["H.layers.1.weight"] = (c["features"], c["feature_hidden"])
+    shapes["H.layers.1.bias"] = (c["features"],)
+    p, w = c["features"] + a, c["icnn_hidden"]
+    shapes["C.W.weight"] = (w * c["icnn_depth"], p)
+    shapes["C.W.bias"] = (w * c["icnn_depth"],)
+    for l in range(c["icnn_depth"] - 1):
+        shapes[f"C.U_raw.{l}"] = (w, w)
+    shapes["C.u_raw"] = (w,)
+    shapes["C.w"] = (p,)
+    return shapes
+
+
+def _softplus(x):
+    return get_ops(x).softplus(x)
+
+
+class Model:
+    """A deployed sNMODE (numpy, float64). See `load_model`.
+
+    Attributes:
+        manifold, x_e, alpha, eps, variant (``"snmode"`` or ``"manek_kolter"``), config (dict),
+        provenance (dict), demos / demo_times (arrays or None), path.
+    """
+
+    def __init__(self, content: ModelFile, path: str | None = None):
+        meta, arr = content.meta, content.arrays
+        self.path = path
+        self.meta = meta
+        try:
+            self.manifold = get_manifold(meta["manifold"])
+        except ValueError as e:
+            raise ModelFileError(f"{path}: {e}") from None
+        cfg = meta["config"]
+        missing = [k for k in _CONFIG_KEYS if k not in cfg]
+        if missing:
+            raise ModelFileError(f"{path}: config lacks {missing}")
+        self.config = {k: cfg[k] for k in _CONFIG_KEYS}
+        if bool(cfg["manek_kolter"]) != (meta["variant"] == "manek_kolter"):
+            raise ModelFileError(f"{path}: variant {meta['variant']!r} disagrees with the config")
+        want = expected_shapes(self.manifold, self.config)
+        params = {k: v for k, v in arr.items() if k not in ("demos", "demo_times")}
+        got = {k: tuple(v.shape) for k, v in params.items()}
+        if got != want:
+            diff = sorted(set(want) ^ set(got)) + sorted(
+                k for k in set(want) & set(got) if want[k] != got[k]
+            )
+            raise ModelFileError(
+                f"{path}: arrays disagree with the architecture in the metadata "
+                f"({self.manifold.name}, {self.config}): {diff[:6]}"
+            )
+        x_e = np.asarray(arr["x_e"], dtype=np.float64)
+        try:
+            self.manifold.check_point(x_e, "x_e")
+        except ValueError as e:
+            raise ModelFileError(f"{path}: {e}") from None
+        self.x_e = x_e
+        self.alpha = float(cfg["alpha"])
+        self.eps = float(cfg["eps"])
+        self.variant = meta["variant"]
+        self.provenance = dict(meta.get("provenance", {}))
+        self.demos = arr.get("demos")
+        self.demo_times = arr.get("demo_times")
+        if self.demos is not None:
+            self.manifold.check_shape(self.demos, "demos")
+        self._prepare_weights({k: np.asarray(v, dtype=np.float64) for k, v in params.items()})
+
+    def _prepare_weights(self, a: dict[str, np.ndarray]) -> None:
+        """Fold the exported parameters the way `SNMODE.constants` does, once."""
+        c = self.config
+        k = c["features"]
+        Us = [_softplus(a[f"C.U_raw.{l}"]) for l in range(c["icnn_depth"] - 1)]
+        u = _softplus(a["C.u_raw"])
+        A2, c2 = a["H.layers.1.weight"], a["H.layers.1.bias"]
+        W, b, w = a["C.W.weight"], a["C.W.bias"], a["C.w"]
+        WH, Wx, wH, wx = W[:, :k], W[:, k:], w[:k], w[k:]
+        Wf = np.concatenate(
+            [np.concatenate([WH @ A2, Wx], 1), np.concatenate([wH @ A2, wx])[None]], 0
+        )
+        bf = np.concatenate([b + WH @ c2, [wH @ c2]])
+        n_h = c["depth"] + 1
+        Wt = np.concatenate([a["h.layers.0.weight"], a["H.layers.0.weight"]])
+        bt = np.concatenate([a["h.layers.0.bias"], a["H.layers.0.bias"]])
+        hp = [a[f"h.layers.{i}.{t}"] for i in range(1, n_h) for t in ("weight", "bias")]
+        self._weights = (Wf, bf, u, Us, Wt, bt, hp)
+        self._info = (
+            component_kinds(self.manifold),
+            self.alpha,
+            self.eps,
+            float(c["rehu_d"]),
+            bool(c["manek_kolter"]),
+            int(c["icnn_hidden"]),
+            math.sqrt(float(np.finfo(np.float64).tiny)),
+        )
+        self._xe_flat = self.manifold.to_flat(self.x_e)
+
+    # --- evaluation -----------------------------------------------------------------------------
+    def evaluate(self, x) -> dict[str, np.ndarray]:
+        """``{"f", "V", "grad_V", "g"}`` at ``x (..., *point_shape)`` in one pass (no checks
+        beyond the shape: see `prepare` for control input)."""
+        m = self.manifold
+        x = np.asarray(x, dtype=np.float64)
+        m.check_shape(x, "x")
+        batch = x.shape[: x.ndim - len(m.point_shape)]
+        xf = m.to_flat(x).reshape(-1, m.ambient_size)
+        f, cache = stable_field_forward(
+            get_ops(xf), self._info, xf, self._xe_flat, *self._weights, manifold=m
+        )
+
+        def shape(a):
+            return m.from_flat(a.reshape(*batch, m.ambient_size))
+
+        return {
+            "f": shape(f),
+            "V": cache["V"].reshape(batch),
+            "grad_V": shape(cache["G"]),
+            "g": shape(cache["g"]),
+        }
+
+    def f(self, x) -> np.ndarray:
+        """The stable field (tangent vectors, same shape as ``x``)."""
+        return self.evaluate(x)["f"]
+
+    def V(self, x) -> np.ndarray:
+        """The Lyapunov function (batch shape)."""
+        return self.evaluate(x)["V"]
+
+    def grad_V(self, x) -> np.ndarray:
+        """The Riemannian gradient of ``V`` (same shape as ``x``)."""
+        return self.evaluate(x)["grad_V"]
+
+    def g(self, x) -> np.ndarray:
+        """The base field before the stability projection."""
+        return self.evaluate(x)["g"]
+
+    # --- control input ------------------------------------------------------------------------
+    def _sphere_parts(self):
+        m = self.manifold
+        if isinstance(m, Product):
+            return [
+                (c, s) for c, s in zip(m.components, m.slices, strict=True) if isinstance(c, Sphere)
+            ]
+        return [(m, slice(None))] if isinstance(m, Sphere) else []
+
+    def align(self, x) -> np.ndarray:
+        """``x`` with every sphere component (quaternion) sign-flipped into the hemisphere of
+        the matching component of ``x_e`` (``<q, q_e> >= 0``): ``q`` and ``-q`` are the same
+        rotation but different points of S^3 (DESIGN.md §2)."""
+        x = np.array(x, dtype=np.float64)
+        self.manifold.check_shape(x, "x")
+        for _, s in self._sphere_parts():
+            q = x[..., s]
+            flip = np.sum(q * self.x_e[s], axis=-1, keepdims=True) < 0
+            x[..., s] = np.where(flip, -q, q)
+        return x
+
+    def prepare(self, x, *, align: bool = True) -> np.ndarray:
+        """Validate a measured state for control: shape, finiteness; sphere components
+        (quaternions) with ``| |q| - 1 | <= QUATERNION_NORM_TOLERANCE`` are renormalised, others
+        rejected; SPD parts must be symmetric (to `SPD_SYMMETRY_TOLERANCE`) and positive
+        definite. With ``align``, quaternions are flipped into the model's hemisphere.
+        Raises ValueError naming the problem."""
+        m = self.manifold
+        x = np.array(x, dtype=np.float64)
+        m.check_shape(x, "x")
+        if not np.all(np.isfinite(x)):
+            raise ValueError("x: contains non-finite values (nan or inf)")
+        for c, s in self._sphere_parts():
+            q = x[..., s]
+            n = np.linalg.norm(q, axis=-1, keepdims=True)
+            off = np.abs(n - 1.0)
+            if np.any(off > QUATERNION_NORM_TOLERANCE):
+                raise ValueError(
+                    f"x: a {c.name} component has norm {float(n.flat[int(np.argmax(off))]):.6g}, "
+                    f"off unit length by more than {QUATERNION_NORM_TOLERANCE:g}"
+                )
+            x[..., s] = q / n
+        comps = m.components if isinstance(m, Product) else (m,)
+        if any(not isinstance(c, Sphere) and c.point_shape != (c.ambient_size,) for c in comps):
+            parts = m.split(x) if isinstance(m, Product) else [x]
+            for c, p in zip(comps, parts, strict=True):
+                if len(c.point_shape) == 2:
+                    scale = max(1.0, float(np.max(np.abs(p))))
+                    if np.max(np.abs(p - np.swapaxes(p, -1, -2))) > SPD_SYMMETRY_TOLERANCE * scale:
+                        raise ValueError(f"x: an {c.name} component is not symmetric")
+                    if np.min(np.linalg.eigvalsh(p)) <= 0:
+                        raise ValueError(f"x: an {c.name} component is not positive definite")
+        return self.align(x) if align else x
+
+    def __repr__(self) -> str:
+        return (
+            f"Model({self.manifold.name}, variant={self.variant!r}, alpha={self.alpha:g}, "
+            f"path={self.path!r})"
+        )
+
+
+def load_model(path: str | os.PathLike, *, allow_unstable: bool = False) -> Model:
+    """Load a model file for evaluation with numpy.
+
+    Raises FileNotFoundError for a missing file and ModelFileError (a ValueError) for a
+    truncated or corrupted file, an unknown format version, arrays that disagree with the
+    metadata, or a Manek–Kolter model (no stability guarantee) unless ``allow_unstable``."""
+    content = read_model_file(path)
+    if content.variant == "manek_kolter" and not allow_unstable:
+        raise ModelFileError(
+            f"{path}: holds the Manek-Kolter variant (base field not pinned at x_e, no "
+            "stability guarantee); pass allow_unstable=True to load it anyway"
+        )
+    return Model(content, path=str(path))
