@@ -1,0 +1,122 @@
+"""The numpy runtime: agreement with torch, no torch import, input handling."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+import snmode_drake
+from snmode_drake.manifolds import get_manifold
+from snmode_drake.nmode import SNMODE
+from snmode_drake.runtime import QUATERNION_NORM_TOLERANCE
+from snmode_drake.sampling import certificate_points
+
+SPECS = ["S3", "SPD2", "R3xS3", "(R3xS3)^3"]
+
+
+def fitted(spec, steps=100, seed=0):
+    m = get_manifold(spec)
+    model = SNMODE(m, m.random_point(rng=seed, scale=0.5), seed=seed)
+    rng = np.random.default_rng(seed)
+    x = torch.tensor(m.random_point(128, rng=rng, scale=0.8))
+    target = torch.tensor(m.random_tangent(x.numpy(), rng=rng))
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    for _ in range(steps):
+        opt.zero_grad()
+        ((model.f(x) - target) ** 2).mean().backward()
+        opt.step()
+    return model
+
+
+@pytest.fixture(scope="module", params=SPECS)
+def pair(request, tmp_path_factory):
+    model = fitted(request.param)
+    path = model.save(tmp_path_factory.mktemp("m") / "model.npz")
+    return model, snmode_drake.load_model(path), path
+
+
+def test_runtime_agrees_with_torch_to_1e_10(pair):
+    model, rt, _ = pair
+    m = model.manifold
+    groups = certificate_points(m, rt.x_e, 10_000, rng=5)
+    x = np.concatenate(list(groups.values()))
+    assert len(x) >= 10_000
+    ev = rt.evaluate(x)
+    with torch.no_grad():
+        xt = torch.tensor(x)
+        f = model.f(xt).numpy()
+        V, G = (t.numpy() for t in model.lyapunov(xt))
+    for name, a, b in (("f", ev["f"], f), ("V", ev["V"], V), ("grad_V", ev["grad_V"], G)):
+        assert a.dtype == np.float64
+        err = np.abs(a - b).max()
+        assert err <= 1e-10, (name, err)
+    # the single-quantity methods give the same numbers (a smaller batch: same to rounding)
+    np.testing.assert_allclose(rt.f(x[:5]), ev["f"][:5], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(rt.V(x[:5]), ev["V"][:5], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(rt.grad_V(x[:5]), ev["grad_V"][:5], rtol=1e-12, atol=1e-14)
+
+
+def test_runtime_shapes_and_equilibrium(pair):
+    _, rt, _ = pair
+    m = rt.manifold
+    one = m.random_point(rng=1)
+    assert rt.f(one).shape == m.point_shape and rt.V(one).shape == ()
+    grid = m.random_point(3, 4, rng=2)
+    assert rt.f(grid).shape == (3, 4, *m.point_shape) and rt.V(grid).shape == (3, 4)
+    assert np.all(rt.f(rt.x_e) == 0) and rt.V(rt.x_e) == 0
+    assert rt.alpha == 0.1 and rt.manifold == m
+
+
+def test_runtime_never_imports_torch(pair):
+    _, _, path = pair
+    code = (
+        "import sys, numpy as np, snmode_drake\n"
+        f"m = snmode_drake.load_model({str(path)!r})\n"
+        "x = m.manifold.random_point(1000, rng=0)\n"
+        "m.f(x); m.V(x); m.grad_V(x); m.prepare(x[0])\n"
+        "import snmode_drake.runtime, snmode_drake.solvers, snmode_drake.sampling\n"
+        "assert 'torch' not in sys.modules, 'torch was imported'\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok"
+
+
+def test_prepare_renormalises_rejects_and_aligns():
+    rt_model = SNMODE("R3xS3", [0.1, 0.2, 0.3, 0.0, 1.0, 0.0, 0.0], seed=4)
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        rt = snmode_drake.load_model(rt_model.save(f"{d}/m.npz"))
+    q = np.array([0.5, 0.5, 0.5, 0.5])
+    x = np.concatenate([[1.0, 2.0, 3.0], q * (1 + 0.5 * QUATERNION_NORM_TOLERANCE)])
+    p = rt.prepare(x)
+    assert abs(np.linalg.norm(p[3:]) - 1) < 1e-15 and np.array_equal(p[:3], x[:3])
+    with pytest.raises(ValueError, match=r"S3 component has norm 1\.01.*more than 0\.001"):
+        rt.prepare(np.concatenate([[0, 0, 0], q * 1.01]))
+    with pytest.raises(ValueError, match="non-finite"):
+        rt.prepare(np.array([np.nan, 0, 0, 1, 0, 0, 0]))
+    with pytest.raises(ValueError, match=r"expected an array of shape \(\.\.\., 7\)"):
+        rt.prepare(np.zeros(6))
+    # hemisphere: x_e's quaternion is [0, 1, 0, 0]; -q of a nearby q is flipped back
+    qn = np.array([0.1, -0.99, 0.0, 0.1])
+    qn /= np.linalg.norm(qn)
+    p = rt.prepare(np.concatenate([[0, 0, 0], qn]))
+    assert np.allclose(p[3:], -qn)
+    assert np.allclose(rt.prepare(np.concatenate([[0, 0, 0], qn]), align=False)[3:], qn)
+    batch = np.stack([np.concatenate([[0, 0, 0], qn]), np.concatenate([[0, 0, 0], -qn])])
+    assert np.allclose(rt.align(batch)[:, 3:], -qn)
+
+
+def test_prepare_checks_spd_parts(tmp_path):
+    rt = snmode_drake.load_model(SNMODE("SPD2", np.eye(2), seed=5).save(tmp_path / "s.npz"))
+    assert np.allclose(rt.prepare(np.diag([1.0, 2.0])), np.diag([1.0, 2.0]))
+    with pytest.raises(ValueError, match="not symmetric"):
+        rt.prepare(np.array([[1.0, 0.1], [0.0, 1.0]]))
+    with pytest.raises(ValueError, match="not positive definite"):
+        rt.prepare(np.diag([1.0, -1.0]))
