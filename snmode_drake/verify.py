@@ -1,0 +1,182 @@
+"""``snmode verify MODEL``: a sampled stability certificate for a model file (numpy only).
+
+Points: `snmode_drake.sampling.certificate_points` (uniform on sphere parts, a box of half-width
+``box`` around ``x_e`` on Euclidean parts, a geodesic ball of radius ``spd_radius`` on SPD parts,
+shells down to 1e-10 around ``x_e`` and 1e-6 around its cut locus) plus the recorded training
+demonstrations, if the file has them. Conditions (all must hold):
+
+    V(x_e) = 0 and f(x_e) = 0                      (to 1e-12)
+    V(x) >= eps d(x, x_e)^2                        (the theorem's lower bound, to 1e-9 relative)
+    L_f V + alpha V <= tol (1 + |L_g V| + alpha V)  off the cut locus, tol = 1e-9
+    (V(exp_x(h f)) - V(x) + h alpha V) / h <= fd_tol (1 + |f|^2 + V),  h = 1e-6, fd_tol = 1e-4
+    grad V != 0 away from x_e and the cut locus
+
+The last-but-one is an integration check independent of the hand-written gradient: one Exp-Euler
+step of length h must decrease V at the certified rate up to O(h).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import numpy as np
+from tqdm import tqdm
+
+from snmode_drake.runtime import Model
+from snmode_drake.sampling import BOX_HALF_WIDTH, SPD_RADIUS, certificate_points
+
+TOL = 1e-9
+FD_STEP = 1e-6
+FD_TOL = 1e-4
+EXACT_TOL = 1e-12
+CHUNK = 20_000
+
+
+def verify(
+    model: Model,
+    *,
+    points: int = 100_000,
+    seed: int = 0,
+    box: float = BOX_HALF_WIDTH,
+    spd_radius: float = SPD_RADIUS,
+    progress: bool = False,
+) -> dict:
+    """Evaluate the certificate; returns a JSON-ready report with ``"passed"``."""
+    m = model.manifold
+    groups = certificate_points(m, model.x_e, points, box=box, spd_radius=spd_radius, rng=seed)
+    if model.demos is not None:
+        groups["demos"] = model.demos.reshape(-1, *m.point_shape)
+    names = np.concatenate([[g] * len(v) for g, v in groups.items()])
+    x = np.concatenate(list(groups.values()))
+    xe = np.broadcast_to(model.x_e, x.shape[1:])
+    tiny = math.sqrt(float(np.finfo(np.float64).tiny))
+    cols = {k: [] for k in ("V", "lf", "lg", "d2", "cut", "fd", "nf2", "ng2")}
+    with tqdm(total=len(x), desc="verify", unit="pt", disable=not progress, mininterval=0.5) as bar:
+        for i in range(0, len(x), CHUNK):
+            xc = x[i : i + CHUNK]
+            ev = model.evaluate(xc)
+            f, G, g, V = ev["f"], ev["grad_V"], ev["g"], ev["V"]
+            Vh = model.V(m.exp(xc, FD_STEP * f))
+            cut = m.near_cut(xe, xc, float(np.finfo(np.float64).eps) ** 0.5)
+            cols["V"].append(V)
+            cols["lf"].append(m.inner(xc, G, f))
+            cols["lg"].append(m.inner(xc, G, g))
+            cols["d2"].append(m.sqdist(xc, np.broadcast_to(xe, xc.shape)))
+            cols["cut"].append(np.zeros(len(xc), bool) if cut is None else cut)
+            cols["fd"].append((Vh - V + FD_STEP * model.alpha * V) / FD_STEP)
+            cols["nf2"].append(m.inner(xc, f, f))
+            cols["ng2"].append(m.inner(xc, G, G))
+            bar.update(len(xc))
+    c = {k: np.concatenate(v) for k, v in cols.items()}
+    off = ~c["cut"]
+    away = off & (c["d2"] > 0)
+    at = model.evaluate(model.x_e)
+    lyap = c["lf"] + model.alpha * c["V"]
+    lyap_bound = TOL * (1 + np.abs(c["lg"]) + model.alpha * c["V"])
+    fd_bound = FD_TOL * (1 + c["nf2"] + c["V"])
+    ratio = np.where(away, c["V"] / np.where(away, c["d2"], 1.0), np.inf)
+    zero_grad = away & (c["ng2"] <= tiny)
+
+    def worst(score, n=5):
+        idx = np.argsort(-np.where(off, score, -np.inf))[:n]
+        return [
+            {
+                "group": str(names[i]),
+                "x": x[i].tolist(),
+                "V": float(c["V"][i]),
+                "L_f V + alpha V": float(lyap[i]),
+                "fd": float(c["fd"][i]),
+            }
+            for i in idx
+        ]
+
+    checks = {
+        "V(x_e) = 0": (abs(float(at["V"])) <= EXACT_TOL, float(at["V"])),
+        "f(x_e) = 0": (float(np.abs(at["f"]).max()) <= EXACT_TOL, float(np.abs(at["f"]).max())),
+        "V >= eps d^2": (
+            bool(ratio[away].min() >= model.eps * (1 - TOL)) if away.any() else True,
+            float(ratio[away].min()) if away.any() else None,
+        ),
+        "L_f V + alpha V <= 0": (bool(np.all((lyap <= lyap_bound)[off])), float(lyap[off].max())),
+        "finite-difference decrease": (
+            bool(np.all((c["fd"] <= fd_bound)[off])),
+            float(c["fd"][off].max()),
+        ),
+        "grad V != 0": (not bool(zero_grad.any()), float(zero_grad.mean())),
+    }
+    return {
+        "model": model.path,
+        "manifold": m.name,
+        "variant": model.variant,
+        "alpha": model.alpha,
+        "eps": model.eps,
+        "points": int(len(x)),
+        "groups": {k: int(len(v)) for k, v in groups.items()},
+        "on cut locus (excluded)": int(c["cut"].sum()),
+        "checks": {k: {"passed": bool(ok), "value": val} for k, (ok, val) in checks.items()},
+        # ranked by the quantity relative to its tolerance scale: the nearest to failing first
+        "worst (L_f V + alpha V)": worst(lyap / lyap_bound),
+        "worst (finite difference)": worst(c["fd"] / fd_bound),
+        "settings": {
+            "box": box,
+            "spd_radius": spd_radius,
+            "seed": seed,
+            "tol": TOL,
+            "fd_step": FD_STEP,
+            "fd_tol": FD_TOL,
+        },
+        "passed": all(ok for ok, _ in checks.values()),
+    }
+
+
+def format_report(r: dict) -> str:
+    """The human-readable table."""
+    groups = ", ".join(f"{k} {v}" for k, v in r["groups"].items())
+    lines = [
+        f"model {r['model']}: {r['manifold']}, variant {r['variant']}, alpha = {r['alpha']:g}, "
+        f"eps = {r['eps']:g}",
+        f"{r['points']} points ({groups}); {r['on cut locus (excluded)']} on the cut locus",
+        "",
+        f"  {'condition':<30}{'value':>14}   result",
+    ]
+    for name, chk in r["checks"].items():
+        v = chk["value"]
+        vs = "n/a" if v is None else f"{v:.4g}"
+        lines.append(f"  {name:<30}{vs:>14}   {'ok' if chk['passed'] else 'FAIL'}")
+    w = r["worst (L_f V + alpha V)"][0] if r["worst (L_f V + alpha V)"] else None
+    if w:
+        lines += [
+            "",
+            f"worst point for L_f V + alpha V ({w['group']}): "
+            f"{np.array2string(np.asarray(w['x']), precision=4, max_line_width=200)}, "
+            f"L_f V + alpha V = {w['L_f V + alpha V']:.3g}, V = {w['V']:.3g}",
+        ]
+    lines += ["", "certificate: " + ("PASS" if r["passed"] else "FAIL")]
+    if r["variant"] == "manek_kolter":
+        lines.append("(a Manek-Kolter model: its base field is not pinned at x_e)")
+    return "\n".join(lines)
+
+
+def run_verify(args) -> int:
+    from snmode_drake.modelfile import ModelFileError
+    from snmode_drake.runtime import load_model
+
+    if args.points < 1:
+        raise SystemExit("snmode verify: --points must be >= 1")
+    try:
+        model = load_model(args.model, allow_unstable=True)
+    except (FileNotFoundError, ModelFileError) as e:
+        print(f"snmode verify: {e}", file=sys.stderr)
+        return 2
+    report = verify(
+        model,
+        points=args.points,
+        seed=args.seed,
+        box=args.box,
+        spd_radius=args.spd_radius,
+        progress=not args.json,
+    )
+    print(json.dumps(report, indent=1) if args.json else format_report(report))
+    return 0 if report["passed"] else 1
