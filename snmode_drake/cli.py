@@ -38,6 +38,11 @@ def _add_demo(subparsers: argparse._SubParsersAction) -> None:
         default=10000,
         help="sampled points for the certificate check (default: %(default)s)",
     )
+    p.add_argument(
+        "--out",
+        default=None,
+        help="also write the fitted model file here (then try `snmode verify OUT`)",
+    )
     p.set_defaults(handler=_run_demo)
 
 

@@ -154,4 +154,18 @@ def run_demo(args: argparse.Namespace) -> int:
     for name, val, req in rows:
         print(f"  {name:<26}{val:>14.4g}   {req}")
     print("certificate: " + ("PASS" if ok else "FAIL"))
+    if getattr(args, "out", None):
+        model.save(
+            args.out,
+            demos=demos,
+            demo_times=t,
+            provenance={
+                "dataset": "snmode demo (synthetic spirals)",
+                "solver": "tangent fit",
+                "seed": args.seed,
+                "steps": args.steps,
+                "final_loss": float(loss.item()) if args.steps else None,
+            },
+        )
+        print(f"model written to {args.out}  (check it: snmode verify {args.out})")
     return 0 if ok else 1

@@ -203,7 +203,7 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
         pre.append(P[:, l * width : (l + 1) * width] + zs[-1] @ Us[l - 1].T)
         zs.append(xp.softplus(pre[-1]))
     L = len(Us) + 1
-    sig = [xp.sigmoid(p_) for p_ in pre]
+    sig = [xp.exp(p_ - z_) for p_, z_ in zip(pre, zs, strict=True)]  # sigmoid = e^(p - softplus p)
     cval = zs[-1] @ u + P[:, -1]
     deltas = [None] * L
     ms = [None] * L

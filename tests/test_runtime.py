@@ -120,3 +120,27 @@ def test_prepare_checks_spd_parts(tmp_path):
         rt.prepare(np.array([[1.0, 0.1], [0.0, 1.0]]))
     with pytest.raises(ValueError, match="not positive definite"):
         rt.prepare(np.diag([1.0, -1.0]))
+
+
+@pytest.mark.parametrize("spec", ["S3", "R3xS3", "(R3xS3)^3", "R2xS2"])
+def test_single_point_path_matches_the_batch_path(spec, tmp_path):
+    model = fitted(spec, steps=50, seed=3)
+    rt = snmode_drake.load_model(model.save(tmp_path / "m.npz"))
+    assert rt._single is not None
+    x = rt.manifold.random_point(300, rng=4)
+    single = np.stack([rt.f_single(xi) for xi in x])
+    assert np.abs(single - rt.f(x)).max() < 1e-12
+    assert np.all(rt.f_single(rt.x_e) == 0)
+    cut = rt.manifold.cut_point(rt.x_e)
+    assert np.all(rt.f_single(cut) == 0)
+
+
+def test_single_point_path_falls_back_where_unsupported(tmp_path):
+    from snmode_drake.nmode import SNMODEConfig
+
+    for spec, cfg in (("SPD2", SNMODEConfig()), ("S3", SNMODEConfig(icnn_depth=3))):
+        m = get_manifold(spec)
+        rt = snmode_drake.load_model(SNMODE(m, m.origin(), cfg, seed=5).save(tmp_path / "m.npz"))
+        assert rt._single is None
+        x = m.random_point(rng=6)
+        np.testing.assert_array_equal(rt.f_single(x), rt.f(x))
