@@ -18,13 +18,13 @@ import numpy as np
 
 from snmode_drake.backend import get_ops
 from snmode_drake.field import component_kinds, stable_field_forward
-from snmode_drake.manifolds import Manifold, Product, Sphere, get_manifold
+from snmode_drake.manifolds import SPD, Manifold, Product, Sphere, get_manifold
 from snmode_drake.modelfile import ModelFile, ModelFileError, read_model_file
 
 #: |‖q‖ - 1| up to which `prepare` renormalises a quaternion (or any sphere component);
 #: beyond it the input is rejected as not a unit quaternion.
 QUATERNION_NORM_TOLERANCE = 1e-3
-#: asymmetry (max |S - S^T|, relative to max |S|) up to which `prepare` symmetrises an SPD part.
+#: asymmetry (max |S - S^T|, relative to max |S|) beyond which `prepare` rejects an SPD part.
 SPD_SYMMETRY_TOLERANCE = 1e-8
 
 _CONFIG_KEYS = (
@@ -244,15 +244,14 @@ class Model:
                 )
             x[..., s] = q / n
         comps = m.components if isinstance(m, Product) else (m,)
-        if any(not isinstance(c, Sphere) and c.point_shape != (c.ambient_size,) for c in comps):
-            parts = m.split(x) if isinstance(m, Product) else [x]
-            for c, p in zip(comps, parts, strict=True):
-                if len(c.point_shape) == 2:
-                    scale = max(1.0, float(np.max(np.abs(p))))
-                    if np.max(np.abs(p - np.swapaxes(p, -1, -2))) > SPD_SYMMETRY_TOLERANCE * scale:
-                        raise ValueError(f"x: an {c.name} component is not symmetric")
-                    if np.min(np.linalg.eigvalsh(p)) <= 0:
-                        raise ValueError(f"x: an {c.name} component is not positive definite")
+        parts = m.split(x) if isinstance(m, Product) else [x]
+        for c, p in zip(comps, parts, strict=True):
+            if isinstance(c, SPD):
+                scale = max(1.0, float(np.max(np.abs(p))))
+                if np.max(np.abs(p - np.swapaxes(p, -1, -2))) > SPD_SYMMETRY_TOLERANCE * scale:
+                    raise ValueError(f"x: an {c.name} component is not symmetric")
+                if np.min(np.linalg.eigvalsh(p)) <= 0:
+                    raise ValueError(f"x: an {c.name} component is not positive definite")
         return self.align(x) if align else x
 
     def __repr__(self) -> str:
