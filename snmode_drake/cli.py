@@ -90,8 +90,38 @@ def _add_verify(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=_run_verify)
 
 
+def _run_data(args: argparse.Namespace) -> int:
+    from snmode_drake.datasets.commands import run_data
+
+    return run_data(args)
+
+
+def _add_data(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "data",
+        help="list the demonstration datasets or show one",
+        description=(
+            "Demonstration datasets by name: lasa:<Shape>, rlasa-s3:<Shape>, rlasa-spd:<Shape>, "
+            "robottasks9:<task>, multi:<k>. RoboTasks9 names need the data folder (--root or "
+            "the environment variable SNMODE_ROBOTTASKS9). Exit status 2 on an error."
+        ),
+    )
+    p.set_defaults(handler=_run_data, data_action=None)
+    sub = p.add_subparsers(title="subcommands", metavar="<subcommand>")
+    root_help = "folder of the RoboTasks9 .npy files (default: $SNMODE_ROBOTTASKS9)"
+    q = sub.add_parser("list", help="table of dataset names, manifolds and sizes")
+    q.add_argument("--root", default=None, help=root_help)
+    q.add_argument("--json", action="store_true", help="print the table as JSON")
+    q.set_defaults(data_action="list")
+    q = sub.add_parser("show", help="load one dataset and print its summary and metadata")
+    q.add_argument("name", help="dataset name, e.g. rlasa-s3:Sshape (see `snmode data list`)")
+    q.add_argument("--root", default=None, help=root_help)
+    q.add_argument("--json", action="store_true", help="print the summary as JSON")
+    q.set_defaults(data_action="show")
+
+
 # Later commands append their registration function here.
-COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_add_demo, _add_verify]
+COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_add_demo, _add_verify, _add_data]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,94 @@
+"""``snmode data list`` and ``snmode data show NAME``: the handlers behind `snmode_drake.cli`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def run_data(args: argparse.Namespace) -> int:
+    """Dispatch ``snmode data <list|show>``; errors print ``snmode data: <message>`` and give 2."""
+    action = getattr(args, "data_action", None)
+    try:
+        if action == "list":
+            return _list(args)
+        if action == "show":
+            return _show(args)
+    except (ValueError, FileNotFoundError, NotImplementedError) as e:
+        print(f"snmode data: {e}", file=sys.stderr)
+        return 2
+    print("snmode data: choose a subcommand: list or show NAME", file=sys.stderr)
+    return 2
+
+
+def _list(args: argparse.Namespace) -> int:
+    from snmode_drake.datasets import FAMILIES, catalog
+
+    rows = catalog(args.root)
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    head = ("name", "manifold", "demos", "samples", "available")
+    table = [
+        (
+            r["name"],
+            r["manifold"],
+            str(r["n_demos"]),
+            str(r["n_samples"]),
+            "yes" if r["available"] else "needs --root",
+        )
+        for r in rows
+    ]
+    widths = [max(len(h), *(len(t[i]) for t in table)) for i, h in enumerate(head)]
+    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
+    print(fmt.format(*head).rstrip())
+    print(fmt.format(*("-" * w for w in widths)).rstrip())
+    for t in table:
+        print(fmt.format(*t).rstrip())
+    print(f"\n{len(rows)} datasets in {len(FAMILIES)} families: {', '.join(FAMILIES)}")
+    if any(not r["available"] for r in rows):
+        print(
+            "RoboTasks9 names need the data folder: --root FOLDER or SNMODE_ROBOTTASKS9=FOLDER "
+            "(files from github.com/sayantanauddy/clfd-snode, datasets/robottasks/)"
+        )
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from snmode_drake.datasets import FAMILIES, load
+
+    options = {}
+    family = args.name.split(":", 1)[0].strip().lower()
+    if args.root is not None:
+        if family in FAMILIES and not FAMILIES[family]["needs_root"]:
+            raise ValueError(f"--root applies to robottasks9 and multi, not to {family}")
+        options["root"] = args.root
+    ds = load(args.name, **options)
+    summary = ds.summary()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    meta = summary.pop("meta")
+    comps = summary.pop("components", None)
+    width = max(len(k) for k in summary)
+    for k, v in summary.items():
+        print(f"{k:<{width}}  {_fmt(v)}")
+    for c in comps or []:
+        print(
+            f"{'  ' + c['component']:<{width}}  max goal distance {_fmt(c['max_goal_distance'])}"
+            f", final {_fmt(c['max_final_goal_distance'])}"
+        )
+    print("meta:")
+    for k, v in meta.items():
+        text = json.dumps(v) if isinstance(v, dict | list) else str(v)
+        print(f"  {k}: {text}")
+    return 0
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "(" + ", ".join(map(str, v)) + ")"
+    return str(v)
