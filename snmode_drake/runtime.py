@@ -27,6 +27,10 @@ QUATERNION_NORM_TOLERANCE = 1e-3
 #: asymmetry (max |S - S^T|, relative to max |S|) beyond which `prepare` rejects an SPD part.
 SPD_SYMMETRY_TOLERANCE = 1e-8
 
+#: rows per pass in `Model.evaluate`: the intermediate arrays of a 1024-row chunk stay in cache,
+#: ~1.8x the throughput of one pass over 10,000 points (benchmarks/runtime_speed.py)
+EVAL_CHUNK = 1024
+
 _CONFIG_KEYS = (
     "hidden",
     "depth",
@@ -162,18 +166,25 @@ class Model:
         m.check_shape(x, "x")
         batch = x.shape[: x.ndim - len(m.point_shape)]
         xf = m.to_flat(x).reshape(-1, m.ambient_size)
-        f, cache = stable_field_forward(
-            get_ops(xf), self._info, xf, self._xe_flat, *self._weights, manifold=m
-        )
+        parts: dict[str, list] = {"f": [], "V": [], "G": [], "g": []}
+        for i in range(0, max(len(xf), 1), EVAL_CHUNK):
+            xc = xf[i : i + EVAL_CHUNK]
+            f, cache = stable_field_forward(
+                get_ops(xc), self._info, xc, self._xe_flat, *self._weights, manifold=m
+            )
+            parts["f"].append(f)
+            for k in ("V", "G", "g"):
+                parts[k].append(cache[k])
+        out = {k: np.concatenate(v) if len(v) > 1 else v[0] for k, v in parts.items()}
 
         def shape(a):
             return m.from_flat(a.reshape(*batch, m.ambient_size))
 
         return {
-            "f": shape(f),
-            "V": cache["V"].reshape(batch),
-            "grad_V": shape(cache["G"]),
-            "g": shape(cache["g"]),
+            "f": shape(out["f"]),
+            "V": out["V"].reshape(batch),
+            "grad_V": shape(out["G"]),
+            "g": shape(out["g"]),
         }
 
     def f(self, x) -> np.ndarray:
