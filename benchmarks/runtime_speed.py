@@ -24,7 +24,7 @@ from snmode_drake.manifolds import get_manifold
 from snmode_drake.nmode import SNMODE
 
 
-def per_call(fn, reps: int, rounds: int = 7) -> float:
+def per_call(fn, reps: int, rounds: int = 9) -> float:
     """Median over rounds of the mean time per call, in seconds."""
     for _ in range(max(10, reps // 20)):
         fn()
@@ -64,9 +64,9 @@ def main() -> None:
         t_th_ref = per_call(lambda: model.f_reference(x1t), max(50, args.reps // 10))
     rows.append(("torch SNMODE.f (no grad), 1 point", t_th))
     rows.append(("torch SNMODE.f_reference, 1 point", t_th_ref))
-    tb = per_call(lambda: rt.f(xb), 5, rounds=5)
+    tb = per_call(lambda: rt.f(xb), 3, rounds=15)
     with torch.no_grad():
-        tbt = per_call(lambda: model.f(xbt), 5, rounds=5)
+        tbt = per_call(lambda: model.f(xbt), 3, rounds=15)
     print(
         f"R^3 x S^3, default architecture, torch {torch.__version__} "
         f"({torch.get_num_threads()} threads), numpy {np.__version__}"
@@ -80,8 +80,8 @@ def main() -> None:
         "(target >= 50x)"
     )
     print(
-        f"  batch of {args.batch}: numpy {args.batch / tb:,.0f} points/s "
-        f"(target >= 100,000), torch {args.batch / tbt:,.0f} points/s"
+        f"  batch of {args.batch}: numpy {args.batch / tb:,.0f} points/s (median of 15 rounds; "
+        f"target >= 100,000), torch {args.batch / tbt:,.0f} points/s"
     )
 
 
