@@ -3,15 +3,17 @@
 An embedded default that needs no data: three demonstrations on the chosen manifold, spirals
 into the goal drawn in its tangent space and mapped onto the manifold. An sNMODE is fitted to
 their tangents for a few hundred AdamW steps; the report gives the RMSE of its solutions
-against the demonstrations on the same time grid and a sampled stability certificate
-(``V(x_e)``, ``f(x_e)``, ``min V / d^2``, ``max L_f V + alpha V`` off the cut locus). Exit
-status 0 when the certificate holds. The Drake demo replaces this as the main job once the
-Drake issue lands.
+against the demonstrations on the same time grid, then the model is written to a model file
+(``--out``, else a temporary one), read back by the numpy runtime and checked by the
+certificate of ``snmode verify``. Exit status 0 when the certificate holds. The Drake demo
+replaces this as the main job once the Drake issue lands.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import tempfile
 import time
 
 import numpy as np
@@ -20,8 +22,9 @@ from tqdm import tqdm
 
 from snmode_drake.manifolds import Euclidean, Manifold, get_manifold
 from snmode_drake.nmode import SNMODE, SNMODEConfig
-from snmode_drake.sampling import certificate_points
+from snmode_drake.runtime import load_model
 from snmode_drake.solvers import odeint
+from snmode_drake.verify import format_report, verify
 
 
 def synthetic_demos(
@@ -51,35 +54,6 @@ def synthetic_demos(
     zeta = odeint(spiral, m.to_flat(v), t, Euclidean(n), method="rk4", substeps=4)
     demos = m.exp(np.broadcast_to(x_e, (n_samples, *xe.shape)), m.from_flat(zeta))
     return np.moveaxis(demos, 0, 1), t
-
-
-def certificate(model: SNMODE, n_points: int, seed: int = 0) -> dict[str, float]:
-    """Sampled stability figures of a torch model (float64)."""
-    m = model.manifold
-    groups = certificate_points(m, model.x_e.detach().numpy(), n_points, rng=seed)
-    x = torch.tensor(np.concatenate(list(groups.values())), dtype=model.x_e.dtype)
-    with torch.no_grad():
-        xe = model.x_e
-        consts = model.constants()
-        V, gV = model.lyapunov(x, consts)
-        f = model.f(x, consts)
-        lf = m.inner(x, gV, f)
-        lg = m.inner(x, gV, model.g(x, consts))
-        d2 = m.sqdist(x, xe.expand_as(x))
-        cut = model.on_cut_locus(x)
-        off = torch.ones_like(V, dtype=torch.bool) if cut is None else ~cut
-        away = off & (d2 > 0)
-        excess = lf + model.alpha * V
-        rounding = 1e-12 * (1 + lg.abs() + model.alpha * V)
-        return {
-            "points": float(len(x)),
-            "V(x_e)": float(model.V(xe)),
-            "|f(x_e)|": float(model.f(xe).norm()),
-            "min V/d^2": float((V[away] / d2[away]).min()),
-            "max L_f V + alpha V": float(excess[off].max()),
-            "violations": float((excess > rounding)[off].sum()),
-            "on cut locus (f = 0)": float((~off).sum()),
-        }
 
 
 def run_demo(args: argparse.Namespace) -> int:
@@ -126,46 +100,25 @@ def run_demo(args: argparse.Namespace) -> int:
     err = m.dist(sol, demos)
     rmse = float(np.sqrt(np.mean(err**2)))
     scale = float(np.mean(m.dist(demos, np.broadcast_to(x_e, demos.shape))))
-    cert = certificate(model, args.points, seed=args.seed)
-
-    ok = (
-        cert["V(x_e)"] == 0.0
-        and cert["|f(x_e)|"] == 0.0
-        and cert["min V/d^2"] >= model.config.eps * (1 - 1e-9)
-        and cert["violations"] == 0
-    )
     print(f"fitted in {fit_s:.1f} s ({args.steps} steps)")
     print(
         f"solution RMSE vs demonstrations (manifold distance, same grid): {rmse:.4f} "
         f"(mean distance to goal {scale:.3f}; relative {rmse / scale:.3f})"
     )
-    print(
-        f"stability certificate, alpha = {model.alpha:g}, eps = {model.config.eps:g}, "
-        f"{int(cert['points'])} sampled points:"
-    )
-    rows = [
-        ("V(x_e)", cert["V(x_e)"], "= 0"),
-        ("|f(x_e)|", cert["|f(x_e)|"], "= 0"),
-        ("min V/d^2 (x != x_e)", cert["min V/d^2"], f">= eps = {model.config.eps:g}"),
-        ("max L_f V + alpha V", cert["max L_f V + alpha V"], "<= 0 up to rounding"),
-        ("points beyond rounding", cert["violations"], "= 0 (tol 1e-12 (1 + |L_g V|))"),
-        ("points on the cut locus", cert["on cut locus (f = 0)"], "excluded, f = 0 there"),
-    ]
-    for name, val, req in rows:
-        print(f"  {name:<26}{val:>14.4g}   {req}")
-    print("certificate: " + ("PASS" if ok else "FAIL"))
-    if getattr(args, "out", None):
-        model.save(
-            args.out,
-            demos=demos,
-            demo_times=t,
-            provenance={
-                "dataset": "snmode demo (synthetic spirals)",
-                "solver": "tangent fit",
-                "seed": args.seed,
-                "steps": args.steps,
-                "final_loss": float(loss.item()) if args.steps else None,
-            },
-        )
-        print(f"model written to {args.out}  (check it: snmode verify {args.out})")
-    return 0 if ok else 1
+    # The certificate is the deployed model's: written to a model file, read back by the numpy
+    # runtime and checked by `snmode verify`.
+    provenance = {
+        "dataset": "snmode demo (synthetic spirals)",
+        "solver": "tangent fit",
+        "seed": args.seed,
+        "steps": args.steps,
+        "final_loss": float(loss.item()) if args.steps else None,
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        path = args.out or os.path.join(tmp, "demo.npz")
+        model.save(path, demos=demos, demo_times=t, provenance=provenance)
+        report = verify(load_model(path), points=args.points, seed=args.seed)
+    print(format_report(report))
+    if args.out:
+        print(f"model written to {args.out}  (check it again: snmode verify {args.out})")
+    return 0 if report["passed"] else 1
