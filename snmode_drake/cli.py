@@ -99,7 +99,7 @@ def _run_data(args: argparse.Namespace) -> int:
 def _add_data(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "data",
-        help="list the demonstration datasets or show one",
+        help="list the demonstration datasets, show one or plot it",
         description=(
             "Demonstration datasets by name: lasa:<Shape>, rlasa-s3:<Shape>, rlasa-spd:<Shape>, "
             "robottasks9:<task>, multi:<k>. RoboTasks9 names need the data folder (--root or "
@@ -118,6 +118,26 @@ def _add_data(subparsers: argparse._SubParsersAction) -> None:
     q.add_argument("--root", default=None, help=root_help)
     q.add_argument("--json", action="store_true", help="print the summary as JSON")
     q.set_defaults(data_action="show")
+    q = sub.add_parser(
+        "plot",
+        help="draw one dataset, or a whole family as a grid, to a picture file",
+        description=(
+            "Draw dataset NAME (e.g. rlasa-s3:GShape) or, for a family name without :<arg> "
+            "(lasa, rlasa-s3, rlasa-spd, robottasks9), all its members in a grid. S3 is drawn "
+            "as r = log_{x_e}(q) in the goal's frame (rad, ball |r| = pi = cut locus); SPD2 as "
+            "Mandel coordinates [S11, S22, sqrt2 S12]; R3xS3 as positions (m) with frames."
+        ),
+    )
+    q.add_argument("name", help="dataset name (rlasa-s3:GShape) or family name (rlasa-s3)")
+    q.add_argument("--out", required=True, help="picture file, e.g. out.png (folder must exist)")
+    q.add_argument("--root", default=None, help=root_help)
+    q.add_argument(
+        "--spd",
+        choices=("mandel", "ellipses"),
+        default="mandel",
+        help="SPD2 view: 3-D Mandel coordinates or 2-D ellipses (default: %(default)s)",
+    )
+    q.set_defaults(data_action="plot")
 
 
 # Later commands append their registration function here.

@@ -1,4 +1,5 @@
-"""``snmode data list`` and ``snmode data show NAME``: the handlers behind `snmode_drake.cli`."""
+"""``snmode data list``, ``snmode data show NAME`` and ``snmode data plot NAME --out FILE``: the
+handlers behind `snmode_drake.cli`."""
 
 from __future__ import annotations
 
@@ -8,17 +9,22 @@ import sys
 
 
 def run_data(args: argparse.Namespace) -> int:
-    """Dispatch ``snmode data <list|show>``; errors print ``snmode data: <message>`` and give 2."""
+    """Dispatch ``snmode data <list|show|plot>``; errors print ``snmode data: <message>`` and
+    give 2."""
     action = getattr(args, "data_action", None)
     try:
         if action == "list":
             return _list(args)
         if action == "show":
             return _show(args)
+        if action == "plot":
+            return _plot(args)
     except (ValueError, FileNotFoundError, NotImplementedError) as e:
         print(f"snmode data: {e}", file=sys.stderr)
         return 2
-    print("snmode data: choose a subcommand: list or show NAME", file=sys.stderr)
+    print(
+        "snmode data: choose a subcommand: list, show NAME or plot NAME --out FILE", file=sys.stderr
+    )
     return 2
 
 
@@ -55,16 +61,21 @@ def _list(args: argparse.Namespace) -> int:
     return 0
 
 
-def _show(args: argparse.Namespace) -> int:
-    from snmode_drake.datasets import FAMILIES, load
+def _options(name: str, root) -> dict:
+    from snmode_drake.datasets import FAMILIES
 
-    options = {}
-    family = args.name.split(":", 1)[0].strip().lower()
-    if args.root is not None:
-        if family in FAMILIES and not FAMILIES[family]["needs_root"]:
-            raise ValueError(f"--root applies to robottasks9 and multi, not to {family}")
-        options["root"] = args.root
-    ds = load(args.name, **options)
+    family = name.split(":", 1)[0].strip().lower()
+    if root is None:
+        return {}
+    if family in FAMILIES and not FAMILIES[family]["needs_root"]:
+        raise ValueError(f"--root applies to robottasks9 and multi, not to {family}")
+    return {"root": root}
+
+
+def _show(args: argparse.Namespace) -> int:
+    from snmode_drake.datasets import load
+
+    ds = load(args.name, **_options(args.name, args.root))
     summary = ds.summary()
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -83,6 +94,22 @@ def _show(args: argparse.Namespace) -> int:
     for k, v in meta.items():
         text = json.dumps(v) if isinstance(v, dict | list) else str(v)
         print(f"  {k}: {text}")
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from snmode_drake.datasets import FAMILIES, load
+    from snmode_drake.datasets.plot import _check_out, plot_dataset, plot_family, save_figure
+
+    name = args.name.strip()
+    options = _options(name, args.root)
+    _check_out(args.out)  # before loading anything
+    if ":" not in name and name.lower() in FAMILIES:
+        plot_family(name, args.out, spd=args.spd, **options)
+    else:
+        fig = plot_dataset(load(name, **options), spd=args.spd)
+        save_figure(fig, args.out)
+    print(f"wrote {args.out}")
     return 0
 
 

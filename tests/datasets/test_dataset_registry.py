@@ -25,11 +25,12 @@ def no_env_root(monkeypatch):
 
 def test_names():
     all_names = names()
-    assert len(all_names) == 30 * 3 + 9 + 8 == len(set(all_names))
+    assert len(all_names) == 30 * 5 + 9 + 8 == len(set(all_names))
     assert "rlasa-s3:heee" in all_names and "robottasks9:openbox" in all_names
     assert "multi:2" in all_names and "multi:9" in all_names and "multi:1" not in all_names
     assert {n.split(":")[0] for n in all_names} == set(FAMILIES)
-    assert not any(n.startswith(("rlasa2", "shelving")) for n in all_names)
+    assert "rlasa2-s3:GShape" in all_names and "rlasa2-spd:Leaf_1" in all_names
+    assert not any(n.startswith("shelving") for n in all_names)
 
 
 def test_catalog_availability():
@@ -43,11 +44,15 @@ def test_catalog_availability():
 
 
 def test_every_name_loads_valid(monkeypatch):
-    """Every listed name loads, and its points pass the manifold check (within 1e-12)."""
+    """Every listed name loads, and its points pass the manifold check (within 1e-12). The
+    integrated rlasa2 families (~1.3 s a shape) are sampled here; test_dataset_rlasa2 checks
+    them in full (all 30 shapes under -m slow)."""
     if ROOT.is_dir():
         monkeypatch.setenv(ENV_VAR, str(ROOT))
     for row in catalog():
         if not row["available"]:
+            continue
+        if row["name"].startswith("rlasa2") and not row["name"].endswith((":GShape", ":Leaf_1")):
             continue
         ds = load(row["name"])
         m = get_manifold(row["manifold"])
@@ -64,7 +69,7 @@ def test_every_name_loads_valid(monkeypatch):
         ("Angle", "not a dataset name"),
         ("lasaa:Angle", "did you mean lasa"),
         ("rlasa-s4:Angle", "did you mean rlasa-s3"),
-        ("shelving:1", "families: lasa, rlasa-s3, rlasa-spd, robottasks9, multi"),
+        ("shelving:1", "families: lasa, rlasa-s3, rlasa-spd, rlasa2-s3, rlasa2-spd, robottasks9"),
         ("rlasa-spd:Anglee", "did you mean Angle"),
     ],
 )
