@@ -7,23 +7,10 @@ import pytest
 import torch
 
 from snmode_drake.manifolds import SPD, Sphere, get_manifold
+from snmode_drake.quaternion import quat_mul
 from snmode_drake.solvers import METHODS, SOLVERS, odeint
 
 S3 = Sphere(3)
-
-
-def quat_mul(a, b):
-    w1, x1, y1, z1 = np.moveaxis(a, -1, 0)
-    w2, x2, y2, z2 = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ],
-        axis=-1,
-    )
 
 
 OMEGA = np.array([0.3, -0.8, 0.5])  # rad/s, body frame

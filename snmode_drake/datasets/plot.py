@@ -36,6 +36,7 @@ import numpy as np
 
 from snmode_drake.manifolds import Euclidean, Product, Sphere
 from snmode_drake.manifolds.spd import SPD
+from snmode_drake.quaternion import quat_mul, quat_to_matrix
 
 SPD_VIEWS = ("mandel", "ellipses")
 # Samples drawn per line: every demo is thinned to about this many points (keeps files small).
@@ -60,21 +61,6 @@ def _thin(n_samples: int, n_points: int = LINE_POINTS) -> np.ndarray:
 
 
 # --- coordinates ------------------------------------------------------------------------------
-def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton product of scalar-first quaternions ``[w, x, y, z]`` (broadcasting)."""
-    pw, px, py, pz = np.moveaxis(p, -1, 0)
-    qw, qx, qy, qz = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            pw * qw - px * qx - py * qy - pz * qz,
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-        ],
-        axis=-1,
-    )
-
-
 def s3_goal_tangent(goal: np.ndarray, q: np.ndarray) -> np.ndarray:
     """``vec(conj(x_e) * log_{x_e}(q))``, shape ``(..., 3)``, rad (see the module docstring).
 
@@ -92,21 +78,6 @@ def spd_mandel(s: np.ndarray) -> np.ndarray:
     """Mandel coordinates ``[S11, S22, sqrt2 * S12]`` of 2x2 symmetric matrices, ``(..., 3)``."""
     s = np.asarray(s, dtype=np.float64)
     return np.stack([s[..., 0, 0], s[..., 1, 1], math.sqrt(2.0) * s[..., 0, 1]], axis=-1)
-
-
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices ``(..., 3, 3)`` of unit quaternions ``[w, x, y, z]``."""
-    q = np.asarray(q, dtype=np.float64)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        axis=-2,
-    )
 
 
 # --- kinds ------------------------------------------------------------------------------------

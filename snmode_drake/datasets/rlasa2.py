@@ -69,6 +69,7 @@ from snmode_drake.datasets.rlasa import (
     tangent_coordinates,
 )
 from snmode_drake.manifolds import Euclidean, Product, get_manifold
+from snmode_drake.quaternion import quat_mul
 
 GAIN = 20.0
 SUBSTEPS = 1
@@ -106,21 +107,6 @@ def _interp(w: np.ndarray, t: float, dt: float) -> np.ndarray:
     k = min(int(math.floor(pos)), n - 2)
     f = pos - k
     return (1.0 - f) * w[..., k, :] + f * w[..., k + 1, :]
-
-
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of quaternions ``[w, x, y, z]``."""
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
-    )
 
 
 def _mandel(w: np.ndarray) -> np.ndarray:
@@ -254,7 +240,7 @@ def rlasa2_s3(
 
     def tangent(q, wt):
         u = np.concatenate([np.zeros_like(wt[..., :1]), wt], axis=-1)
-        return _qmul(q, u) if body else _qmul(u, q)
+        return quat_mul(q, u) if body else quat_mul(u, q)
 
     e = np.array([1.0, 0.0, 0.0, 0.0])
     q = _integrate(w, e, "S3", tangent, p["gain"], p["substeps"])
