@@ -241,7 +241,6 @@ class SNMODE(nn.Module):
         consts = {
             "h_e": self.h(xe),
             "C_e": c_e,
-            "icnn": (Us, u),
             "U": Us,
             "u": u,
             "W": torch.cat([torch.cat([WH @ A2, Wx], 1), torch.cat([wH @ A2, wx])[None]], 0),
@@ -268,7 +267,7 @@ class SNMODE(nn.Module):
         consts = consts or self.constants()
         xf = self._flat(x)
         hF, acts = self.H(xf, keep=True)
-        c, dc = self.C(torch.cat([hF, xf], dim=-1), consts["icnn"])
+        c, dc = self.C(torch.cat([hF, xf], dim=-1), (consts["U"], consts["u"]))
         k = self.config.features
         egrad = self.H.vjp(acts, dc[..., :k]) + dc[..., k:]
         s, ds = rehu(c - consts["C_e"], self.config.rehu_d)
@@ -299,19 +298,14 @@ class SNMODE(nn.Module):
         m = self.manifold.ambient_size
         xf = x.reshape(-1, m)
         packed, layout = consts["packed"]
-        c = self.config
-        info = (
-            self._kinds,
-            c.alpha,
-            c.eps,
-            c.rehu_d,
-            c.manek_kolter,
-            c.icnn_hidden,
-            layout,
-            len(consts["U"]),
-        )
+        info = (*self._field_info(), layout, len(consts["U"]))
         out = StableField.apply(info, xf, self.x_e, packed)
         return out.reshape(x.shape)
+
+    def _field_info(self) -> tuple:
+        """The static part of `snmode_drake.field`'s ``info`` tuple."""
+        c = self.config
+        return (self._kinds, c.alpha, c.eps, c.rehu_d, c.manek_kolter, c.icnn_hidden)
 
     def evaluate(self, x, consts: dict | None = None) -> dict:
         """``{"f", "V", "grad_V", "g"}`` in one pass of the runtime's arithmetic
@@ -324,16 +318,7 @@ class SNMODE(nn.Module):
         packed, layout = consts["packed"]
         ts = unpack(packed, layout)
         n_us = len(consts["U"])
-        c = self.config
-        info = (
-            self._kinds,
-            c.alpha,
-            c.eps,
-            c.rehu_d,
-            c.manek_kolter,
-            c.icnn_hidden,
-            torch.finfo(x.dtype).tiny ** 0.5,
-        )
+        info = (*self._field_info(), torch.finfo(x.dtype).tiny ** 0.5)
         f, cache = stable_field_forward(
             get_ops(xf),
             info,

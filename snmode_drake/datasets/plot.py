@@ -80,6 +80,18 @@ def spd_mandel(s: np.ndarray) -> np.ndarray:
     return np.stack([s[..., 0, 0], s[..., 1, 1], math.sqrt(2.0) * s[..., 0, 1]], axis=-1)
 
 
+def _goal_star3d(ax, g, small: bool) -> None:
+    """The goal as a black star on a 3-D axis."""
+    ax.plot(
+        *([g[k]] for k in range(3)),
+        marker="*",
+        color="k",
+        ms=6 if small else 10,
+        ls="none",
+        label="goal",
+    )
+
+
 # --- kinds ------------------------------------------------------------------------------------
 def _kind(m) -> tuple[str, int]:
     """(view, number of pose tasks) for a manifold; NotImplementedError if there is no view."""
@@ -203,14 +215,7 @@ def _plot_spd_mandel(ds, ax, small: bool) -> None:
     for i, c in enumerate(_colors(ds.n_demos)):
         ax.plot(m[i, :, 0], m[i, :, 1], m[i, :, 2], color=c, lw=lw, label=f"demo {i}")
         ax.plot(*([m[i, 0, k]] for k in range(3)), "o", color=c, ms=2 if small else 3)
-    ax.plot(
-        *([g[k]] for k in range(3)),
-        marker="*",
-        color="k",
-        ms=6 if small else 10,
-        ls="none",
-        label="goal",
-    )
+    _goal_star3d(ax, g, small)
     _equal_3d(ax, np.concatenate([m.reshape(-1, 3), g[None]]))
     ax.set_xlabel("S11")
     ax.set_ylabel("S22")
@@ -301,14 +306,7 @@ def _plot_pose(ds, ax, small: bool, part: int = 0, n_frames: int = FRAMES_PER_DE
             segs = np.stack([base, tip, np.full_like(base, np.nan)], axis=1)
             line = segs.reshape(-1, 3)
             ax.plot(line[:, 0], line[:, 1], line[:, 2], color=ac, lw=0.5 if small else 0.8)
-    ax.plot(
-        *([gp[k]] for k in range(3)),
-        marker="*",
-        color="k",
-        ms=6 if small else 10,
-        ls="none",
-        label="goal",
-    )
+    _goal_star3d(ax, gp, small)
     grot = quat_to_matrix(gq)
     for a, ac in enumerate(axis_colors):
         tip = gp + 1.6 * length * grot[:, a]

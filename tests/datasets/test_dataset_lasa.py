@@ -4,14 +4,13 @@ in ../shared/data/rlasa (all 30 shapes x 4 demos, on S3 and SPD2)."""
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from shared_data import DATA
 
 from snmode_drake.datasets import SHAPES, lasa, load, load_sdsrm_mat, rlasa_s3, rlasa_spd
 
-DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
 RLASA = DATA / "rlasa"
 needs_rlasa = pytest.mark.skipif(
     not RLASA.is_dir(), reason=f"SDS-RM R-LASA files not found at {RLASA} (../shared/data/rlasa)"

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from shared_data import ROBOTTASKS9 as ROOT
+from shared_data import needs_robottasks
 
 from snmode_drake.cli import main
 from snmode_drake.datasets import load
@@ -17,11 +19,7 @@ from snmode_drake.datasets.plot import (
     save_figure,
 )
 
-DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
-ROOT = DATA / "robottasks9"
-needs_root = pytest.mark.skipif(
-    not ROOT.is_dir(), reason=f"RoboTasks9 files not found at {ROOT} (../shared/data/robottasks9)"
-)
+needs_root = needs_robottasks
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

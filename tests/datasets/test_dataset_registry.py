@@ -1,26 +1,16 @@
 """Dataset names (`load`, `names`, `catalog`) and the ``snmode data`` command."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from shared_data import ROBOTTASKS9 as ROOT
+from shared_data import needs_robottasks
 
 from snmode_drake.cli import main
 from snmode_drake.datasets import FAMILIES, catalog, load, names
 from snmode_drake.datasets.robottasks import ENV_VAR
 from snmode_drake.manifolds import get_manifold
-
-DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
-ROOT = DATA / "robottasks9"
-needs_robottasks = pytest.mark.skipif(
-    not ROOT.is_dir(), reason=f"RoboTasks9 files not found at {ROOT} (../shared/data/robottasks9)"
-)
-
-
-@pytest.fixture(autouse=True)
-def no_env_root(monkeypatch):
-    monkeypatch.delenv(ENV_VAR, raising=False)
 
 
 def test_names():

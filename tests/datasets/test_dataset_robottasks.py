@@ -1,25 +1,16 @@
 """RoboTasks9 on R3xS3 (metres) and the multi-manipulator sets on (R3xS3)^k, from
 ../shared/data/robottasks9."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from shared_data import ROBOTTASKS9 as ROOT
+from shared_data import needs_robottasks
 
 from snmode_drake.datasets import TASKS, load, multi, robottasks9
 from snmode_drake.datasets.robottasks import ENV_VAR, positions_to_paper_units, task_order
 from snmode_drake.manifolds import get_manifold
 
-DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
-ROOT = DATA / "robottasks9"
-pytestmark = pytest.mark.skipif(
-    not ROOT.is_dir(), reason=f"RoboTasks9 files not found at {ROOT} (../shared/data/robottasks9)"
-)
-
-
-@pytest.fixture(autouse=True)
-def no_env_root(monkeypatch):
-    monkeypatch.delenv(ENV_VAR, raising=False)
+pytestmark = needs_robottasks
 
 
 def test_task_order_from_file():
