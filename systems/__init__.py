@@ -5,3 +5,21 @@ A learned sNMODE vector field becomes a Drake system here, evaluated with numpy 
 Import rule: ``systems`` may import ``snmode_drake`` (and pydrake), never ``training`` and never
 torch. ``diagrams`` builds on ``systems``, not the other way round.
 """
+
+from systems.snmode_system import (
+    SUPPORTED_MANIFOLDS,
+    AddSNMODESystem,
+    MotionCommand,
+    SNMODESystem,
+    angular_velocity_body,
+    angular_velocity_world,
+)
+
+__all__ = [
+    "SUPPORTED_MANIFOLDS",
+    "AddSNMODESystem",
+    "MotionCommand",
+    "SNMODESystem",
+    "angular_velocity_body",
+    "angular_velocity_world",
+]

@@ -1,0 +1,402 @@
+"""The sNMODE as a Drake ``LeafSystem``: measured end-effector pose in, commanded motion out.
+
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlantSceneGraph(builder, time_step=1e-3)
+    ...
+    motion = AddSNMODESystem(builder, "motion.npz", plant, plant.GetFrameByName("panda_hand"))
+    builder.Connect(motion.get_X_WE_desired_output_port(), diff_ik.GetInputPort("X_AE_desired"))
+
+The model is the numpy runtime (`snmode_drake.runtime.Model`): no torch here.
+
+Conventions (DESIGN.md §2):
+
+- A model point is ``[p, q]`` on ``R^3 x S^3`` (``p`` in model units, ``position_scale`` of them
+  per metre; ``q`` a unit quaternion ``[w, x, y, z]``), or ``q`` alone on ``S^3``, expressed in
+  the world frame W (the robot base frame when the robot is welded at the origin). ``q`` is the
+  orientation of E in W, i.e. ``R_WE = R(q)``.
+- The model's field ``f(x)`` is a tangent vector at ``x``: ``[v, u]`` with ``v`` the velocity of
+  ``p`` (model units per model time unit) and ``u = dq/dt``, a 4-vector orthogonal to ``q``.
+- Angular velocity. From ``q' = 1/2 w_W (x) q`` (world frame) ``= 1/2 q (x) w_E`` (body frame),
+  with ``(x)`` the Hamilton product and ``w`` a pure quaternion:
+  ``w_W = 2 Im(u (x) conj(q))`` and ``w_E = 2 Im(conj(q) (x) u)`` (both real parts are
+  ``<q, u> = 0``). The sphere's geodesic ``exp_q(t u) = q (x) Exp(t a)`` with
+  ``a = Im(conj(q) (x) u)`` is a rotation at the constant angular velocity ``w_E = 2 a`` (and
+  ``w_W = R(q) w_E``, also constant), so the desired pose ``exp_x(dt f(x))`` is exactly the
+  measured pose moved for ``dt`` at the commanded spatial velocity. Verified numerically in
+  ``tests/systems/test_snmode_system.py`` against Drake's ``RotationMatrix`` / ``AngleAxis``.
+- Drake orders spatial velocities ``[w; v]``; ``V_WE_desired`` is ``[w_W; v_W]`` (rad/s, m/s),
+  the spatial velocity of E in W expressed in W, as ``DoDifferentialInverseKinematics`` takes it.
+- Double cover: Drake's ``RotationMatrix.ToQuaternion()`` returns ``w >= 0``; the measured
+  quaternion is flipped into the hemisphere of the model's goal (``<q, q_e> >= 0``,
+  `Model.prepare`) before the field is evaluated, so ``q`` and ``-q`` give the same command.
+  The desired pose is a ``RigidTransform``, where the sign does not matter.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from snmode_drake.quaternion import quat_mul
+from snmode_drake.runtime import Model, load_model
+
+#: the manifolds a model may have: position and orientation (``R3xS3``), orientation alone (``S3``).
+SUPPORTED_MANIFOLDS = ("R3xS3", "S3")
+POSE_INPUTS = ("X_WE", "body_poses")
+#: max |R R^T - I| of a measured rotation matrix; beyond it (or with det R < 0) the measurement
+#: is rejected. Drake's own ``RotationMatrix.IsValid()`` allows only 128 eps.
+ROTATION_TOLERANCE = 1e-6
+
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def angular_velocity_world(q: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """World-frame angular velocity ``w_W = 2 Im(u (x) conj(q))`` (rad per time unit) of a unit
+    quaternion ``q (..., 4)`` ``[w, x, y, z]`` moving at ``dq/dt = u (..., 4)``, ``u`` orthogonal
+    to ``q`` (a tangent vector of S^3). Returns ``(..., 3)``."""
+    return 2.0 * quat_mul(u, q * _CONJ)[..., 1:]
+
+
+def angular_velocity_body(q: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Body-frame angular velocity ``w_E = 2 Im(conj(q) (x) u)`` (see `angular_velocity_world`)."""
+    return 2.0 * quat_mul(q * _CONJ, u)[..., 1:]
+
+
+@dataclass(frozen=True)
+class MotionCommand:
+    """What `SNMODESystem` commands for one measured pose.
+
+    Attributes:
+        accepted: False when the measurement was rejected (non-finite, not a rotation); then
+            the velocity is zero and the desired pose is the last accepted one.
+        V_WE: ``(6,)`` ``[w_W; v_W]`` (rad/s, m/s).
+        p_des: ``(3,)`` desired position (m, world frame).
+        q_des: ``(4,)`` desired orientation ``[w, x, y, z]`` (in the model's hemisphere).
+        goal_error: ``(2,)`` ``[position error (m), rotation angle (rad)]`` to the goal; NaN
+            when rejected.
+        x: the model point evaluated (aligned), or None when rejected.
+    """
+
+    accepted: bool
+    V_WE: np.ndarray
+    p_des: np.ndarray
+    q_des: np.ndarray
+    goal_error: np.ndarray
+    x: np.ndarray | None = None
+
+
+class SNMODESystem(LeafSystem):
+    """Maps the measured end-effector pose to the sNMODE's commanded motion.
+
+    For the measured pose ``X_WE`` the system makes the model point ``x`` (positions times
+    ``position_scale``, quaternion flipped into the goal's hemisphere by `Model.prepare`),
+    evaluates ``f(x)`` (`Model.f_single`: compiled where numba is installed) and outputs
+
+    - ``V_WE_desired = speed * [w_W; v_W / position_scale]`` from ``f(x)`` (module docstring),
+    - ``X_WE_desired = exp_x(speed * control_period * f(x))``, one Euler step on the manifold
+      (sphere exponential on ``q``, ``p + dt v`` on the position), in metres,
+    - ``V(x)`` and the goal error, for logging.
+
+    Outputs are computed from the current input (direct feedthrough; one evaluation of ``f``
+    per new input, shared by the outputs through a cache entry), not sampled into state. The
+    reason is the consumer: ``DifferentialInverseKinematicsIntegrator`` is itself a discrete
+    system that samples ``X_WE_desired`` at its updates. Fed directly, it commands
+    ``exp_x(dt f(x))`` at the pose ``x`` it measures now and the robot makes exactly one Euler
+    step per period. A sample-and-hold copy here would add a period of delay: the measured pose
+    would then be two periods behind the pose commanded from it, and the motion would play at
+    half speed. Give the integrator the time step ``control_period``. The IK integrator's
+    output is its state, so plant -> this system -> IK -> plant has no algebraic loop; the
+    ports declare their prerequisites, so no symbolic conversion is needed to find that out.
+
+    State, updated at initialisation (``Simulator.Initialize()``) and every ``control_period``
+    seconds after: the last accepted desired pose, the held position of an S3 model, and the
+    number of rejected measurements.
+
+    Time and units: the model's field is per model time unit; ``speed`` multiplies it (the
+    motion plays ``speed`` times faster; 1: the model's time unit is the second). Model
+    positions are in units of ``1 / position_scale`` metres (1: metres, as the project's
+    datasets; 100 for a model trained on centimetres).
+
+    An ``S3`` model (orientation only) commands the orientation; the position is held at
+    ``hold_position`` (metres, world frame) or, when None, at the position measured at
+    initialisation (the measured position itself in a context never initialised); ``v_W`` is 0.
+
+    A measurement that is non-finite, or whose rotation matrix is not a rotation (off
+    orthonormal by more than `ROTATION_TOLERANCE`, or a reflection), is rejected: zero velocity,
+    the desired pose stays the last accepted one (sampled at the updates), ``V`` and the goal
+    error are NaN, and each update that samples such a measurement adds one to
+    ``rejected_count``. Before any accepted update, the last accepted desired pose is the
+    model's goal (for S3: at ``hold_position``, else the origin).
+
+    Ports:
+
+    - input ``X_WE`` (abstract ``RigidTransform``) when ``pose_input="X_WE"``, or ``body_poses``
+      (abstract ``list[RigidTransform]``, `MultibodyPlant.get_body_poses_output_port`) with
+      ``pose_input="body_poses"``: then ``X_WE = body_poses[body_index] * X_BE``.
+    - output ``X_WE_desired`` (abstract ``RigidTransform``): the next desired pose.
+    - output ``V_WE_desired`` (vector, 6): ``[w_W; v_W]``, rad/s and m/s.
+    - output ``V`` (vector, 1): the Lyapunov function at the measured point (model units;
+      evaluated only when this port is read, ~0.1 ms).
+    - output ``goal_error`` (vector, 2): ``[position error (m), rotation angle (rad)]`` from the
+      measured pose to the goal (to the held position for S3); the angle is ``2 d_S3(q, q_e)``.
+    - output ``rejected_count`` (vector, 1): rejected measurements sampled so far.
+    """
+
+    def __init__(
+        self,
+        model: Model | str | os.PathLike,
+        *,
+        control_period: float = 0.01,
+        speed: float = 1.0,
+        position_scale: float = 1.0,
+        pose_input: str = "X_WE",
+        body_index: BodyIndex | int | None = None,
+        X_BE: RigidTransform | None = None,
+        hold_position=None,
+    ):
+        """
+        Args:
+            model: a loaded `Model` or the path of a model file (`load_model`).
+            control_period: seconds (> 0): the step of ``X_WE_desired`` and the update period.
+            speed: time-scale factor applied to the field (> 0).
+            position_scale: model position units per metre (> 0); ignored by S3 models.
+            pose_input: ``"X_WE"`` (a pose input port) or ``"body_poses"`` (a plant's body
+                poses, with ``body_index`` and optional ``X_BE``, the pose of E in that body).
+            hold_position: S3 models only: the position (3, metres) to hold; None: the one
+                measured at initialisation.
+
+        Raises ValueError for a model on another manifold than ``R3xS3`` or ``S3`` and for
+        invalid options, naming the problem.
+        """
+        super().__init__()
+        if not isinstance(model, Model):
+            model = load_model(model)
+        name = model.manifold.name
+        if name not in SUPPORTED_MANIFOLDS:
+            raise ValueError(
+                f"SNMODESystem: the model's manifold is {name!r}; this system drives one end "
+                f"effector and supports {' and '.join(repr(s) for s in SUPPORTED_MANIFOLDS)} "
+                "(position and orientation, or orientation only)"
+            )
+        for arg, v in (
+            ("control_period", control_period),
+            ("speed", speed),
+            ("position_scale", position_scale),
+        ):
+            if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"SNMODESystem: {arg} must be a finite number > 0, got {v!r}")
+        if pose_input not in POSE_INPUTS:
+            raise ValueError(
+                f"SNMODESystem: pose_input must be one of {POSE_INPUTS}, got {pose_input!r}"
+            )
+        if pose_input == "body_poses" and body_index is None:
+            raise ValueError("SNMODESystem: pose_input='body_poses' needs a body_index")
+        if pose_input == "X_WE" and (body_index is not None or X_BE is not None):
+            raise ValueError(
+                "SNMODESystem: body_index and X_BE apply to pose_input='body_poses' only"
+            )
+        self._orientation_only = name == "S3"
+        if hold_position is not None:
+            if not self._orientation_only:
+                raise ValueError(
+                    "SNMODESystem: hold_position applies to S3 (orientation-only) models only"
+                )
+            hold_position = np.asarray(hold_position, dtype=np.float64)
+            if hold_position.shape != (3,) or not np.all(np.isfinite(hold_position)):
+                raise ValueError(
+                    f"SNMODESystem: hold_position must be 3 finite numbers (metres), got "
+                    f"{hold_position!r}"
+                )
+
+        self.model = model
+        self.control_period = float(control_period)
+        self.speed = float(speed)
+        self.position_scale = 1.0 if self._orientation_only else float(position_scale)
+        self.pose_input = pose_input
+        self._body_index = None if body_index is None else int(body_index)
+        self._X_BE = X_BE
+        self._q_e = model.x_e[-4:].copy()
+        self._p_e = None if self._orientation_only else model.x_e[:3] / self.position_scale
+
+        if pose_input == "X_WE":
+            self._pose_port = self.DeclareAbstractInputPort(
+                "X_WE", AbstractValue.Make(RigidTransform())
+            )
+        else:
+            self._pose_port = self.DeclareAbstractInputPort(
+                "body_poses", AbstractValue.Make([RigidTransform()])
+            )
+
+        p0 = np.zeros(3) if self._orientation_only else self._p_e
+        if hold_position is not None:
+            p0 = hold_position
+        held = 0.0 if hold_position is None else 1.0
+        self._last_desired = self.DeclareDiscreteState(np.concatenate([p0, self._q_e]))
+        self._hold = self.DeclareDiscreteState(np.concatenate([[held], p0]))  # [held?, p (m)]
+        self._rejected = self.DeclareDiscreteState(1)
+        self.DeclareInitializationDiscreteUpdateEvent(self._update)
+        # offset one period: the initialisation event already samples t = 0
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            self.control_period, self.control_period, self._update
+        )
+
+        depends = {
+            self._pose_port.ticket(),
+            self.discrete_state_ticket(self._last_desired),
+            self.discrete_state_ticket(self._hold),
+        }
+        self._command_cache = self.DeclareCacheEntry(
+            description="snmode command",
+            value_producer=ValueProducer(
+                allocate=lambda: AbstractValue.Make(None),
+                calc=lambda context, value: value.set_value(self._calc_command(context)),
+            ),
+            prerequisites_of_calc=depends,
+        )
+        cmd = {self._command_cache.ticket()}
+        self._X_des_port = self.DeclareAbstractOutputPort(
+            "X_WE_desired",
+            alloc=lambda: AbstractValue.Make(RigidTransform()),
+            calc=self._calc_X_WE_desired,
+            prerequisites_of_calc=cmd,
+        )
+        self._V_des_port = self.DeclareVectorOutputPort(
+            "V_WE_desired",
+            6,
+            lambda context, out: out.SetFromVector(self.command(context).V_WE),
+            prerequisites_of_calc=cmd,
+        )
+        self._V_port = self.DeclareVectorOutputPort("V", 1, self._calc_V, prerequisites_of_calc=cmd)
+        self._error_port = self.DeclareVectorOutputPort(
+            "goal_error",
+            2,
+            lambda context, out: out.SetFromVector(self.command(context).goal_error),
+            prerequisites_of_calc=cmd,
+        )
+        self._rejected_port = self.DeclareStateOutputPort("rejected_count", self._rejected)
+
+    # --- ports ----------------------------------------------------------------------------------
+    def get_pose_input_port(self):
+        """The measured pose: ``X_WE`` or ``body_poses`` (see the class docstring)."""
+        return self._pose_port
+
+    def get_X_WE_desired_output_port(self):
+        return self._X_des_port
+
+    def get_V_WE_desired_output_port(self):
+        return self._V_des_port
+
+    def get_V_output_port(self):
+        return self._V_port
+
+    def get_goal_error_output_port(self):
+        return self._error_port
+
+    def get_rejected_count_output_port(self):
+        return self._rejected_port
+
+    # --- evaluation -----------------------------------------------------------------------------
+    def measured_pose(self, context) -> RigidTransform:
+        """``X_WE`` from the input port (composed with ``X_BE`` for body poses)."""
+        if self.pose_input == "X_WE":
+            return self._pose_port.Eval(context)
+        X_WB = self._pose_port.Eval(context)[self._body_index]
+        return X_WB if self._X_BE is None else X_WB.multiply(self._X_BE)
+
+    def model_point(self, X_WE: RigidTransform) -> np.ndarray:
+        """The model point of a pose before `Model.prepare`: ``[position_scale * p, q]``, or
+        ``q`` for S3, with ``q`` as Drake gives it (``w >= 0``)."""
+        q = X_WE.rotation().ToQuaternion().wxyz()
+        if self._orientation_only:
+            return np.asarray(q, dtype=np.float64)
+        return np.concatenate([self.position_scale * X_WE.translation(), q])
+
+    def command(self, context) -> MotionCommand:
+        """The `MotionCommand` for the pose at the input port (cached per input)."""
+        return self._command_cache.Eval(context)
+
+    def _calc_command(self, context) -> MotionCommand:
+        X_WE = self.measured_pose(context)
+        R = X_WE.rotation().matrix()
+        try:
+            if not (np.all(np.isfinite(R)) and np.all(np.isfinite(X_WE.translation()))):
+                raise ValueError("X_WE: non-finite pose")
+            if np.max(np.abs(R @ R.T - np.eye(3))) > ROTATION_TOLERANCE or np.linalg.det(R) < 0:
+                raise ValueError("X_WE: not a rotation")
+            x = self.model.prepare(self.model_point(X_WE))
+        except ValueError:
+            last = context.get_discrete_state(self._last_desired).get_value()
+            return MotionCommand(
+                False, np.zeros(6), last[:3].copy(), last[3:].copy(), np.full(2, np.nan)
+            )
+        f = self.speed * np.asarray(self.model.f_single(x), dtype=np.float64)
+        x_next = self.model.manifold.exp(x, self.control_period * f)
+        q = x[-4:]
+        w_W = angular_velocity_world(q, f[-4:])
+        p = np.array(X_WE.translation())
+        if self._orientation_only:
+            hold = context.get_discrete_state(self._hold).get_value()
+            p_goal = p_des = hold[1:].copy() if hold[0] else p
+            v_W = np.zeros(3)
+        else:
+            p_goal = self._p_e
+            p_des = x_next[:3] / self.position_scale
+            v_W = f[:3] / self.position_scale
+        # rotation angle to the goal: 2 atan2(|Im(conj(q_e) q)|, |<q, q_e>|)
+        s = float(np.linalg.norm(quat_mul(self._q_e * _CONJ, q)[1:]))
+        angle = 2.0 * math.atan2(s, abs(float(q @ self._q_e)))
+        return MotionCommand(
+            True,
+            np.concatenate([w_W, v_W]),
+            p_des,
+            x_next[-4:],
+            np.array([float(np.linalg.norm(p - p_goal)), angle]),
+            x,
+        )
+
+    def _update(self, context, discrete_state):
+        cmd = self.command(context)
+        if not cmd.accepted:
+            count = context.get_discrete_state(self._rejected).get_value()[0]
+            discrete_state.get_mutable_vector(self._rejected).SetAtIndex(0, count + 1.0)
+            return
+        discrete_state.get_mutable_vector(self._last_desired).SetFromVector(
+            np.concatenate([cmd.p_des, cmd.q_des])
+        )
+        if self._orientation_only and not context.get_discrete_state(self._hold).get_value()[0]:
+            discrete_state.get_mutable_vector(self._hold).SetFromVector(
+                np.concatenate([[1.0], cmd.p_des])
+            )
+
+    def _calc_X_WE_desired(self, context, output):
+        cmd = self.command(context)
+        q = cmd.q_des / np.linalg.norm(cmd.q_des)
+        output.set_value(RigidTransform(RotationMatrix(Quaternion(q)), cmd.p_des))
+
+    def _calc_V(self, context, output):
+        x = self.command(context).x
+        output.SetAtIndex(0, math.nan if x is None else float(self.model.V(x)))
+
+
+def AddSNMODESystem(
+    builder, model, plant, frame_E, *, name: str = "snmode", **kwargs
+) -> SNMODESystem:
+    """Add an `SNMODESystem` named ``name`` to ``builder``, fed by ``plant``'s body poses at
+    ``frame_E`` (any frame of the plant: its body's pose times the frame's fixed offset), and
+    return it. ``kwargs`` go to `SNMODESystem` (``control_period``, ``speed``, ...)."""
+    body = frame_E.body()
+    X_BE = frame_E.GetFixedPoseInBodyFrame()
+    system = builder.AddSystem(
+        SNMODESystem(model, pose_input="body_poses", body_index=body.index(), X_BE=X_BE, **kwargs)
+    )
+    system.set_name(name)
+    builder.Connect(plant.get_body_poses_output_port(), system.get_pose_input_port())
+    return system
