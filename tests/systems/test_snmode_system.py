@@ -12,7 +12,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 
 import snmode_drake
 from snmode_drake.manifolds import Sphere, get_manifold
@@ -444,3 +444,31 @@ def test_closed_loops_through_the_pose_and_the_velocity_are_exp_euler(models):
     for follower in (True, False):
         *_, X_T = closed_loop(rt, X0, dt, (n - 0.5) * dt, follower)  # updates at 0 .. (n-1) dt
         assert X_T.IsNearlyEqualTo(X_euler, 1e-9), follower
+
+
+def test_a_sample_and_hold_in_between_would_halve_the_speed(models):
+    """Why the outputs are computed from the input rather than held in state: with a
+    zero-order hold of X_WE_desired between, the follower after 2T is where it is after T
+    without (two interleaved Euler chains, each one step per two periods)."""
+    rt = models["R3xS3"]
+    dt = 0.01
+    X0 = pose(P_E + [0.3, -0.2, 0.1], near(Q_E, 1.0, np.random.default_rng(6)))
+
+    def run(T, hold):
+        builder = DiagramBuilder()
+        motion = builder.AddSystem(SNMODESystem(rt, control_period=dt))
+        robot = builder.AddSystem(PoseFollower(X0, dt))
+        builder.Connect(robot.get_output_port(), motion.get_pose_input_port())
+        src = motion.get_X_WE_desired_output_port()
+        if hold:
+            zoh = builder.AddSystem(ZeroOrderHold(dt, AbstractValue.Make(RigidTransform())))
+            builder.Connect(src, zoh.get_input_port())
+            src = zoh.get_output_port()
+        builder.Connect(src, robot.get_input_port())
+        sim = Simulator(builder.Build())
+        sim.AdvanceTo(T)
+        return robot.get_output_port().Eval(robot.GetMyContextFromRoot(sim.get_context()))
+
+    direct, held = run(0.25, hold=False), run(0.5, hold=True)
+    assert held.IsNearlyEqualTo(direct, 1e-12)
+    assert not run(0.25, hold=True).IsNearlyEqualTo(direct, 1e-3)
