@@ -140,8 +140,104 @@ def _add_data(subparsers: argparse._SubParsersAction) -> None:
     q.set_defaults(data_action="plot")
 
 
+DATASET_HELP = (
+    "dataset name (e.g. rlasa2-s3:GShape; `snmode data list`) or a file of your own "
+    "demonstrations: .npz (Dataset.save_npz layout) or .csv (with --manifold)"
+)
+ROOT_HELP = "folder of the RoboTasks9 .npy files (default: $SNMODE_ROBOTTASKS9)"
+
+
+def _run_train(args: argparse.Namespace) -> int:
+    try:
+        from training.commands import run_train
+    except ImportError as e:  # torch or pyyaml missing
+        print(f"snmode train: needs the training extra ({e}); pip install 'snmode-drake[torch]'")
+        return 2
+    return run_train(args)
+
+
+def _add_train(subparsers: argparse._SubParsersAction) -> None:
+    from snmode_drake.solvers import METHODS, SOLVERS
+
+    p = subparsers.add_parser(
+        "train",
+        help="learn an sNMODE from demonstrations (three-stage or direct training)",
+        description=(
+            "Train an sNMODE on a dataset with the three-stage strategy (1a tangents, "
+            "1b multiple shooting of g, 2 Lyapunov function, 3 multiple shooting of f) or "
+            "directly (--direct), and write a model file with its provenance. Progress bars go "
+            "to stderr. Ctrl-C saves the best model so far (exit status 130). Exit status 2 on "
+            "bad input (checked before training), 1 if training diverged."
+        ),
+    )
+    p.add_argument("--dataset", required=True, help=DATASET_HELP)
+    p.add_argument(
+        "--solver",
+        choices=SOLVERS,
+        default=None,
+        help="manifold ODE solver (default: the config's; exp on S3 and R3xS3, ts on SPD2)",
+    )
+    p.add_argument(
+        "--method", choices=tuple(METHODS), default=None, help="stepper (default: euler)"
+    )
+    p.add_argument("--config", default=None, help="YAML training config (see training/config.py)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    p.add_argument(
+        "--max-time",
+        type=float,
+        default=None,
+        help="wall-clock budget in seconds, shared by the stages (default: no limit)",
+    )
+    p.add_argument("--direct", action="store_true", help="stage 3 alone from random init")
+    p.add_argument("--out", required=True, help="model file to write (.npz)")
+    p.add_argument("--root", default=None, help=ROOT_HELP)
+    p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(handler=_run_train)
+
+
+def _run_eval(args: argparse.Namespace) -> int:
+    from snmode_drake.evaluate import run_eval
+
+    return run_eval(args)
+
+
+def _add_eval(subparsers: argparse._SubParsersAction) -> None:
+    from snmode_drake.solvers import METHODS, SOLVERS
+
+    p = subparsers.add_parser(
+        "eval",
+        help="RMSE of a model's solutions against demonstrations (the paper's loss)",
+        description=(
+            "Solve the model from each demo's first point on the demo's time grid and print the "
+            "RMSE of the manifold distance to the demo, over all demos and per demo (numpy "
+            "runtime; no torch). Solver, method and stride default to the model's training "
+            "settings. Exit status 2 on bad input."
+        ),
+    )
+    p.add_argument("model", help="model file (.npz)")
+    p.add_argument(
+        "--dataset", default=None, help=DATASET_HELP + " (default: the model's training dataset)"
+    )
+    p.add_argument("--solver", choices=SOLVERS, default=None, help="override the solver")
+    p.add_argument("--method", choices=tuple(METHODS), default=None, help="override the stepper")
+    p.add_argument("--stride", type=int, default=None, help="override the sample stride")
+    p.add_argument("--plot", default=None, help="also draw demos against solutions (PNG)")
+    p.add_argument("--root", default=None, help=ROOT_HELP)
+    p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(handler=_run_eval)
+
+
 # Later commands append their registration function here.
-COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_add_demo, _add_verify, _add_data]
+COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
+    _add_demo,
+    _add_verify,
+    _add_data,
+    _add_train,
+    _add_eval,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:

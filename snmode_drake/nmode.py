@@ -186,6 +186,8 @@ class SNMODE(nn.Module):
         self.config = config if config is not None else SNMODEConfig()
         if not isinstance(self.config, SNMODEConfig):
             raise ValueError(f"config: expected an SNMODEConfig, got {type(config).__name__}")
+        if isinstance(x_e, np.ndarray):
+            x_e = x_e.copy()  # datasets hand out read-only arrays
         x_e = torch.as_tensor(x_e, dtype=dtype)
         if tuple(x_e.shape) != self.manifold.point_shape:
             raise ValueError(

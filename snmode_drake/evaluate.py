@@ -1,0 +1,175 @@
+"""``snmode eval MODEL``: the paper's loss of a model file on a dataset, with the numpy runtime.
+
+The solution started at each demo's first point is computed by the model's own solver, method
+and stride (from its training provenance; overridable) on the demo's time grid, and compared
+with the demo by the manifold distance (`snmode_drake.metrics`). Prints the RMSE over all
+demos and per demo (absolute, and relative to the dataset's mean distance to the goal); with
+``--plot FILE`` draws demos (blue) against solutions (orange) in the dataset pictures' views.
+Exit status 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from snmode_drake.metrics import Reproduction, reproduction
+
+DEMO_COLOR = "tab:blue"
+SOLUTION_COLOR = "tab:orange"
+
+
+def evaluate_model(
+    model, ds, *, solver=None, method=None, stride=None
+) -> tuple[Reproduction, dict]:
+    """`Reproduction` of runtime ``model`` on dataset ``ds`` and the settings used."""
+    prov = model.provenance
+    settings = {
+        "solver": solver or prov.get("solver", "exp"),
+        "method": method or prov.get("method", "euler"),
+        "stride": int(stride or prov.get("stride", 1)),
+    }
+    if ds.manifold.name != model.manifold.name:
+        raise ValueError(
+            f"dataset {ds.name} is on {ds.manifold.name}, the model on {model.manifold.name}"
+        )
+    rep = reproduction(
+        model.f,
+        model.manifold,
+        ds.demos,
+        ds.times,
+        x_ref=model.x_e,
+        **settings,
+    )
+    return rep, settings
+
+
+def view_coords(manifold, goal: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    """Points ``(..., *point_shape)`` as 2-D or 3-D picture coordinates and axis labels: R^2
+    as is, S^3 as ``log_{x_e}(q)`` in the goal's frame (rad), SPD(2) in Mandel coordinates,
+    R^3 x S^3 (and products) by the position of the first pose."""
+    from snmode_drake.datasets.plot import s3_goal_tangent, spd_mandel
+
+    name = manifold.name
+    if name == "R2":
+        return x, ["x", "y"]
+    if name == "S3":
+        return s3_goal_tangent(goal, x), ["rx (rad)", "ry (rad)", "rz (rad)"]
+    if name == "SPD2":
+        return spd_mandel(x), ["S11", "S22", "sqrt2 S12"]
+    if name.startswith("R3xS3") or name.startswith("(R3xS3)"):
+        return x[..., :3], ["x (m)", "y (m)", "z (m)"]
+    if x.shape[-1] >= 3 and x.ndim >= 2:
+        return x[..., :3], ["x0", "x1", "x2"]
+    raise NotImplementedError(f"no picture view for {name}")
+
+
+def plot_reproduction(rep: Reproduction, manifold, goal, out, *, title: str = ""):
+    """Demos against solutions, one picture (`snmode_drake.datasets.plot.save_figure`)."""
+    from matplotlib.figure import Figure
+
+    from snmode_drake.datasets.plot import save_figure
+
+    d, labels = view_coords(manifold, goal, rep.demos)
+    s, _ = view_coords(manifold, goal, rep.solutions)
+    g, _ = view_coords(manifold, goal, np.asarray(goal)[None])
+    three = d.shape[-1] == 3
+    fig = Figure(figsize=(6.4, 5.6), dpi=150)
+    ax = fig.add_subplot(projection="3d" if three else None)
+    for i in range(d.shape[0]):
+        ax.plot(*d[i].T, color=DEMO_COLOR, lw=1.2, label="demonstrations" if i == 0 else None)
+        ax.plot(
+            *s[i].T,
+            color=SOLUTION_COLOR,
+            lw=1.2,
+            ls="--",
+            label="sNMODE solutions" if i == 0 else None,
+        )
+        ax.plot(*d[i, :1].T, "o", color=DEMO_COLOR, ms=3)
+    ax.plot(*g.T, marker="*", color="k", ms=10, ls="none", label="goal")
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    if three:
+        ax.set_zlabel(labels[2])
+    ax.set_title(f"{title}\nRMSE {rep.rmse:.4g}", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", frameon=False)
+    return save_figure(fig, out)
+
+
+def run_eval(args: argparse.Namespace) -> int:
+    from snmode_drake.modelfile import ModelFileError
+    from snmode_drake.runtime import load_model
+
+    try:
+        model = load_model(args.model, allow_unstable=True)
+        name = args.dataset or model.provenance.get("dataset")
+        if not name:
+            raise ValueError(f"{args.model}: records no dataset; pass --dataset NAME")
+        ds = load_dataset(name, args.root, getattr(args, "manifold", None))
+        rep, settings = evaluate_model(
+            model, ds, solver=args.solver, method=args.method, stride=args.stride
+        )
+    except (ModelFileError, ValueError, FileNotFoundError, NotImplementedError) as e:
+        print(f"snmode eval: {e}", file=sys.stderr)
+        return 2
+    scale = float(np.mean(ds.goal_distances()))
+    report = {
+        "model": args.model,
+        "dataset": ds.name,
+        **settings,
+        "samples": int(len(rep.times)),
+        "rmse": rep.rmse,
+        "rmse_relative": rep.rmse / scale,
+        "mean_goal_distance": scale,
+        "rmse_per_demo": [float(v) for v in rep.rmse_per_demo],
+        "final_distance_per_demo": [float(v) for v in rep.errors[:, -1]],
+    }
+    if args.plot:
+        try:
+            plot_reproduction(rep, model.manifold, model.x_e, args.plot, title=f"{ds.name}")
+        except (ValueError, NotImplementedError, OSError) as e:
+            print(f"snmode eval: --plot: {e}", file=sys.stderr)
+            return 2
+        report["plot"] = args.plot
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(
+        f"{ds.name}: solver {settings['solver']}/{settings['method']}, stride "
+        f"{settings['stride']} ({report['samples']} samples per demo)"
+    )
+    print(
+        f"RMSE {rep.rmse:.4g}  (relative to the mean distance to the goal {scale:.4g}: "
+        f"{report['rmse_relative']:.4g})"
+    )
+    for i, v in enumerate(rep.rmse_per_demo):
+        print(f"  demo {i}: RMSE {v:.4g}, final distance {rep.errors[i, -1]:.4g}")
+    if args.plot:
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def load_dataset(spec: str, root: str | None = None, manifold: str | None = None):
+    """A dataset from a name (``rlasa2-s3:GShape``, see `snmode_drake.datasets.load`) or a
+    file of one's own demonstrations: ``.npz`` (`Dataset.from_npz`) or ``.csv``
+    (`Dataset.from_csv`, which needs ``manifold``)."""
+    from pathlib import Path
+
+    from snmode_drake import datasets
+    from snmode_drake.datasets import Dataset
+
+    p = Path(spec)
+    if p.suffix.lower() == ".npz":
+        if not p.is_file():
+            raise ValueError(f"dataset file {spec}: not found")
+        return Dataset.from_npz(p)
+    if p.suffix.lower() == ".csv":
+        if not p.is_file():
+            raise ValueError(f"dataset file {spec}: not found")
+        if manifold is None:
+            raise ValueError(f"dataset file {spec}: a CSV file needs --manifold (e.g. R3xS3)")
+        return Dataset.from_csv(p, manifold, require_common_goal=True)
+    return datasets.load(spec, **({"root": root} if root else {}))

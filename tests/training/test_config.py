@@ -1,0 +1,64 @@
+import pytest
+
+from training.config import (
+    ConfigError,
+    StageConfig,
+    TrainConfig,
+    config_from_dict,
+    default_config,
+    dump_config,
+    load_config,
+)
+
+
+def test_defaults_per_manifold():
+    assert default_config("S3").solver == "exp"
+    assert default_config("R3xS3").solver == "exp"
+    assert default_config("SPD2").solver == "ts"
+    assert default_config("(R3xS3)^3").solver == "exp"
+
+
+def test_yaml_round_trip(tmp_path):
+    cfg = default_config("SPD2").replace(stride=3, direct=True)
+    cfg = cfg.replace(shoot_f=StageConfig(steps=7, lr=2e-4, shot_min=3, shot_max=9))
+    path = tmp_path / "c.yaml"
+    dump_config(cfg, path)
+    back = load_config(path)
+    assert back == cfg
+
+
+def test_partial_yaml_applies_over_the_manifold_defaults(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("stride: 2\nshoot_f:\n  lr: 1e-4\nmodel:\n  alpha: 0.5\n")
+    cfg = load_config(path, "SPD2")
+    assert cfg.solver == "ts" and cfg.stride == 2
+    assert cfg.shoot_f.lr == 1e-4 and cfg.shoot_f.steps == TrainConfig().shoot_f.steps
+    assert cfg.model.alpha == 0.5
+
+
+@pytest.mark.parametrize(
+    "data, message",
+    [
+        ({"solverr": "exp"}, "solverr: unknown key"),
+        ({"solver": "rk45"}, "unknown solver 'rk45'"),
+        ({"stride": 0}, "stride: must be an integer >= 1"),
+        ({"shoot_f": {"lr": -1}}, r"shoot_f.lr: must be a finite number > 0"),
+        ({"shoot_f": {"shot_min": 9, "shot_max": 3}}, "shot_min <= shot_max"),
+        ({"shoot_g": {"stepz": 3}}, "shoot_g.stepz: unknown key"),
+        ({"model": {"hidden": 0}}, "model: SNMODEConfig.hidden: must be a positive integer"),
+        ({"tangent": 5}, "tangent: expected a mapping"),
+        ({"direct": "yes"}, "direct: must be true or false"),
+    ],
+)
+def test_bad_values_name_the_key(data, message):
+    with pytest.raises(ConfigError, match=message):
+        config_from_dict(data)
+
+
+def test_unreadable_and_invalid_yaml(tmp_path):
+    with pytest.raises(ConfigError, match="cannot be read"):
+        load_config(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("stride: [1, 2\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_config(bad)

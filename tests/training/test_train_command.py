@@ -1,0 +1,89 @@
+"""`snmode train` end to end on a tiny budget, then `snmode verify` and `snmode eval`; bad input
+fails before any training starts."""
+
+import json
+import time
+
+import numpy as np
+import pytest
+from training_data import small_dataset, tiny_config
+
+from snmode_drake.cli import main
+from snmode_drake.runtime import load_model
+from training.config import dump_config
+
+
+@pytest.fixture
+def files(tmp_path):
+    data = small_dataset("S3").save_npz(tmp_path / "demos.npz")
+    cfg = tmp_path / "tiny.yaml"
+    dump_config(tiny_config("S3", steps=15), cfg)
+    return data, cfg
+
+
+def test_train_verify_eval(files, tmp_path, capsys):
+    data, cfg = files
+    out = tmp_path / "model.npz"
+    rc = main(
+        ["train", "--dataset", str(data), "--config", str(cfg), "--out", str(out), "--quiet"]
+        + ["--seed", "3", "--json"]
+    )
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["model"] == str(out) and np.isfinite(summary["rmse"])
+    model = load_model(out)
+    prov = model.provenance
+    assert prov["seed"] == 3 and prov["solver"] == "exp" and prov["dataset"] == "small-S3"
+    assert prov["train_config"]["shoot_f"]["steps"] == 15
+    assert "snmode train --dataset" in prov["command"]
+    assert main(["verify", str(out), "--points", "2000"]) == 0
+    capsys.readouterr()
+    plot = tmp_path / "eval.png"
+    assert main(["eval", str(out), "--dataset", str(data), "--json", "--plot", str(plot)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    # the numpy runtime reproduces the training's own evaluation
+    assert report["rmse"] == pytest.approx(summary["rmse"], rel=1e-8)
+    assert len(report["rmse_per_demo"]) == 3
+    assert plot.stat().st_size > 10_000
+
+
+def test_eval_defaults_to_the_training_dataset(files, tmp_path, capsys):
+    data, cfg = files
+    out = tmp_path / "m.npz"
+    assert main(["train", "--dataset", str(data), "--config", str(cfg), "--out", str(out)]) == 0
+    capsys.readouterr()
+    # the training dataset was a file: its name is not loadable by name, and eval says so
+    assert main(["eval", str(out)]) == 2
+    assert "small-S3" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--dataset", "rlasa9:GShape"], "unknown family 'rlasa9'"),
+        (["--dataset", "missing.npz"], "missing.npz: not found"),
+        (["--dataset", "DATA", "--config", "CFG_BAD"], "shoot_f.lr: must be a finite number > 0"),
+        (["--dataset", "DATA", "--out", "/nonexistent/dir/m.npz"], "does not exist"),
+        (["--dataset", "DATA", "--max-time", "-1"], "--max-time: must be a positive"),
+    ],
+)
+def test_bad_input_fails_before_training(files, tmp_path, capsys, args, message):
+    data, cfg = files
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("shoot_f:\n  lr: 0\n")
+    args = [str(data) if a == "DATA" else str(bad) if a == "CFG_BAD" else a for a in args]
+    if "--out" not in args:
+        args += ["--out", str(tmp_path / "m.npz")]
+    t = time.perf_counter()
+    assert main(["train", *args]) == 2
+    assert time.perf_counter() - t < 5
+    err = capsys.readouterr().err
+    assert message in err
+    assert not (tmp_path / "m.npz").exists()
+
+
+def test_unknown_solver_is_an_argument_error(files, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["train", "--dataset", str(files[0]), "--solver", "rk45", "--out", "m.npz"])
+    assert e.value.code == 2
+    assert "invalid choice: 'rk45'" in capsys.readouterr().err

@@ -1,0 +1,93 @@
+"""Each stage reduces its loss on a small dataset within seconds; determinism; interruption."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+from training_data import small_dataset, tiny_config
+
+from training.trainer import Trainer
+
+
+def _stage_losses(tr: Trainer, name: str) -> list[float]:
+    losses = []
+    tr.on_step = lambda row: losses.append(row["loss"]) if row["stage"] == name else None
+    return losses
+
+
+@pytest.mark.parametrize("spec", ["S3", "SPD2", "R3xS3"])
+@pytest.mark.parametrize("stage", ["tangent", "shoot_g", "lyapunov", "shoot_f"])
+def test_each_stage_reduces_its_loss(spec, stage):
+    """Each stage alone, from the random initialisation, with a fixed shot length so that its
+    losses are comparable from step to step."""
+    ds = small_dataset(spec)
+    cfg = tiny_config(spec, steps=40)
+    stages = {}
+    for name in ("tangent", "shoot_g", "lyapunov", "shoot_f"):
+        st = cfg.stage(name)
+        stages[name] = dataclasses.replace(
+            st, steps=40 if name == stage else 0, shot_min=4, shot_max=4
+        )
+    tr = Trainer(ds, cfg.replace(**stages), seed=0, progress=False)
+    rows = []
+    tr.on_step = rows.append
+    result = tr.run()
+    losses = [r["loss"] for r in rows if r["stage"] == stage]
+    assert len(losses) == 40
+    first, last = np.mean(losses[:5]), np.mean(losses[-5:])
+    assert last < 0.8 * first or last == 0.0, (first, last)
+    assert np.isfinite(result.rmse)
+    assert set(result.stage_times) == {stage}
+
+
+def test_three_stage_beats_the_untrained_field(s3_data):
+    cfg = tiny_config(steps=60)
+    untrained = Trainer(s3_data, cfg, seed=0, progress=False).evaluate("f")[0]
+    result = Trainer(s3_data, cfg, seed=0, progress=False).run()
+    assert result.rmse < 0.7 * untrained
+
+
+def test_direct_training_runs_stage_3_only(s3_data):
+    cfg = tiny_config(steps=20).replace(direct=True)
+    rows = []
+    Trainer(s3_data, cfg, seed=0, progress=False, on_step=rows.append).run()
+    assert {r["stage"] for r in rows} == {"shoot_f"} and len(rows) == 20
+
+
+def test_deterministic_given_the_seed(s3_data):
+    cfg = tiny_config(steps=10)
+    a = Trainer(s3_data, cfg, seed=5, progress=False).run().model.state_dict()
+    b = Trainer(s3_data, cfg, seed=5, progress=False).run().model.state_dict()
+    c = Trainer(s3_data, cfg, seed=6, progress=False).run().model.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert not all(torch.equal(a[k], c[k]) for k in a)
+
+
+def test_interruption_keeps_a_usable_model(s3_data):
+    cfg = tiny_config(steps=30)
+
+    def stop(row):
+        if row["stage"] == "shoot_f" and row["step"] == 12:
+            raise KeyboardInterrupt
+
+    result = Trainer(s3_data, cfg, seed=0, progress=False, on_step=stop).run()
+    assert result.interrupted
+    assert np.isfinite(result.rmse)
+    # the best evaluation (step 9) was restored
+    assert result.rmse <= min(r["rmse"] for r in result.history if "rmse" in r) + 1e-12
+
+
+def test_time_budget_is_respected(s3_data):
+    cfg = tiny_config(steps=100000)
+    result = Trainer(s3_data, cfg, seed=0, progress=False, max_time=2.0).run()
+    assert result.elapsed < 6.0
+    assert set(result.stage_times) == {"tangent", "shoot_g", "lyapunov", "shoot_f"}
+
+
+def test_non_uniform_grid_is_refused(s3_data):
+    t = s3_data.times.copy()
+    t[10:] += 0.05
+    ds = s3_data.replace(times=t)
+    with pytest.raises(ValueError, match="uniform time grid"):
+        Trainer(ds, tiny_config(), progress=False)

@@ -1,0 +1,190 @@
+"""``snmode train``: the handler behind `snmode_drake.cli`.
+
+Everything that can be checked is checked before training starts: the dataset (a name or a
+``.npz`` / ``.csv`` file of one's own demonstrations), the solver, the config file and the
+output path. Progress goes to stderr (tqdm bars per stage); the summary to stdout. Ctrl-C stops
+training and still writes the best model so far (atomically: never a half-written file); the
+exit status is then 130. Exit status 2 on bad input, 1 when training diverged.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def check_writable(path: str) -> Path:
+    """ValueError naming the problem unless a file can be created at ``path``."""
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"--out {path}: is a folder; give a file name such as model.npz")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"--out {path}: folder {parent} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as e:
+        raise ValueError(f"--out {path}: cannot write in {parent} ({e.strerror or e})") from None
+    return p
+
+
+def git_commit() -> str | None:
+    """The commit of the source tree this code runs from (``+dirty`` if modified)."""
+    here = Path(__file__).resolve().parent
+    try:
+        rev = subprocess.run(
+            ["git", "rev-parse", "--short=12", "HEAD"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+        if rev.returncode != 0:
+            return None
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+        return rev.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def machine() -> str:
+    return f"{platform.node()} ({platform.machine()}, {os.cpu_count()} CPUs, {platform.system()})"
+
+
+def prepare(args: argparse.Namespace):
+    """Dataset and config from the command line; ValueError (ConfigError) on bad input."""
+    from snmode_drake.evaluate import load_dataset
+    from training.config import default_config, load_config
+
+    if args.max_time is not None and not args.max_time > 0:
+        raise ValueError(f"--max-time: must be a positive number of seconds, got {args.max_time}")
+    check_writable(args.out)
+    ds = load_dataset(args.dataset, getattr(args, "root", None), getattr(args, "manifold", None))
+    cfg = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
+    changes = {}
+    if args.solver is not None:
+        changes["solver"] = args.solver
+    if getattr(args, "method", None) is not None:
+        changes["method"] = args.method
+    if getattr(args, "direct", False):
+        changes["direct"] = True
+    if changes:
+        cfg = cfg.replace(**changes)
+    return ds, cfg
+
+
+def provenance(args, ds, cfg, result, command: str) -> dict:
+    return {
+        "command": command,
+        "dataset": ds.name,
+        "dataset_meta": ds.meta,
+        "solver": cfg.solver,
+        "method": cfg.method,
+        "stride": cfg.stride,
+        "direct": cfg.direct,
+        "train_config": cfg.to_dict(),
+        "seed": args.seed,
+        "max_time": args.max_time,
+        "commit": git_commit(),
+        "machine": machine(),
+        "elapsed_s": round(result.elapsed, 3),
+        "stage_times_s": {k: round(v, 3) for k, v in result.stage_times.items()},
+        "rmse": result.rmse,
+        "rmse_per_demo": result.rmse_per_demo,
+        "interrupted": result.interrupted,
+        "diverged": result.diverged,
+        "nonfinite_steps": result.nonfinite_steps,
+    }
+
+
+def save_result(path, args, ds, cfg, result, command: str):
+    from snmode_drake.metrics import strided_indices
+
+    idx = strided_indices(ds.n_samples, cfg.stride)
+    return result.model.save(
+        path,
+        provenance=provenance(args, ds, cfg, result, command),
+        demos=ds.demos[:, idx],
+        demo_times=ds.times[idx],
+    )
+
+
+def run_train(args: argparse.Namespace) -> int:
+    from training.config import ConfigError
+    from training.trainer import Trainer
+
+    try:
+        ds, cfg = prepare(args)
+        trainer = Trainer(ds, cfg, seed=args.seed, max_time=args.max_time, progress=not args.quiet)
+    except (ConfigError, ValueError, FileNotFoundError) as e:
+        print(f"snmode train: {e}", file=sys.stderr)
+        return 2
+    command = "snmode " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["train"] else None
+    command = command or _reconstruct(args)
+    print(
+        f"training {ds.name} on {ds.manifold.name}: {ds.n_demos} demos x {ds.n_samples} samples, "
+        f"solver {cfg.solver}/{cfg.method}, stride {cfg.stride}, "
+        f"{'direct' if cfg.direct else 'three-stage'}, seed {args.seed}",
+        file=sys.stderr,
+    )
+    t0 = time.perf_counter()
+    result = trainer.run()
+    out = save_result(args.out, args, ds, cfg, result, command)
+    summary = {
+        "model": str(out),
+        "dataset": ds.name,
+        "solver": cfg.solver,
+        "rmse": result.rmse,
+        "rmse_per_demo": result.rmse_per_demo,
+        "elapsed_s": round(time.perf_counter() - t0, 2),
+        "stage_times_s": {k: round(v, 2) for k, v in result.stage_times.items()},
+        "interrupted": result.interrupted,
+        "diverged": result.diverged,
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        stages = ", ".join(f"{k} {v:.1f} s" for k, v in result.stage_times.items())
+        print(f"wrote {out}")
+        per = ", ".join(f"{v:.4g}" for v in result.rmse_per_demo)
+        print(f"RMSE {result.rmse:.4g} (per demo: {per})")
+        print(f"time {summary['elapsed_s']:.1f} s ({stages})")
+    if result.interrupted:
+        print("snmode train: interrupted; the best model so far was saved", file=sys.stderr)
+        return 130
+    if result.diverged:
+        print(f"snmode train: {result.diverged}; the best model so far was saved", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _reconstruct(args: argparse.Namespace) -> str:
+    parts = ["snmode", "train", "--dataset", args.dataset]
+    for flag, value in (
+        ("--solver", args.solver),
+        ("--method", getattr(args, "method", None)),
+        ("--config", args.config),
+        ("--seed", args.seed),
+        ("--max-time", args.max_time),
+        ("--out", args.out),
+    ):
+        if value is not None:
+            parts += [flag, str(value)]
+    if getattr(args, "direct", False):
+        parts.append("--direct")
+    return " ".join(parts)

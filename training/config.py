@@ -1,0 +1,291 @@
+"""Training configuration: typed dataclasses with documented defaults, loadable from YAML.
+
+A config has the model's architecture (`snmode_drake.nmode.SNMODEConfig`), the solver, and one
+block per stage::
+
+    model:   {hidden: 64, depth: 2, features: 16, alpha: 0.1, eps: 0.001, ...}
+    solver: exp          # ts | exp | dc
+    method: euler        # euler | midpoint | rk4 (the paper uses Euler)
+    stride: 5            # train and evaluate on every stride-th sample (and the last)
+    direct: false        # true: stage 3 alone from random initialisation
+    tangent:   {steps: 300, lr: 0.01}                 # stage 1a
+    shoot_g:   {steps: 300, lr: 0.003, shot_min: 4, shot_max: 40, lambda_ms: 1.0}  # 1b
+    lyapunov:  {steps: 200, lr: 0.003}                # stage 2
+    shoot_f:   {steps: 300, lr: 0.001, shot_min: 10, shot_max: 80, lambda_ms: 1.0}  # 3
+
+`default_config(manifold)` gives the documented defaults per manifold; `load_config(path,
+manifold)` starts from them and applies a YAML file; unknown keys and invalid values raise
+`ConfigError` naming the key, before any training starts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from snmode_drake.manifolds import Manifold, get_manifold
+from snmode_drake.nmode import SNMODEConfig
+from snmode_drake.solvers import METHODS, SOLVERS
+
+
+class ConfigError(ValueError):
+    """A training config that cannot be used; the message names the key."""
+
+
+@dataclass(frozen=True)
+class StageConfig:
+    """One training stage.
+
+    Attributes:
+        steps: optimiser steps (0 skips the stage).
+        lr: AdamW learning rate (decayed by cosine to ``lr * lr_final`` over the stage).
+        weight_decay: AdamW weight decay.
+        lr_final: final learning rate as a fraction of ``lr``.
+        batch: demonstrations per step (0: all of them).
+        shot_min / shot_max: multiple-shooting shot length in (strided) samples, grown linearly
+            from ``shot_min`` to ``shot_max`` over the stage (shooting stages only).
+        lambda_ms: weight of the continuity penalty between consecutive fragments.
+        time_share: this stage's share of ``--max-time`` (the shares are normalised).
+        eval_every: steps between full-length evaluations that keep the best model (stage 3
+            and direct training).
+    """
+
+    steps: int = 300
+    lr: float = 3e-3
+    weight_decay: float = 1e-4
+    lr_final: float = 0.1
+    batch: int = 0
+    shot_min: int = 4
+    shot_max: int = 40
+    lambda_ms: float = 1.0
+    time_share: float = 1.0
+    eval_every: int = 50
+
+    def validate(self, where: str) -> None:
+        for name in ("steps", "batch", "shot_min", "shot_max", "eval_every"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise ConfigError(f"{where}.{name}: must be a non-negative integer, got {v!r}")
+        if self.shot_min < 1 or self.shot_max < self.shot_min:
+            raise ConfigError(
+                f"{where}: need 1 <= shot_min <= shot_max, got shot_min={self.shot_min}, "
+                f"shot_max={self.shot_max}"
+            )
+        if self.eval_every < 1:
+            raise ConfigError(f"{where}.eval_every: must be >= 1, got {self.eval_every}")
+        for name, lo, strict in (
+            ("lr", 0.0, True),
+            ("weight_decay", 0.0, False),
+            ("lr_final", 0.0, False),
+            ("lambda_ms", 0.0, False),
+            ("time_share", 0.0, False),
+        ):
+            v = getattr(self, name)
+            bad = not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v)
+            if bad or v < lo or (strict and v == lo):
+                rel = ">" if strict else ">="
+                raise ConfigError(f"{where}.{name}: must be a finite number {rel} {lo}, got {v!r}")
+        if self.lr_final > 1:
+            raise ConfigError(f"{where}.lr_final: must be in [0, 1], got {self.lr_final!r}")
+
+
+STAGES = ("tangent", "shoot_g", "lyapunov", "shoot_f")
+STAGE_TITLES = {
+    "tangent": "1a tangents",
+    "shoot_g": "1b shooting g",
+    "lyapunov": "2 Lyapunov",
+    "shoot_f": "3 shooting f",
+}
+
+
+def _default_stages() -> dict[str, StageConfig]:
+    return {
+        "tangent": StageConfig(steps=400, lr=1e-2, time_share=0.1, shot_min=1, shot_max=1),
+        "shoot_g": StageConfig(steps=400, lr=3e-3, shot_min=4, shot_max=40, time_share=0.3),
+        "lyapunov": StageConfig(steps=300, lr=3e-3, time_share=0.15),
+        "shoot_f": StageConfig(steps=400, lr=1e-3, shot_min=10, shot_max=100, time_share=0.45),
+    }
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that determines a training run, given the data and the seed.
+
+    Attributes:
+        model: the sNMODE architecture and stability parameters.
+        solver / method: how solutions are computed in training and evaluation.
+        stride: use every ``stride``-th sample (and the last) of the demonstrations; the
+            solver takes one step per strided sample.
+        direct: train stage 3 alone from random initialisation (``direct_steps`` steps).
+        direct_steps: steps of direct training.
+        lyapunov_rollouts: solutions of ``g`` per demo start used in stage 2 (besides demos).
+        dtype: ``float64`` (default; the runtime's arithmetic) or ``float32``.
+        tangent / shoot_g / lyapunov / shoot_f: the stages (`StageConfig`).
+    """
+
+    model: SNMODEConfig = field(default_factory=SNMODEConfig)
+    solver: str = "exp"
+    method: str = "euler"
+    stride: int = 5
+    direct: bool = False
+    direct_steps: int = 1200
+    lyapunov_rollouts: int = 1
+    dtype: str = "float64"
+    tangent: StageConfig = field(default_factory=lambda: _default_stages()["tangent"])
+    shoot_g: StageConfig = field(default_factory=lambda: _default_stages()["shoot_g"])
+    lyapunov: StageConfig = field(default_factory=lambda: _default_stages()["lyapunov"])
+    shoot_f: StageConfig = field(default_factory=lambda: _default_stages()["shoot_f"])
+
+    def __post_init__(self):
+        if self.solver not in SOLVERS:
+            raise ConfigError(f"solver: unknown solver {self.solver!r}; choose one of {SOLVERS}")
+        if self.method not in METHODS:
+            raise ConfigError(
+                f"method: unknown method {self.method!r}; choose one of {tuple(METHODS)}"
+            )
+        for name in ("stride", "direct_steps", "lyapunov_rollouts"):
+            v = getattr(self, name)
+            low = 1 if name == "stride" else 0
+            if not isinstance(v, int) or isinstance(v, bool) or v < low:
+                raise ConfigError(f"{name}: must be an integer >= {low}, got {v!r}")
+        if not isinstance(self.direct, bool):
+            raise ConfigError(f"direct: must be true or false, got {self.direct!r}")
+        if self.dtype not in ("float64", "float32"):
+            raise ConfigError(f"dtype: must be float64 or float32, got {self.dtype!r}")
+        for name in STAGES:
+            getattr(self, name).validate(name)
+
+    def stage(self, name: str) -> StageConfig:
+        return getattr(self, name)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def replace(self, **changes) -> TrainConfig:
+        return dataclasses.replace(self, **changes)
+
+
+# Documented defaults per manifold kind (applied over the dataclass defaults).
+#   S^3, R^3 x S^3 and products: Exp (the paper's choice for them).
+#   SPD(2): TS (the paper's choice; cheaper manifold operations).
+MANIFOLD_DEFAULTS: dict[str, dict[str, Any]] = {
+    "sphere": {"solver": "exp"},
+    "spd": {"solver": "ts"},
+    "euclidean": {"solver": "exp"},
+    "product": {"solver": "exp"},
+}
+
+
+def _kind(m: Manifold) -> str:
+    name = type(m).__name__.lower()
+    for kind in MANIFOLD_DEFAULTS:
+        if kind in name:
+            return kind
+    return "product"
+
+
+def default_config(manifold: Manifold | str | None = None) -> TrainConfig:
+    """The documented defaults, with the per-manifold entries of `MANIFOLD_DEFAULTS`."""
+    cfg = TrainConfig()
+    if manifold is None:
+        return cfg
+    return apply_overrides(cfg, MANIFOLD_DEFAULTS[_kind(get_manifold(manifold))])
+
+
+def apply_overrides(cfg: TrainConfig, overrides: dict[str, Any], where: str = "") -> TrainConfig:
+    """``cfg`` with the (nested) entries of ``overrides`` applied; ConfigError for an unknown
+    key or a value of the wrong type, naming it."""
+    if not isinstance(overrides, dict):
+        raise ConfigError(
+            f"{where or 'config'}: expected a mapping, got {type(overrides).__name__}"
+        )
+    known = {f.name: f for f in fields(cfg)}
+    changes: dict[str, Any] = {}
+    for key, value in overrides.items():
+        path = f"{where}{key}"
+        if key not in known:
+            raise ConfigError(f"{path}: unknown key (known: {', '.join(known)})")
+        current = getattr(cfg, key)
+        if dataclasses.is_dataclass(current):
+            if not isinstance(value, dict):
+                raise ConfigError(f"{path}: expected a mapping, got {value!r}")
+            sub = {f.name for f in fields(current)}
+            for k in value:
+                if k not in sub:
+                    raise ConfigError(f"{path}.{k}: unknown key (known: {', '.join(sorted(sub))})")
+            try:
+                value = dataclasses.replace(
+                    current, **{k: _coerce(current, k, v) for k, v in value.items()}
+                )
+            except ValueError as e:  # SNMODEConfig's own validation
+                raise ConfigError(f"{path}: {e}") from None
+        else:
+            value = _coerce(cfg, key, value)
+        changes[key] = value
+    try:
+        return dataclasses.replace(cfg, **changes)
+    except ConfigError:
+        raise
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+
+
+def _coerce(obj, key: str, value):
+    """YAML reads ``1e-3`` as a string and ``3`` as an int where a float is meant: accept
+    numbers given either way for float fields."""
+    current = getattr(obj, key)
+    if isinstance(current, float) and isinstance(value, int | str) and not isinstance(value, bool):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
+
+
+def config_from_dict(data: dict[str, Any], manifold: Manifold | str | None = None) -> TrainConfig:
+    return apply_overrides(default_config(manifold), data)
+
+
+def load_config(path: str | Path, manifold: Manifold | str | None = None) -> TrainConfig:
+    """Read a YAML config over the defaults for ``manifold``; ConfigError on any problem."""
+    import yaml
+
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as e:
+        raise ConfigError(f"config {p}: cannot be read ({e.strerror or e})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ConfigError(f"config {p}: not valid YAML ({e})") from None
+    if data is None:
+        data = {}
+    try:
+        return config_from_dict(data, manifold)
+    except ConfigError as e:
+        raise ConfigError(f"config {p}: {e}") from None
+
+
+def dump_config(cfg: TrainConfig, path: str | Path | None = None) -> str:
+    """The config as YAML (written atomically to ``path`` when given)."""
+    import os
+    import tempfile
+
+    import yaml
+
+    text = yaml.safe_dump(cfg.to_dict(), sort_keys=False)
+    if path is not None:
+        p = Path(path)
+        fd, tmp = tempfile.mkstemp(dir=p.parent or ".", prefix=f".{p.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+            os.replace(tmp, p)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    return text

@@ -1,0 +1,391 @@
+"""The three-stage training strategy and direct training (paper, "Training Strategy").
+
+Stages (`training.config` has their settings):
+
+1a. ``tangent``: fit the base field ``g`` to the tangents ``u_i = log_{x_i}(x_{i+1}) / dt``.
+1b. ``shoot_g``: multiple shooting with ``g``; the shot length grows linearly over the stage.
+2.  ``lyapunov``: fit ``V`` (the networks ``H`` and ``C``) so that it decays exponentially along
+    the demonstrations and solutions of ``g``: ``ReLU(V(x_i) - exp(-alpha t_i) V(x_0))``.
+3.  ``shoot_f``: fine-tune every parameter of the assembled stable field ``f`` by multiple
+    shooting; a full-length evaluation every ``eval_every`` steps keeps the best model.
+
+Direct training is stage 3 alone from the random initialisation.
+
+Multiple shooting (eq. multishoot-loss): each demo is cut into ``K`` consecutive fragments of
+``n`` steps (at a random phase each step, so that every sample is used). Each fragment's initial
+value is a free variable ``x_0^(k) = exp_{x_s}(delta_s)`` (``delta`` learned, starting at 0, at
+the data point ``x_s`` where the fragment starts); the loss is the mean squared distance of the
+fragment solutions to the data plus ``lambda_ms`` times the mean distance between the end of
+fragment ``k`` and the initial value of fragment ``k + 1``.
+
+Every model along the way is stable by construction (sNMODE's ``f`` is assembled from ``g`` and
+``V`` whatever their parameters), so the model saved on an interruption is a valid one.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from snmode_drake.datasets import Dataset
+from snmode_drake.metrics import strided_indices
+from snmode_drake.nmode import SNMODE
+from snmode_drake.solvers import odeint
+from training.config import STAGE_TITLES, STAGES, StageConfig, TrainConfig
+
+# Consecutive steps with a non-finite loss after which training stops (the equilibrium
+# experiment counts these aborts).
+MAX_NONFINITE = 10
+GRAD_CLIP = 100.0
+
+
+class TrainingDiverged(RuntimeError):
+    """The loss stayed non-finite for `MAX_NONFINITE` consecutive steps."""
+
+
+@dataclass
+class TrainResult:
+    """What `train` returns: the trained model (best evaluation of stage 3 restored), the
+    reproduction RMSE on the strided grid, and the record of the run."""
+
+    model: SNMODE
+    rmse: float
+    rmse_per_demo: list[float]
+    elapsed: float
+    stage_times: dict[str, float]
+    history: list[dict] = field(default_factory=list)
+    interrupted: bool = False
+    diverged: str | None = None
+    nonfinite_steps: int = 0
+
+
+class _Data:
+    """The strided demonstrations as tensors, and the uniform part of their grid."""
+
+    def __init__(self, ds: Dataset, cfg: TrainConfig, dtype: torch.dtype):
+        self.manifold = ds.manifold
+        idx = strided_indices(ds.n_samples, cfg.stride)
+        self.times = torch.as_tensor(ds.times[idx] - ds.times[0], dtype=dtype)
+        self.demos = torch.as_tensor(ds.demos[:, idx], dtype=dtype)
+        steps = np.diff(ds.times[idx])
+        self.dt = float(steps[0])
+        uniform = np.abs(steps - self.dt) <= 1e-6 * max(self.dt, 1e-12)
+        # The shooting fragments need one step size: use the samples up to the first
+        # irregular step (the appended last sample of a stride that does not divide the grid).
+        self.n_uniform = int(np.argmin(uniform)) + 1 if not uniform.all() else len(idx)
+        if self.n_uniform < 0.9 * len(idx) or self.n_uniform < 3:
+            raise ValueError(
+                f"{ds.name}: training needs a uniform time grid; the steps of the strided grid "
+                f"vary from {steps.min():.6g} to {steps.max():.6g} s (resample the demos)"
+            )
+        self.n_demos = self.demos.shape[0]
+
+    def batch(self, gen: torch.Generator, size: int) -> torch.Tensor:
+        if size <= 0 or size >= self.n_demos:
+            return torch.arange(self.n_demos)
+        return torch.randperm(self.n_demos, generator=gen)[:size]
+
+
+class Trainer:
+    """Runs the stages of a `TrainConfig` on a `Dataset` (see the module docstring).
+
+    Args:
+        dataset: demonstrations with a common goal (the model's ``x_e``).
+        config: the training config.
+        seed: seeds the initialisation and every random choice (deterministic on one machine).
+        max_time: wall-clock budget in seconds, split over the stages by their ``time_share``
+            (a stage that ends early passes its time on).
+        progress: show tqdm progress bars.
+        on_step: called with each history row (stage, step, loss, elapsed, ...).
+        model: continue from this model instead of a fresh one.
+    """
+
+    def __init__(
+        self,
+        dataset: Dataset,
+        config: TrainConfig,
+        *,
+        seed: int = 0,
+        max_time: float | None = None,
+        progress: bool = True,
+        on_step: Callable[[dict], None] | None = None,
+        model: SNMODE | None = None,
+    ):
+        if max_time is not None and not (max_time > 0 and math.isfinite(max_time)):
+            raise ValueError(f"max_time: must be a positive number of seconds, got {max_time!r}")
+        self.ds = dataset
+        self.cfg = config
+        self.seed = int(seed)
+        self.max_time = max_time
+        self.progress = progress
+        self.on_step = on_step
+        self.dtype = torch.float64 if config.dtype == "float64" else torch.float32
+        torch.manual_seed(self.seed)
+        self.gen = torch.Generator().manual_seed(self.seed)
+        self.data = _Data(dataset, config, self.dtype)
+        self.m = dataset.manifold
+        self.model = model or SNMODE(
+            self.m, dataset.goal, config.model, dtype=self.dtype, seed=self.seed
+        )
+        self.history: list[dict] = []
+        self.stage_times: dict[str, float] = {}
+        self.best: tuple[float, dict] | None = None
+        self.nonfinite = 0
+        self._t0 = 0.0
+
+    # --- fields and losses --------------------------------------------------------------
+    def _field(self, which: str):
+        return self.model.field(which)
+
+    def _solve(self, fn, x0, t):
+        return odeint(
+            fn,
+            x0,
+            t,
+            self.m,
+            solver=self.cfg.solver,
+            method=self.cfg.method,
+            x_ref=self.model.x_e,
+            check=False,
+        )
+
+    def tangent_loss(self, idx: torch.Tensor) -> torch.Tensor:
+        """Mean squared Riemannian norm of ``g(x_i) - u_i`` over the batch."""
+        m, d = self.m, self.data
+        x = d.demos[idx, : d.n_uniform]
+        u = m.log(x[:, :-1], x[:, 1:]) / d.dt
+        r = self.model.g(x[:, :-1]) - u
+        return m.inner(x[:, :-1], r, r).mean()
+
+    def shooting_loss(
+        self, which: str, idx: torch.Tensor, n: int, phase: int, delta: torch.Tensor
+    ) -> torch.Tensor:
+        """Eq. multishoot-loss for fragments of ``n`` steps starting at ``phase``."""
+        m, d = self.m, self.data
+        last = d.n_uniform - 1
+        n = max(1, min(n, last))
+        phase = phase % n if last - phase >= n else 0
+        starts = torch.arange(phase, last - n + 1, n)
+        K = len(starts)
+        x = d.demos[idx]  # (B, N, *ps)
+        seg = x[:, starts[:, None] + torch.arange(n + 1)]  # (B, K, n+1, *ps)
+        xs = seg[:, :, 0]
+        x0 = m.exp(xs, m.proj(xs, delta[idx][:, starts]))
+        t = d.times[: n + 1]
+        sol = self._solve(self._field(which), x0, t)  # (n+1, B, K, *ps)
+        sol = sol.movedim(0, 2)
+        loss = m.sqdist(sol, seg).mean()
+        if K > 1 and self.cfg.stage(self._stage).lambda_ms > 0:
+            gap = m.dist(sol[:, :-1, -1], x0[:, 1:])
+            loss = loss + self.cfg.stage(self._stage).lambda_ms * gap.mean()
+        return loss
+
+    def lyapunov_loss(self, traj: torch.Tensor) -> torch.Tensor:
+        """``mean ReLU(V(x_i) - exp(-alpha t_i) V(x_0))`` over trajectories ``(B, N, *ps)``."""
+        V = self.model.V(traj)
+        decay = torch.exp(-self.model.alpha * self.data.times)
+        return torch.relu(V - decay * V[:, :1]).mean()
+
+    # --- evaluation ---------------------------------------------------------------------
+    @torch.no_grad()
+    def evaluate(self, which: str = "f") -> tuple[float, np.ndarray]:
+        """RMSE of the solutions from the demo starts on the strided grid (paper's loss)."""
+        d = self.data
+        sol = self._solve(self._field(which), d.demos[:, 0], d.times).movedim(0, 1)
+        err = self.m.dist(sol, d.demos)
+        per = torch.sqrt((err**2).mean(dim=1))
+        return float(torch.sqrt((err**2).mean())), per.cpu().numpy()
+
+    # --- the loop -----------------------------------------------------------------------
+    def _budgets(self, stages: list[tuple[str, StageConfig]]) -> dict[str, float]:
+        if self.max_time is None:
+            return {}
+        shares = {n: s.time_share for n, s in stages}
+        total = sum(shares.values()) or 1.0
+        return {n: self.max_time * v / total for n, v in shares.items()}
+
+    def run(self) -> TrainResult:
+        cfg = self.cfg
+        if cfg.direct:
+            direct = dataclasses.replace(cfg.shoot_f, steps=cfg.direct_steps)
+            plan = [("shoot_f", direct)]
+        else:
+            plan = [(n, cfg.stage(n)) for n in STAGES if cfg.stage(n).steps > 0]
+        budgets = self._budgets(plan)
+        self._t0 = time.perf_counter()
+        interrupted = False
+        diverged = None
+        carry = 0.0
+        try:
+            for name, stage in plan:
+                t_stage = time.perf_counter()
+                budget = budgets.get(name)
+                deadline = None if budget is None else t_stage + budget + carry
+                self._run_stage(name, stage, deadline)
+                used = time.perf_counter() - t_stage
+                self.stage_times[name] = used
+                if budget is not None:
+                    carry = max(0.0, budget + carry - used)
+        except KeyboardInterrupt:
+            interrupted = True
+        except TrainingDiverged as e:
+            diverged = str(e)
+        if self.best is not None:
+            self.model.load_state_dict(self.best[1])
+        try:
+            rmse, per = self.evaluate("f")
+        except KeyboardInterrupt:
+            interrupted, rmse, per = True, float("nan"), np.full(self.data.n_demos, np.nan)
+        return TrainResult(
+            model=self.model,
+            rmse=rmse,
+            rmse_per_demo=[float(v) for v in per],
+            elapsed=time.perf_counter() - self._t0,
+            stage_times=self.stage_times,
+            history=self.history,
+            interrupted=interrupted,
+            diverged=diverged,
+            nonfinite_steps=self.nonfinite,
+        )
+
+    def _params(self, name: str):
+        mdl = self.model
+        if name in ("tangent", "shoot_g"):
+            return list(mdl.h.parameters())
+        if name == "lyapunov":
+            return list(mdl.H.parameters()) + list(mdl.C.parameters())
+        return list(mdl.parameters())
+
+    def _run_stage(self, name: str, st: StageConfig, deadline: float | None) -> None:
+        self._stage = name
+        d = self.data
+        params = self._params(name)
+        groups = [{"params": params, "weight_decay": st.weight_decay}]
+        delta = None
+        if name in ("shoot_g", "shoot_f"):
+            delta = torch.zeros_like(d.demos, requires_grad=True)
+            groups.append({"params": [delta], "weight_decay": 0.0})
+        opt = torch.optim.AdamW(groups, lr=st.lr)
+        sched = torch.optim.lr_scheduler.LambdaLR(
+            opt,
+            lambda k: (
+                st.lr_final + (1 - st.lr_final) * 0.5 * (1 + math.cos(math.pi * k / st.steps))
+            ),
+        )
+        trajs = None
+        if name == "lyapunov":
+            trajs = self._lyapunov_trajectories()
+        bar = tqdm(
+            total=st.steps,
+            desc=f"stage {STAGE_TITLES[name]}" if not self.cfg.direct else "direct (stage 3)",
+            disable=not self.progress,
+            leave=True,
+            dynamic_ncols=True,
+        )
+        bad = 0
+        try:
+            for step in range(st.steps):
+                if deadline is not None and time.perf_counter() > deadline:
+                    break
+                idx = d.batch(self.gen, st.batch)
+                shot = None
+                if name == "tangent":
+                    loss = self.tangent_loss(idx)
+                elif name == "lyapunov":
+                    sel = d.batch(self.gen, st.batch and 2 * st.batch)
+                    loss = self.lyapunov_loss(trajs[sel % len(trajs)])
+                else:
+                    frac = step / max(1, st.steps - 1)
+                    shot = int(round(st.shot_min + (st.shot_max - st.shot_min) * frac))
+                    phase = int(torch.randint(0, max(1, shot), (1,), generator=self.gen))
+                    loss = self.shooting_loss(
+                        "g" if name == "shoot_g" else "f", idx, shot, phase, delta
+                    )
+                value = float(loss.detach())
+                if not math.isfinite(value):
+                    bad += 1
+                    self.nonfinite += 1
+                    opt.zero_grad(set_to_none=True)
+                    if bad >= MAX_NONFINITE:
+                        raise TrainingDiverged(
+                            f"stage {name}: loss non-finite for {bad} consecutive steps "
+                            f"(step {step})"
+                        )
+                    continue
+                bad = 0
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(params, GRAD_CLIP)
+                opt.step()
+                sched.step()
+                row = {
+                    "stage": name,
+                    "step": step,
+                    "loss": value,
+                    "elapsed": time.perf_counter() - self._t0,
+                }
+                if shot is not None:
+                    row["shot"] = shot
+                if name == "shoot_f" and ((step + 1) % st.eval_every == 0 or step == st.steps - 1):
+                    rmse, _ = self.evaluate("f")
+                    row["rmse"] = rmse
+                    if math.isfinite(rmse) and (self.best is None or rmse < self.best[0]):
+                        self.best = (rmse, copy.deepcopy(self.model.state_dict()))
+                self.history.append(row)
+                if self.on_step is not None:
+                    self.on_step(row)
+                bar.update(1)
+                post = {"loss": f"{value:.3g}"}
+                if shot is not None:
+                    post["shot"] = shot
+                if self.best is not None:
+                    post["best"] = f"{self.best[0]:.3g}"
+                bar.set_postfix(post, refresh=False)
+        finally:
+            bar.close()
+        if name == "shoot_f" and (
+            self.best is None or not self.history or "rmse" not in self.history[-1]
+        ):
+            rmse, _ = self.evaluate("f")
+            if math.isfinite(rmse) and (self.best is None or rmse < self.best[0]):
+                self.best = (rmse, copy.deepcopy(self.model.state_dict()))
+
+    @torch.no_grad()
+    def _lyapunov_trajectories(self) -> torch.Tensor:
+        """Demos and solutions of ``g`` from their starts (and perturbed starts)."""
+        d, m = self.data, self.m
+        out = [d.demos]
+        x0 = d.demos[:, 0]
+        for r in range(self.cfg.lyapunov_rollouts):
+            start = x0
+            if r > 0:
+                rng = np.random.default_rng(self.seed + r)
+                v = m.random_tangent(x0.cpu().numpy(), rng=rng, scale=0.1)
+                start = m.exp(x0, torch.as_tensor(v, dtype=x0.dtype))
+            sol = self._solve(self._field("g"), start, d.times).movedim(0, 1)
+            if torch.isfinite(sol).all():
+                out.append(sol)
+        return torch.cat(out, dim=0)
+
+
+def train(
+    dataset: Dataset,
+    config: TrainConfig,
+    *,
+    seed: int = 0,
+    max_time: float | None = None,
+    progress: bool = True,
+    on_step: Callable[[dict], None] | None = None,
+) -> TrainResult:
+    """Train an sNMODE on ``dataset`` with ``config`` (see `Trainer`)."""
+    return Trainer(
+        dataset, config, seed=seed, max_time=max_time, progress=progress, on_step=on_step
+    ).run()
