@@ -1,0 +1,518 @@
+"""``snmode tune``: an Optuna search over learning rates, durations and shot lengths.
+
+Each trial trains one model with `training.trainer.Trainer` on the tuned config and returns its
+final reproduction RMSE (`TrainResult.rmse`, the paper's loss on the strided grid), which the
+study minimises. Every trial trains with the same ``--seed``, so trials differ only by their
+hyperparameters.
+
+Search space (`suggest`), around the base config ``base`` (``--config``, else the documented
+defaults for the dataset's manifold); integer ranges are log-uniform and clipped at 1:
+
+==========================  ==================================================================
+``<stage>.lr``              log-uniform in ``[lr / LR_FACTOR, lr * LR_FACTOR]`` (10: a decade
+                            each way), for every stage that runs
+``<stage>.steps``           ``[steps / STEPS_FACTOR, steps * STEPS_FACTOR]`` (2), every stage
+                            that runs; a stage with ``steps: 0`` stays skipped
+``<shoot>.shot_max``        ``[shot_max / SHOT_FACTOR, shot_max * SHOT_FACTOR]`` (2), capped at
+                            the strided demo length (longer shots are cut there anyway)
+``<shoot>.shot_min``        ``[shot_min / SHOT_FACTOR**2, shot_min * SHOT_FACTOR**2]`` (4),
+                            capped at the lower end of the ``shot_max`` range, so that
+                            ``shot_min <= shot_max`` holds for every point of the space
+``<shoot>.lambda_ms``       log-uniform in ``[lambda_ms / LAMBDA_FACTOR, lambda_ms *
+                            LAMBDA_FACTOR]`` (10); a penalty switched off (0) stays off
+==========================  ==================================================================
+
+``<stage>`` is each of ``tangent``, ``shoot_g``, ``lyapunov``, ``shoot_f`` and ``<shoot>`` the
+shooting stages ``shoot_g`` and ``shoot_f``. A base config with ``direct: true`` trains stage 3
+alone: then the space is ``direct_steps`` (as ``steps``) and the ``shoot_f`` entries only.
+Everything else (architecture, solver, stride, weight decay, time shares) is the base's.
+
+Trials whose training diverged (`TrainResult.diverged`) or whose RMSE is not finite are
+*pruned* (`optuna.TrialPruned`, the reason kept in the trial's ``pruned`` attribute): they never
+become the best trial, and the TPE sampler counts them among the bad ones. A trial that raises a
+``RuntimeError`` (numerical failure inside torch) is marked failed and the study goes on.
+
+Each complete trial records as user attributes: ``config`` (the full `TrainConfig` dict),
+``elapsed_s`` (training time), ``stage_times_s``, ``rmse_per_demo``, ``nonfinite_steps``,
+``seed``, ``commit`` and ``machine``.
+
+Storage: ``sqlite:///<out>.db`` beside the output YAML by default; ``--storage`` takes any
+Optuna RDB URL (``postgresql://user@host/db``, ``mysql+pymysql://...``; the driver must be
+installed). The study is opened with ``load_if_exists=True``: to share one study between
+processes or machines, run the same command with the same ``--storage`` and ``--study`` on each
+(a server database across machines: SQLite is for one machine), and give each process its own
+``--sampler-seed`` so that their first, random, trials differ. ``--trials N`` is the number of
+trials *this* process runs; a second run with the same storage resumes the study.
+
+Output: the best config so far, written atomically with `dump_config` after every trial that
+improves on it (and on Ctrl-C), loadable by ``snmode train --config``; beside it
+``<out>.tune.json`` records the study, storage (password hidden), best trial, trial counts and
+the command. Progress goes to stderr, one line per trial; the summary table to stdout. Exit
+status 0, 1 when the study has no complete trial, 2 on bad input (checked before any trial),
+130 after Ctrl-C (the best config so far is written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import re
+import shlex
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import optuna
+
+from training.config import STAGES, ConfigError, TrainConfig, config_from_dict, dump_config
+
+if TYPE_CHECKING:
+    from snmode_drake.datasets import Dataset
+
+LR_FACTOR = 10.0
+STEPS_FACTOR = 2.0
+SHOT_FACTOR = 2.0
+LAMBDA_FACTOR = 10.0
+SHOOTING_STAGES = ("shoot_g", "shoot_f")
+
+
+def _int_range(value: int, factor: float, cap: int | None = None) -> tuple[int, int]:
+    """``[value / factor, value * factor]`` as integers >= 1, both ends at most ``cap``."""
+    lo = max(1, math.ceil(value / factor))
+    hi = max(lo, math.floor(value * factor))
+    if cap is not None:
+        cap = max(1, cap)
+        lo, hi = min(lo, cap), min(hi, cap)
+    return lo, hi
+
+
+def suggest(
+    trial: optuna.trial.BaseTrial, base: TrainConfig, *, max_shot: int | None = None
+) -> TrainConfig:
+    """The config of one trial: ``base`` with the entries of the search space (module
+    docstring) drawn from ``trial``.
+
+    Args:
+        trial: an Optuna trial (or ``optuna.trial.FixedTrial`` to rebuild a config from its
+            parameters, named ``"<stage>.<field>"`` or ``"direct_steps"``).
+        base: the config the ranges are centred on.
+        max_shot: the longest useful shot, in strided samples (the strided demo length minus
+            one); ``shot_max`` and ``shot_min`` ranges are capped there.
+
+    Returns:
+        A valid `TrainConfig` (``1 <= shot_min <= shot_max``, positive steps and rates).
+    """
+    changes: dict[str, Any] = {}
+    if base.direct:
+        lo, hi = _int_range(base.direct_steps, STEPS_FACTOR)
+        if base.direct_steps > 0:
+            changes["direct_steps"] = trial.suggest_int("direct_steps", lo, hi, log=True)
+        stages = ("shoot_f",)
+    else:
+        stages = tuple(n for n in STAGES if base.stage(n).steps > 0)
+    for name in stages:
+        st = base.stage(name)
+        new: dict[str, Any] = {
+            "lr": trial.suggest_float(f"{name}.lr", st.lr / LR_FACTOR, st.lr * LR_FACTOR, log=True)
+        }
+        if not base.direct:
+            lo, hi = _int_range(st.steps, STEPS_FACTOR)
+            new["steps"] = trial.suggest_int(f"{name}.steps", lo, hi, log=True)
+        if name in SHOOTING_STAGES:
+            max_lo, max_hi = _int_range(st.shot_max, SHOT_FACTOR, max_shot)
+            min_lo, min_hi = _int_range(st.shot_min, SHOT_FACTOR**2, max_lo)
+            new["shot_max"] = trial.suggest_int(f"{name}.shot_max", max_lo, max_hi, log=True)
+            new["shot_min"] = trial.suggest_int(f"{name}.shot_min", min_lo, min_hi, log=True)
+            if st.lambda_ms > 0:
+                lam = st.lambda_ms
+                new["lambda_ms"] = trial.suggest_float(
+                    f"{name}.lambda_ms", lam / LAMBDA_FACTOR, lam * LAMBDA_FACTOR, log=True
+                )
+        changes[name] = dataclasses.replace(st, **new)
+    return base.replace(**changes)
+
+
+def max_shot_length(n_samples: int, stride: int) -> int:
+    """The longest shot (strided samples) a demo of ``n_samples`` samples allows."""
+    from snmode_drake.metrics import strided_indices
+
+    return max(1, len(strided_indices(n_samples, stride)) - 1)
+
+
+# --- the command ------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TuneJob:
+    """Everything `run_tune` checked before the first trial."""
+
+    dataset: Dataset
+    base: TrainConfig
+    out: Path
+    sidecar: Path
+    storage: str
+    study_name: str
+    trials: int
+    timeout: float | None
+    max_time_per_trial: float | None
+    seed: int
+    sampler_seed: int
+    max_shot: int
+    command: str
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-.") or "study"
+
+
+def _positive(name: str, value, integer: bool = False) -> None:
+    ok = value > 0 and math.isfinite(value)
+    if not ok:
+        kind = "integer" if integer else "number of seconds"
+        raise ValueError(f"{name}: must be a positive {kind}, got {value}")
+
+
+def prepare_tune(args: argparse.Namespace) -> TuneJob:
+    """Check the command line and build the `TuneJob`; ValueError (ConfigError) naming the
+    problem on bad input."""
+    from snmode_drake.evaluate import load_dataset
+    from training.commands import check_writable
+    from training.config import default_config, load_config
+    from training.trainer import Trainer
+
+    _positive("--trials", args.trials, integer=True)
+    for flag, value in (("--timeout", args.timeout), ("--max-time-per-trial", args.max_time)):
+        if value is not None:
+            _positive(flag, value)
+    if args.out is not None:
+        _check_yaml_name(args.out)
+        check_writable(args.out)
+    ds = load_dataset(args.dataset, args.root, args.manifold)
+    base = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
+    changes = {k: v for k, v in (("solver", args.solver), ("method", args.method)) if v}
+    base = base.replace(**changes) if changes else base
+    Trainer(ds, base, seed=args.seed, progress=False)  # the data suit the base config
+    study_name = args.study or f"{_slug(ds.name)}-{base.solver}"
+    out = Path(args.out) if args.out is not None else Path(f"{_slug(study_name)}.yaml")
+    if args.out is None:
+        check_writable(str(out))
+    storage = args.storage or f"sqlite:///{out.with_suffix('.db').resolve()}"
+    return TuneJob(
+        dataset=ds,
+        base=base,
+        out=out,
+        sidecar=out.with_suffix(".tune.json"),
+        storage=storage,
+        study_name=study_name,
+        trials=args.trials,
+        timeout=args.timeout,
+        max_time_per_trial=args.max_time,
+        seed=args.seed,
+        sampler_seed=args.seed if args.sampler_seed is None else args.sampler_seed,
+        max_shot=max_shot_length(ds.n_samples, base.stride),
+        command=_command(args),
+    )
+
+
+def _check_yaml_name(out: str) -> None:
+    if Path(out).suffix.lower() not in (".yaml", ".yml"):
+        raise ValueError(f"--out {out}: give a .yaml file name (the best training config)")
+
+
+def _command(args: argparse.Namespace) -> str:
+    if sys.argv[1:2] == ["tune"]:
+        return shlex.join(["snmode", *sys.argv[1:]])
+    parts = ["snmode", "tune", "--dataset", args.dataset, "--trials", str(args.trials)]
+    for flag, value in (
+        ("--storage", args.storage),
+        ("--study", args.study),
+        ("--solver", args.solver),
+        ("--method", args.method),
+        ("--config", args.config),
+        ("--max-time-per-trial", args.max_time),
+        ("--seed", args.seed),
+        ("--sampler-seed", args.sampler_seed),
+        ("--timeout", args.timeout),
+        ("--out", args.out),
+        ("--root", args.root),
+        ("--manifold", args.manifold),
+    ):
+        if value is not None:
+            parts += [flag, str(value)]
+    return shlex.join(parts)
+
+
+def open_study(job: TuneJob) -> optuna.Study:
+    """The study ``job.study_name`` in ``job.storage``, created if missing, with a TPE sampler
+    seeded by ``sampler_seed`` plus the number of trials already there (so a resumed study
+    does not replay its first random trials). ValueError if it cannot be opened or belongs to
+    another dataset or solver."""
+    try:
+        storage = optuna.storages.RDBStorage(job.storage)
+    except Exception as e:  # sqlalchemy, driver and URL errors alike
+        raise ValueError(f"--storage {hide_password(job.storage)}: cannot open ({e})") from None
+    try:
+        existing = optuna.load_study(study_name=job.study_name, storage=storage)
+        n_before = len(existing.get_trials(deepcopy=False))
+    except KeyError:
+        existing, n_before = None, 0
+    if existing is not None:
+        if existing.direction != optuna.study.StudyDirection.MINIMIZE:
+            raise ValueError(f"study {job.study_name}: exists and does not minimise")
+        attrs = existing.user_attrs
+        for key, mine in (("dataset", job.dataset.name), ("solver", job.base.solver)):
+            if attrs.get(key, mine) != mine:
+                raise ValueError(
+                    f"study {job.study_name} in {hide_password(job.storage)}: belongs to "
+                    f"{key} {attrs[key]!r}, not {mine!r} (choose another --study)"
+                )
+    study = optuna.create_study(
+        storage=storage,
+        study_name=job.study_name,
+        sampler=optuna.samplers.TPESampler(seed=job.sampler_seed + n_before),
+        direction="minimize",
+        load_if_exists=True,
+    )
+    if existing is None:
+        study.set_user_attr("dataset", job.dataset.name)
+        study.set_user_attr("solver", job.base.solver)
+        study.set_user_attr("base_config", job.base.to_dict())
+    return study
+
+
+def hide_password(url: str) -> str:
+    """``url`` with its password replaced by ``***`` (for files and terminals)."""
+    try:
+        from sqlalchemy.engine import make_url
+
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:  # not a URL sqlalchemy parses: show it as given
+        return url
+
+
+class Objective:
+    """Trains one model per trial and returns its RMSE (see the module docstring)."""
+
+    def __init__(self, job: TuneJob):
+        from training.commands import git_commit, machine
+
+        self.job = job
+        self.commit = git_commit()
+        self.machine = machine()
+
+    def __call__(self, trial: optuna.Trial) -> float:
+        from training.trainer import Trainer
+
+        job = self.job
+        cfg = suggest(trial, job.base, max_shot=job.max_shot)
+        trial.set_user_attr("config", cfg.to_dict())
+        trial.set_user_attr("seed", job.seed)
+        trial.set_user_attr("commit", self.commit)
+        trial.set_user_attr("machine", self.machine)
+        try:
+            trainer = Trainer(
+                job.dataset, cfg, seed=job.seed, max_time=job.max_time_per_trial, progress=False
+            )
+            result = trainer.run()
+        except RuntimeError as e:
+            trial.set_user_attr("error", f"{type(e).__name__}: {e}")
+            raise
+        if result.interrupted:
+            raise KeyboardInterrupt
+        trial.set_user_attr("elapsed_s", round(result.elapsed, 3))
+        trial.set_user_attr(
+            "stage_times_s", {k: round(v, 3) for k, v in result.stage_times.items()}
+        )
+        trial.set_user_attr("rmse_per_demo", result.rmse_per_demo)
+        trial.set_user_attr("nonfinite_steps", result.nonfinite_steps)
+        reason = result.diverged or (None if math.isfinite(result.rmse) else "RMSE not finite")
+        if reason:
+            trial.set_user_attr("pruned", reason)
+            raise optuna.TrialPruned(reason)
+        return result.rmse
+
+
+def best_trial(study: optuna.Study) -> optuna.trial.FrozenTrial | None:
+    """The complete trial with the lowest RMSE, or None."""
+    try:
+        return study.best_trial
+    except ValueError:
+        return None
+
+
+def best_config(trial: optuna.trial.FrozenTrial, job: TuneJob) -> TrainConfig:
+    """The config ``trial`` trained (its ``config`` attribute, else rebuilt from its
+    parameters over the base)."""
+    data = trial.user_attrs.get("config")
+    if data is not None:
+        return config_from_dict(data, job.dataset.manifold)
+    return suggest(optuna.trial.FixedTrial(trial.params), job.base, max_shot=job.max_shot)
+
+
+def _counts(study: optuna.Study) -> dict[str, int]:
+    states = [t.state for t in study.get_trials(deepcopy=False)]
+    S = optuna.trial.TrialState
+    return {
+        "trials": len(states),
+        "complete": states.count(S.COMPLETE),
+        "pruned": states.count(S.PRUNED),
+        "failed": states.count(S.FAIL),
+        "running": states.count(S.RUNNING),
+    }
+
+
+def write_best(study: optuna.Study, job: TuneJob, *, this_run: int, interrupted: bool = False):
+    """Write the best config (YAML) and its sidecar JSON; returns the best trial or None."""
+    best = best_trial(study)
+    if best is None:
+        return None
+    dump_config(best_config(best, job), job.out)
+    record = {
+        "study": job.study_name,
+        "storage": hide_password(job.storage),
+        "dataset": job.dataset.name,
+        "solver": job.base.solver,
+        "best_trial": best.number,
+        "best_rmse": best.value,
+        "best_params": best.params,
+        "best_attrs": {k: v for k, v in best.user_attrs.items() if k != "config"},
+        **_counts(study),
+        "trials_this_run": this_run,
+        "interrupted": interrupted,
+        "command": job.command,
+        "config": str(job.out),
+    }
+    _write_atomic(job.sidecar, json.dumps(record, indent=2) + "\n")
+    return best
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+class _Progress:
+    """Per-trial line on stderr; rewrites the best YAML whenever the best trial changes."""
+
+    def __init__(self, job: TuneJob):
+        self.job = job
+        self.done = 0
+        self.written: int | None = None
+
+    def __call__(self, study: optuna.Study, trial: optuna.trial.FrozenTrial) -> None:
+        self.done += 1
+        S = optuna.trial.TrialState
+        if trial.state == S.COMPLETE:
+            what = f"rmse {trial.value:.4g}"
+        elif trial.state == S.PRUNED:
+            what = f"pruned ({trial.user_attrs.get('pruned', 'no reason given')})"
+        else:
+            what = f"failed ({trial.user_attrs.get('error', trial.state.name.lower())})"
+        took = trial.user_attrs.get("elapsed_s")
+        if took is None and trial.datetime_complete and trial.datetime_start:
+            took = (trial.datetime_complete - trial.datetime_start).total_seconds()
+        best = best_trial(study)
+        if best is not None and best.number != self.written:
+            write_best(study, self.job, this_run=self.done)
+            self.written = best.number
+        best_text = "none yet" if best is None else f"{best.value:.4g} (trial {best.number})"
+        print(
+            f"trial {trial.number} [{self.done}/{self.job.trials}]: {what}, "
+            f"{took or 0.0:.1f} s, best {best_text}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+def _summary(study: optuna.Study, job: TuneJob, best, this_run: int, elapsed: float) -> str:
+    c = _counts(study)
+    lines = [
+        f"study     {job.study_name} in {hide_password(job.storage)}",
+        f"trials    {c['trials']} ({c['complete']} complete, {c['pruned']} pruned, "
+        f"{c['failed']} failed, {c['running']} running); {this_run} in this run, "
+        f"{elapsed:.1f} s",
+    ]
+    if best is None:
+        lines.append("best      none: no trial completed")
+        return "\n".join(lines)
+    took = best.user_attrs.get("elapsed_s")
+    lines += [
+        f"best      trial {best.number}: RMSE {best.value:.6g}"
+        + (f" ({took:.1f} s training)" if took is not None else ""),
+        f"wrote     {job.out} ({job.sidecar.name})",
+        "",
+        f"{'parameter':<20} {'base':>12} {'best':>12}",
+    ]
+    base = job.base.to_dict()
+    for name, value in sorted(best.params.items()):
+        ref: Any = base
+        for part in name.split("."):
+            ref = ref.get(part) if isinstance(ref, dict) else None
+        lines.append(f"{name:<20} {_fmt(ref):>12} {_fmt(value):>12}")
+    return "\n".join(lines)
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return "-" if v is None else str(v)
+
+
+def run_tune(args: argparse.Namespace) -> int:
+    """The ``snmode tune`` handler (see the module docstring); returns the exit status."""
+    verbosity = optuna.logging.get_verbosity()
+    optuna.logging.set_verbosity(optuna.logging.ERROR)  # our own line per trial instead
+    try:
+        return _run(args)
+    finally:
+        optuna.logging.set_verbosity(verbosity)
+
+
+def _run(args: argparse.Namespace) -> int:
+    try:
+        job = prepare_tune(args)
+        study = open_study(job)
+    except (ConfigError, ValueError, FileNotFoundError) as e:
+        print(f"snmode tune: {e}", file=sys.stderr)
+        return 2
+    ds = job.dataset
+    print(
+        f"tuning {ds.name} on {ds.manifold.name}: {job.trials} trials into study "
+        f"{job.study_name} ({hide_password(job.storage)}, {len(study.trials)} trials so far), "
+        f"solver {job.base.solver}/{job.base.method}, seed {job.seed}",
+        file=sys.stderr,
+    )
+    progress = _Progress(job)
+    interrupted = False
+    t0 = time.perf_counter()
+    try:
+        study.optimize(
+            Objective(job),
+            n_trials=job.trials,
+            timeout=job.timeout,
+            callbacks=[progress],
+            catch=(RuntimeError,),
+        )
+    except KeyboardInterrupt:
+        interrupted = True
+    best = write_best(study, job, this_run=progress.done, interrupted=interrupted)
+    print(_summary(study, job, best, progress.done, time.perf_counter() - t0))
+    if interrupted:
+        print("snmode tune: interrupted; the best config so far was written", file=sys.stderr)
+        return 130
+    if best is None:
+        print("snmode tune: no trial completed; no config written", file=sys.stderr)
+        return 1
+    return 0
