@@ -230,6 +230,70 @@ def _add_eval(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=_run_eval)
 
 
+def _run_tune(args: argparse.Namespace) -> int:
+    try:
+        from training.tune import run_tune
+    except ImportError as e:  # torch, pyyaml or optuna missing
+        print(f"snmode tune: needs the training extra ({e}); pip install 'snmode-drake[torch]'")
+        return 2
+    return run_tune(args)
+
+
+def _add_tune(subparsers: argparse._SubParsersAction) -> None:
+    from snmode_drake.solvers import METHODS, SOLVERS
+
+    p = subparsers.add_parser(
+        "tune",
+        help="Optuna search over learning rates, steps and shot lengths; best config as YAML",
+        description=(
+            "Search the learning rates, steps and shot lengths of the training stages (see "
+            "training/tune.py) with Optuna's TPE sampler, minimising the final reproduction "
+            "RMSE, and write the best config as YAML for `snmode train --config`. The study "
+            "lives in SQLite beside --out by default; any Optuna RDB URL works, and running the "
+            "same command with the same --storage and --study on several machines shares one "
+            "study (give each its own --sampler-seed). One line per trial goes to stderr. "
+            "Ctrl-C writes the best config so far (exit status 130). Exit status 2 on bad input "
+            "(checked before any trial), 1 if no trial completed."
+        ),
+    )
+    p.add_argument("--dataset", required=True, help=DATASET_HELP)
+    p.add_argument("--trials", type=int, required=True, help="trials to run in this process")
+    p.add_argument(
+        "--storage",
+        default=None,
+        help="Optuna RDB URL, e.g. postgresql://user@host/db (default: sqlite:///OUT.db)",
+    )
+    p.add_argument("--study", default=None, help="study name (default: DATASET-SOLVER)")
+    p.add_argument(
+        "--solver", choices=SOLVERS, default=None, help="manifold ODE solver (default: config's)"
+    )
+    p.add_argument(
+        "--method", choices=tuple(METHODS), default=None, help="stepper (default: euler)"
+    )
+    p.add_argument("--config", default=None, help="base YAML config the search is centred on")
+    p.add_argument(
+        "--max-time-per-trial",
+        dest="max_time",
+        type=float,
+        default=None,
+        help="wall-clock budget of each training run in seconds (default: no limit)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="training seed of every trial (default: 0)")
+    p.add_argument(
+        "--sampler-seed",
+        type=int,
+        default=None,
+        help="TPE sampler seed (default: --seed); differ per machine sharing a study",
+    )
+    p.add_argument("--out", default=None, help="best config to write (default: STUDY.yaml)")
+    p.add_argument(
+        "--timeout", type=float, default=None, help="start no trial after this many seconds"
+    )
+    p.add_argument("--root", default=None, help=ROOT_HELP)
+    p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")
+    p.set_defaults(handler=_run_tune)
+
+
 # Later commands append their registration function here.
 COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     _add_demo,
@@ -237,6 +301,7 @@ COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     _add_data,
     _add_train,
     _add_eval,
+    _add_tune,
 ]
 
 
