@@ -1,0 +1,274 @@
+"""`snmode tune`: the search space, a real three-trial search on a tiny budget that resumes and
+whose best YAML trains again to the same RMSE, pruning and Ctrl-C with a stand-in trainer, and
+bad input that fails before any trial."""
+
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import optuna
+import pytest
+from training_data import small_dataset, tiny_config
+
+from snmode_drake.cli import main
+from training import tune
+from training.config import StageConfig, default_config, dump_config, load_config
+from training.trainer import Trainer, TrainResult
+
+
+@pytest.fixture
+def tmp(tmp_path):
+    """A folder in RAM where there is one, else ``tmp_path``: SQLite syncs each commit to disk
+    and an Optuna trial makes dozens of commits (seconds per test on a slow shared disk)."""
+    shm = Path("/dev/shm")
+    if not (shm.is_dir() and os.access(shm, os.W_OK)):
+        yield tmp_path
+        return
+    folder = Path(tempfile.mkdtemp(dir=shm, prefix="snmode-test-tune-"))
+    yield folder
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.fixture
+def files(tmp):
+    data = small_dataset("S3").save_npz(tmp / "demos.npz")
+    cfg = tmp / "tiny.yaml"
+    dump_config(tiny_config("S3", steps=5), cfg)
+    return data, cfg
+
+
+def _study(url: str, name: str) -> optuna.Study:
+    return optuna.load_study(study_name=name, storage=url)
+
+
+# --- search space -----------------------------------------------------------------------
+
+
+def _sampled(base, n=40, seed=0, max_shot=None):
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=seed))
+    for _ in range(n):
+        trial = study.ask()
+        yield trial, tune.suggest(trial, base, max_shot=max_shot)
+
+
+def test_search_space_stays_valid_and_around_the_base():
+    base = default_config("S3").replace(lyapunov=StageConfig(steps=0))
+    for trial, cfg in _sampled(base, max_shot=60):
+        assert cfg.lyapunov.steps == 0  # a skipped stage stays skipped, and is not searched
+        assert not any(p.startswith("lyapunov.") for p in trial.params)
+        for name in ("tangent", "shoot_g", "shoot_f"):
+            st, b = cfg.stage(name), base.stage(name)
+            assert 1 / 10 <= st.lr / b.lr <= 10
+            assert b.steps / 2 <= st.steps <= 2 * b.steps
+        for name in ("shoot_g", "shoot_f"):
+            st = cfg.stage(name)
+            assert 1 <= st.shot_min <= st.shot_max <= 60
+            assert 0.1 <= st.lambda_ms <= 10
+        assert cfg.shoot_f.shot_max <= 60 < 2 * base.shoot_f.shot_max  # capped at the data
+        # shot_min <= shot_max everywhere in the space, not only where we sampled
+        d = trial.distributions
+        for name in ("shoot_g", "shoot_f"):
+            assert d[f"{name}.shot_min"].high <= d[f"{name}.shot_max"].low
+        # the parameters alone rebuild the config (how a best trial is replayed)
+        assert tune.suggest(optuna.trial.FixedTrial(trial.params), base, max_shot=60) == cfg
+        # untouched: architecture, solver, stride, tangent shots
+        assert (cfg.model, cfg.solver, cfg.stride) == (base.model, base.solver, base.stride)
+        assert cfg.tangent.shot_max == base.tangent.shot_max == 1
+
+
+def test_search_space_of_direct_training():
+    base = tiny_config("S3").replace(direct=True, direct_steps=40)
+    for trial, cfg in _sampled(base, n=10):
+        assert set(trial.params) == {
+            "direct_steps",
+            "shoot_f.lr",
+            "shoot_f.shot_min",
+            "shoot_f.shot_max",
+            "shoot_f.lambda_ms",
+        }
+        assert 20 <= cfg.direct_steps <= 80 and cfg.shoot_f.steps == base.shoot_f.steps
+        assert cfg.shoot_g == base.shoot_g
+    assert tune.max_shot_length(42, 5) == 9 and tune.max_shot_length(42, 1) == 41
+
+
+# --- a real search ----------------------------------------------------------------------
+
+
+def test_tune_writes_best_config_resumes_and_trains_again(files, tmp, capsys):
+    data, cfg = files
+    best = tmp / "best.yaml"
+    args = ["tune", "--dataset", str(data), "--config", str(cfg), "--out", str(best)]
+    assert main([*args, "--trials", "3"]) == 0
+    out, err = capsys.readouterr()
+    assert [line.split(":")[0] for line in err.splitlines() if line.startswith("trial ")] == [
+        "trial 0 [1/3]",
+        "trial 1 [2/3]",
+        "trial 2 [3/3]",
+    ]
+    assert "best" in out and "shoot_f.lr" in out
+    # default storage beside the YAML, default study name from dataset and solver
+    url = f"sqlite:///{tmp / 'best.db'}"
+    study = _study(url, "small-S3-exp")
+    values = [t.value for t in study.trials]
+    assert len(values) == 3 and all(math.isfinite(v) for v in values)
+    side = json.loads((tmp / "best.tune.json").read_text())
+    assert side["study"] == "small-S3-exp" and side["storage"] == url
+    assert side["best_rmse"] == min(values) and side["trials"] == side["complete"] == 3
+    assert "snmode tune --dataset" in side["command"]
+    winner = study.trials[side["best_trial"]]
+    assert winner.user_attrs["elapsed_s"] > 0 and len(winner.user_attrs["rmse_per_demo"]) == 3
+    assert {"commit", "machine", "seed", "stage_times_s"} <= set(winner.user_attrs)
+    # the YAML is the winning trial's config, loadable as a training config
+    cfg_best = load_config(best, "S3")
+    assert cfg_best.to_dict() == winner.user_attrs["config"]
+    assert cfg_best.shoot_f.lr == winner.params["shoot_f.lr"]
+
+    # a second run with the same storage resumes the study (and draws new points)
+    assert main([*args, "--trials", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "3 trials so far" in err and "trial 3 [1/1]" in err
+    study = _study(url, "small-S3-exp")
+    assert len(study.trials) == 4
+    assert study.trials[3].params != study.trials[0].params
+    assert json.loads((tmp / "best.tune.json").read_text())["trials"] == 4
+
+    # `snmode train --config BEST.yaml` takes it, and reproduces the trial's RMSE
+    model = tmp / "m.npz"
+    train = ["train", "--dataset", str(data), "--config", str(best), "--out", str(model)]
+    assert main([*train, "--quiet", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["rmse"] == pytest.approx(study.best_value, rel=1e-9)
+
+
+# --- pruning, failures, Ctrl-C and the sampler seed, with a stand-in trainer --------------
+
+
+def _fake_run(monkeypatch, outcomes):
+    """Replace `Trainer.run` by one that returns (or raises) the next of ``outcomes``: an RMSE,
+    ``"diverged"``, ``"interrupt"`` or an exception."""
+    it = iter(outcomes)
+
+    def run(self):
+        o = next(it)
+        if isinstance(o, BaseException):
+            raise o
+        res = TrainResult(None, float("nan"), [float("nan")] * 3, 0.01, {"shoot_f": 0.01})
+        if o == "diverged":
+            res.diverged = "stage shoot_f: loss non-finite for 10 consecutive steps (step 3)"
+        elif o == "interrupt":
+            res.interrupted = True
+        else:
+            res.rmse = o
+        return res
+
+    monkeypatch.setattr(Trainer, "run", run)
+
+
+def _tune(files, tmp, *extra):
+    data, cfg = files
+    url = f"sqlite:///{tmp / 'study.db'}"
+    out = tmp / "best.yaml"
+    argv = ["tune", "--dataset", str(data), "--config", str(cfg), "--out", str(out)]
+    return main([*argv, "--storage", url, "--study", "s", *extra]), url, out
+
+
+def test_diverged_and_nonfinite_trials_are_pruned_failures_skipped(files, tmp, capsys, monkeypatch):
+    _fake_run(monkeypatch, ["diverged", float("nan"), RuntimeError("cholesky failed"), 0.5, 0.2])
+    rc, url, out = _tune(files, tmp, "--trials", "5")
+    assert rc == 0
+    err = capsys.readouterr().err
+    assert "trial 0 [1/5]: pruned (stage shoot_f: loss non-finite" in err
+    assert "trial 1 [2/5]: pruned (RMSE not finite)" in err
+    assert "trial 2 [3/5]: failed (RuntimeError: cholesky failed)" in err
+    assert "best 0.2 (trial 4)" in err
+    S = optuna.trial.TrialState
+    states = [t.state for t in _study(url, "s").trials]
+    assert states == [S.PRUNED, S.PRUNED, S.FAIL, S.COMPLETE, S.COMPLETE]
+    side = json.loads((tmp / "best.tune.json").read_text())
+    assert (side["best_trial"], side["pruned"], side["failed"]) == (4, 2, 1)
+
+
+def test_no_complete_trial_writes_nothing(files, tmp, capsys, monkeypatch):
+    _fake_run(monkeypatch, ["diverged", "diverged"])
+    rc, _, out = _tune(files, tmp, "--trials", "2")
+    assert rc == 1 and not out.exists()
+    assert "no trial completed" in capsys.readouterr().err
+
+
+def test_ctrl_c_writes_the_best_config_so_far(files, tmp, capsys, monkeypatch):
+    _fake_run(monkeypatch, [0.3, "interrupt", 0.1])
+    rc, url, out = _tune(files, tmp, "--trials", "3")
+    assert rc == 130
+    assert "interrupted; the best config so far was written" in capsys.readouterr().err
+    trials = _study(url, "s").trials
+    assert [t.state.name for t in trials] == ["COMPLETE", "FAIL"]  # nothing after the Ctrl-C
+    assert load_config(out, "S3").to_dict() == trials[0].user_attrs["config"]
+    side = json.loads((tmp / "best.tune.json").read_text())
+    assert side["interrupted"] and side["best_rmse"] == 0.3 and side["trials_this_run"] == 1
+
+
+def test_sampler_is_seeded(files, tmp, monkeypatch):
+    params = []
+    for sub in ("a", "b"):
+        (tmp / sub).mkdir()
+        _fake_run(monkeypatch, [0.3])
+        rc, url, _ = _tune(files, tmp / sub, "--trials", "1", "--seed", "7")
+        assert rc == 0
+        params.append([t.params for t in _study(url, "s").trials])
+    assert params[0] == params[1]
+    (tmp / "c").mkdir()
+    _fake_run(monkeypatch, [0.3])
+    _, url, _ = _tune(files, tmp / "c", "--trials", "1", "--seed", "7", "--sampler-seed", "8")
+    assert _study(url, "s").trials[0].params != params[0][0]
+
+
+# --- bad input --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--dataset", "rlasa9:GShape"], "unknown family 'rlasa9'"),
+        (["--config", "CFG_BAD"], "shoot_f.lr: must be a finite number > 0"),
+        (["--out", "/nonexistent/dir/best.yaml"], "does not exist"),
+        (["--out", "OUT_NPZ"], "give a .yaml file name"),
+        (["--trials", "0"], "--trials: must be a positive integer, got 0"),
+        (["--trials", "-2"], "--trials: must be a positive integer, got -2"),
+        (["--max-time-per-trial", "-1"], "--max-time-per-trial: must be a positive"),
+        (["--timeout", "0"], "--timeout: must be a positive"),
+        (["--storage", "nosuchdb://x"], "--storage nosuchdb://x: cannot open"),
+        (["--storage", "postgresql://me:secret@nowhere/db"], "postgresql://me:***@nowhere/db"),
+        (["--study", "TAKEN"], "belongs to dataset 'other-data'"),
+    ],
+)
+def test_bad_input_fails_before_any_trial(files, tmp, capsys, monkeypatch, args, message):
+    data, cfg = files
+    bad = tmp / "bad.yaml"
+    bad.write_text("shoot_f:\n  lr: 0\n")
+    if "TAKEN" in args:
+        url = f"sqlite:///{tmp / 'best.db'}"
+        optuna.create_study(study_name="taken", storage=url).set_user_attr("dataset", "other-data")
+    subs = {"CFG_BAD": str(bad), "OUT_NPZ": str(tmp / "best.npz"), "TAKEN": "taken"}
+    given = dict(zip(args[::2], [subs.get(a, a) for a in args[1::2]], strict=True))
+    argv = {
+        "--dataset": str(data),
+        "--config": str(cfg),
+        "--trials": "3",
+        "--out": str(tmp / "best.yaml"),
+        **given,
+    }
+
+    def no_training(self):
+        raise AssertionError("a trial ran")
+
+    monkeypatch.setattr(Trainer, "run", no_training)
+    t = time.perf_counter()
+    assert main(["tune", *[x for kv in argv.items() for x in kv]]) == 2
+    assert time.perf_counter() - t < 5
+    err = capsys.readouterr().err
+    assert message in err and "secret" not in err
+    assert not (tmp / "best.yaml").exists()
