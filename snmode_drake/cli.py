@@ -257,7 +257,9 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("--dataset", required=True, help=DATASET_HELP)
-    p.add_argument("--trials", type=int, required=True, help="trials to run in this process")
+    p.add_argument(
+        "--trials", type=int, required=True, metavar="N", help="trials to run in this process"
+    )
     p.add_argument(
         "--storage",
         default=None,
@@ -276,6 +278,7 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         dest="max_time",
         type=float,
         default=None,
+        metavar="S",
         help="wall-clock budget of each training run in seconds (default: no limit)",
     )
     p.add_argument("--seed", type=int, default=0, help="training seed of every trial (default: 0)")
@@ -287,7 +290,11 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", default=None, help="best config to write (default: STUDY.yaml)")
     p.add_argument(
-        "--timeout", type=float, default=None, help="start no trial after this many seconds"
+        "--timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="start no new trial after S seconds (default: no limit)",
     )
     p.add_argument("--root", default=None, help=ROOT_HELP)
     p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")
