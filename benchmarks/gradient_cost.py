@@ -6,6 +6,10 @@ torch.autograd.grad(create_graph=True) as a baseline; ratios to g (the paper: 0.
 ratio 4.7, on a 24-core CPU).
 
     python benchmarks/gradient_cost.py [--reps 100] [--threads N] [--dtype float64]
+                                       [--json results/gradient-cost.json]
+
+``--json FILE`` also writes the figures (medians, IQRs, ratios, command, commit, machine) for
+``experiments/report.py``.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ def main() -> None:
     ap.add_argument("--trajectories", type=int, default=4)
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
     ap.add_argument("--dtype", choices=["float32", "float64"], default="float64")
+    ap.add_argument("--json", default=None, help="also write the figures to this JSON file")
     args = ap.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -90,6 +95,47 @@ def main() -> None:
         f"  (paper: 0.85 s / 0.18 s = 4.7; target <= 2.5 with f <= 0.2 s)"
     )
     print("f (naive): grad V by torch.autograd.grad(create_graph=True), the double backward")
+    if args.json:
+        write_json(args, times, med, paired)
+
+
+def write_json(args, times: dict, med: dict, paired: float) -> None:
+    import datetime
+    import json
+    import os
+    import platform
+    import sys
+
+    def q(v, p):
+        return float(np.quantile(v, p))
+
+    summary = {
+        k: {"median_s": med[k], "iqr_s": [q(v, 0.25), q(v, 0.75)], "ratio_to_g": med[k] / med["g"]}
+        for k, v in times.items()
+    }
+    summary["paired_ratio_f_g"] = paired
+    summary["paper"] = {"g_s": 0.18, "f_s": 0.85, "ratio": 0.85 / 0.18}
+    data = {
+        "summary": summary,
+        "reps": args.reps,
+        "steps": args.steps,
+        "trajectories": args.trajectories,
+        "dtype": args.dtype,
+        "torch": torch.__version__,
+        "threads": torch.get_num_threads(),
+        "command": " ".join(["python", "benchmarks/gradient_cost.py", *sys.argv[1:]]),
+        "machine": f"{platform.node()} ({platform.machine()}, {os.cpu_count()} CPUs)",
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+    }
+    try:
+        from training.commands import git_commit
+
+        data["commit"] = git_commit()
+    except ImportError:
+        pass
+    with open(args.json, "w") as fh:
+        json.dump(data, fh, indent=2)
+    print(f"wrote {args.json}")
 
 
 if __name__ == "__main__":

@@ -130,7 +130,14 @@ def run_train(args: argparse.Namespace) -> int:
 
     try:
         ds, cfg = prepare(args)
-        trainer = Trainer(ds, cfg, seed=args.seed, max_time=args.max_time, progress=not args.quiet)
+        trainer = Trainer(
+            ds,
+            cfg,
+            seed=args.seed,
+            max_time=args.max_time,
+            progress=not args.quiet,
+            threads=getattr(args, "threads", 1),
+        )
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"snmode train: {e}", file=sys.stderr)
         return 2

@@ -6,7 +6,7 @@ block per stage::
     model:   {hidden: 64, depth: 2, features: 16, alpha: 0.1, eps: 0.001, ...}
     solver: exp          # ts | exp | dc
     method: euler        # euler | midpoint | rk4 (the paper uses Euler)
-    stride: 5            # train and evaluate on every stride-th sample (and the last)
+    stride: 10           # train and evaluate on every stride-th sample (and the last)
     direct: false        # true: stage 3 alone from random initialisation
     tangent:   {steps: 300, lr: 0.01}                 # stage 1a
     shoot_g:   {steps: 300, lr: 0.003, shot_min: 4, shot_max: 40, lambda_ms: 1.0}  # 1b
@@ -129,7 +129,7 @@ class TrainConfig:
     model: SNMODEConfig = field(default_factory=SNMODEConfig)
     solver: str = "exp"
     method: str = "euler"
-    stride: int = 5
+    stride: int = 10
     direct: bool = False
     direct_steps: int = 1200
     lyapunov_rollouts: int = 1
@@ -284,6 +284,9 @@ def dump_config(cfg: TrainConfig, path: str | Path | None = None) -> str:
         try:
             with os.fdopen(fd, "w") as fh:
                 fh.write(text)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a config is no secret
             os.replace(tmp, p)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

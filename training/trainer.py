@@ -106,6 +106,9 @@ class Trainer:
         progress: show tqdm progress bars.
         on_step: called with each history row (stage, step, loss, elapsed, ...).
         model: continue from this model instead of a fresh one.
+        threads: torch intra-op threads while training (default 1: the tensors are small, and
+            on a loaded 2-core machine more threads made a batched SPD(2) step 16 times slower,
+            19 s against 1.2 s; None leaves torch's setting).
     """
 
     def __init__(
@@ -118,6 +121,7 @@ class Trainer:
         progress: bool = True,
         on_step: Callable[[dict], None] | None = None,
         model: SNMODE | None = None,
+        threads: int | None = 1,
     ):
         if max_time is not None and not (max_time > 0 and math.isfinite(max_time)):
             raise ValueError(f"max_time: must be a positive number of seconds, got {max_time!r}")
@@ -128,6 +132,7 @@ class Trainer:
         self.progress = progress
         self.on_step = on_step
         self.dtype = torch.float64 if config.dtype == "float64" else torch.float32
+        self.threads = threads
         torch.manual_seed(self.seed)
         self.gen = torch.Generator().manual_seed(self.seed)
         self.data = _Data(dataset, config, self.dtype)
@@ -220,6 +225,9 @@ class Trainer:
         else:
             plan = [(n, cfg.stage(n)) for n in STAGES if cfg.stage(n).steps > 0]
         budgets = self._budgets(plan)
+        threads_before = torch.get_num_threads()
+        if self.threads is not None:
+            torch.set_num_threads(self.threads)
         self._t0 = time.perf_counter()
         interrupted = False
         diverged = None
@@ -244,6 +252,8 @@ class Trainer:
             rmse, per = self.evaluate("f")
         except KeyboardInterrupt:
             interrupted, rmse, per = True, float("nan"), np.full(self.data.n_demos, np.nan)
+        finally:
+            torch.set_num_threads(threads_before)
         return TrainResult(
             model=self.model,
             rmse=rmse,

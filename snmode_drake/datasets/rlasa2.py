@@ -48,6 +48,12 @@ make unlikely, so the SPD default (``"default"``) keeps gain 20 and the body fra
 whitened tangent down to ``SPD_DEFAULT_SCALE = 0.002`` (the literal scale / 5), which takes
 the 30 shapes to 1.39-3.09 (PShape to NShape; the literal spread 6.6-14.1 is wider than a factor
 2, so no single scale fits 1.5-3 exactly).
+On ``S3`` the literal demos wind around the sphere (paths of 23-37 rad for the five shapes of
+the paper's table, about 20 times the original's) and are illegible in the axis-angle view,
+unlike the paper's figure of distorted but recognisable shapes. ``"legible"`` keeps gain 20 and
+the body frame at a tenth of the tangent scale (``S3_LEGIBLE_SCALE = 0.001``): the 30 shapes
+reach 0.80-1.43 rad (Multi_Models_1 to Khamesh), and the letters stay recognisable, as in the
+paper's figure. Select it with the name ``rlasa2-s3:<Shape>:legible``.
 ``gain``, ``tangent_scale`` and ``frame`` given explicitly override the preset.
 """
 
@@ -75,8 +81,11 @@ GAIN = 20.0
 SUBSTEPS = 1
 SPD_DEFAULT_SCALE = 0.002
 
+S3_LEGIBLE_SCALE = 0.001
+
 PRESETS_S3: dict[str, dict[str, Any]] = {
     "literal": {"gain": GAIN, "tangent_scale": S3_SCALE, "frame": "body"},
+    "legible": {"gain": GAIN, "tangent_scale": S3_LEGIBLE_SCALE, "frame": "body"},
 }
 PRESETS_SPD: dict[str, dict[str, Any]] = {
     "default": {"gain": GAIN, "tangent_scale": SPD_DEFAULT_SCALE, "frame": "body"},
@@ -229,9 +238,10 @@ def rlasa2_s3(
     root: str | Path | None = None,
 ) -> Dataset:
     """Improved R-LASA shape ``shape`` on ``S3``: 4 demos x 1000 unit quaternions, goal
-    ``[1, 0, 0, 0]`` (module docstring). ``preset``: ``"literal"`` (the only one: gain 20,
-    tangent scale 1/100, body frame); ``gain``, ``tangent_scale``, ``frame`` (``"body"``:
-    ``q' = gain q (x) [0, w]``, ``"world"``: ``q' = gain [0, w] (x) q``) override it;
+    ``[1, 0, 0, 0]`` (module docstring). ``preset``: ``"literal"`` (gain 20, tangent scale
+    1/100, body frame) or ``"legible"`` (tangent scale 1/1000); ``gain``, ``tangent_scale``,
+    ``frame`` (``"body"``: ``q' = gain q (x) [0, w]``, ``"world"``: ``q' = gain [0, w] (x) q``)
+    override it;
     ``substeps``: RK4 steps per 0.003 s interval; ``root``: a folder of LASA ``.mat`` files."""
     shape = canonical_shape(shape, "rlasa2-s3")
     p = _resolve(PRESETS_S3, preset, FRAMES_S3, "rlasa2-s3", gain, tangent_scale, frame, substeps)

@@ -1,0 +1,217 @@
+"""The paper's Riemannian LASA experiments: solver comparison, all 30 shapes, training strategies.
+
+    python experiments/lasa.py comparison [--families rlasa2-s3,rlasa2-spd,rlasa-s3,rlasa-spd]
+                                          [--solvers ts,exp,dc] [--seeds 0] [--max-time S]
+    python experiments/lasa.py all30      [--families rlasa2-s3,rlasa2-spd] [--seeds 0]
+    python experiments/lasa.py strategies [--seeds 0,1,2]      # three-stage vs direct, Exp, S^3
+    python experiments/lasa.py grid       [--families ...]     # picture of all30's solutions
+
+Each job trains one model with `training.trainer.Trainer` (the defaults of `training/config.py`
+unless ``--config``), writes it to ``results/models/`` (not committed; 140 kB each) and appends
+one row to ``results/<experiment>.csv``: dataset, solver, strategy, seed, RMSE (the paper's
+loss, also relative to the dataset's mean distance to the goal), training time per stage,
+commit, machine, date and the command. A job whose row is already in the CSV is skipped, so a
+run split across days resumes where it stopped; ``--force`` retrains. The CSV is rewritten
+atomically after every job. ``experiments/report.py`` turns the CSVs into ``results/README.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results"
+
+# The paper's five "challenging" shapes per manifold (Table comparison-lasa).
+SHAPES = {
+    "s3": ["GShape", "NShape", "WShape", "BendedLine", "Multi_Models_4"],
+    "spd": ["CShape", "Sshape", "Zshape", "Leaf_1", "Multi_Models_3"],
+}
+FIELDS = [
+    "experiment",
+    "dataset",
+    "solver",
+    "strategy",
+    "seed",
+    "rmse",
+    "rmse_relative",
+    "mean_goal_distance",
+    "rmse_per_demo",
+    "time_s",
+    "stage_times_s",
+    "nonfinite_steps",
+    "diverged",
+    "model",
+    "commit",
+    "machine",
+    "date",
+    "command",
+]
+
+
+def _kind(family: str) -> str:
+    return "s3" if family.endswith("s3") or "-s3:" in family else "spd"
+
+
+def read_rows(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with path.open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def write_rows(path: Path, rows: list[dict]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=FIELDS)
+            w.writeheader()
+            w.writerows(rows)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def key(row: dict) -> tuple:
+    return (row["dataset"], row["solver"], row["strategy"], str(row["seed"]))
+
+
+def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
+    import numpy as np
+
+    from snmode_drake.evaluate import load_dataset
+    from training.commands import git_commit, machine, save_result
+    from training.config import default_config, load_config
+    from training.trainer import Trainer
+
+    ds = load_dataset(dataset)
+    cfg = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
+    cfg = cfg.replace(solver=solver, direct=strategy == "direct")
+    trainer = Trainer(ds, cfg, seed=seed, max_time=args.max_time, progress=args.progress)
+    result = trainer.run()
+    if result.interrupted:
+        raise KeyboardInterrupt
+    models = RESULTS / "models"
+    models.mkdir(parents=True, exist_ok=True)
+    name = f"{dataset.replace(':', '-')}-{solver}-{strategy}-s{seed}.npz"
+    command = " ".join(["python", Path(sys.argv[0]).as_posix(), *sys.argv[1:]])
+    prov_args = argparse.Namespace(seed=seed, max_time=args.max_time)
+    save_result(models / name, prov_args, ds, cfg, result, command)
+    scale = float(np.mean(ds.goal_distances()))
+    return {
+        "experiment": experiment,
+        "dataset": dataset,
+        "solver": solver,
+        "strategy": strategy,
+        "seed": seed,
+        "rmse": f"{result.rmse:.6g}",
+        "rmse_relative": f"{result.rmse / scale:.6g}",
+        "mean_goal_distance": f"{scale:.6g}",
+        "rmse_per_demo": json.dumps([round(v, 6) for v in result.rmse_per_demo]),
+        "time_s": f"{result.elapsed:.2f}",
+        "stage_times_s": json.dumps({k: round(v, 2) for k, v in result.stage_times.items()}),
+        "nonfinite_steps": result.nonfinite_steps,
+        "diverged": result.diverged or "",
+        "model": f"results/models/{name}",
+        "commit": git_commit() or "",
+        "machine": machine(),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "command": command,
+    }
+
+
+def jobs(args) -> list[tuple]:
+    fams = args.families.split(",")
+    seeds = [int(s) for s in args.seeds.split(",")]
+    out = []
+    if args.experiment == "comparison":
+        for fam in fams:
+            for shape in SHAPES[_kind(fam)]:
+                for solver in args.solvers.split(","):
+                    for seed in seeds:
+                        out.append((f"{fam}:{shape}", solver, "three-stage", seed))
+    elif args.experiment == "all30":
+        from snmode_drake.datasets.lasa import SHAPES as ALL
+        from training.config import default_config
+
+        for fam in fams:
+            for shape in ALL:
+                solver = default_config("S3" if _kind(fam) == "s3" else "SPD2").solver
+                for seed in seeds:
+                    out.append((f"{fam}:{shape}", solver, "three-stage", seed))
+    elif args.experiment == "strategies":
+        for shape in SHAPES["s3"]:
+            for strategy in ("three-stage", "direct"):
+                for seed in seeds:
+                    out.append((f"{fams[0]}:{shape}", "exp", strategy, seed))
+    return out
+
+
+DEFAULT_FAMILIES = {
+    "comparison": "rlasa2-s3,rlasa2-spd,rlasa-s3,rlasa-spd",
+    "all30": "rlasa2-s3,rlasa2-spd",
+    "strategies": "rlasa2-s3",
+    "grid": "rlasa2-s3,rlasa2-spd",
+}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("experiment", choices=["comparison", "all30", "strategies", "grid"])
+    ap.add_argument("--families", default=None, help="comma-separated dataset families")
+    ap.add_argument("--solvers", default="ts,exp,dc")
+    ap.add_argument("--seeds", default=None, help="comma-separated seeds")
+    ap.add_argument("--config", default=None, help="YAML training config for every job")
+    ap.add_argument("--max-time", type=float, default=None, help="budget per model (s)")
+    ap.add_argument("--only", default=None, help="only datasets containing this text")
+    ap.add_argument("--force", action="store_true", help="retrain jobs already in the CSV")
+    ap.add_argument("--progress", action="store_true", help="tqdm bars per stage")
+    ap.add_argument("--out", default=None, help="CSV (default results/<experiment>.csv)")
+    args = ap.parse_args(argv)
+    args.families = args.families or DEFAULT_FAMILIES[args.experiment]
+    args.seeds = args.seeds or ("0,1,2" if args.experiment == "strategies" else "0")
+    if args.experiment == "grid":
+        from experiments.figures import all30_grid
+
+        for fam in args.families.split(","):
+            print(f"wrote {all30_grid(fam)}")
+        return 0
+    out = Path(args.out) if args.out else RESULTS / f"{args.experiment}.csv"
+    rows = read_rows(out)
+    done = {key(r) for r in rows}
+    todo = [j for j in jobs(args) if args.only is None or args.only in j[0]]
+    for i, (dataset, solver, strategy, seed) in enumerate(todo):
+        k = (dataset, solver, strategy, str(seed))
+        if k in done and not args.force:
+            continue
+        print(f"[{i + 1}/{len(todo)}] {dataset} {solver} {strategy} seed {seed}", flush=True)
+        try:
+            row = run_job(args.experiment, dataset, solver, strategy, seed, args)
+        except KeyboardInterrupt:
+            print("interrupted; rows so far are saved", file=sys.stderr)
+            return 130
+        rows = [r for r in rows if key(r) != k] + [row]
+        write_rows(out, rows)
+        print(
+            f"    RMSE {float(row['rmse']):.4g} (relative {float(row['rmse_relative']):.3g}), "
+            f"{float(row['time_s']):.1f} s",
+            flush=True,
+        )
+    print(f"{out}: {len(rows)} rows")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT))
+    raise SystemExit(main())

@@ -1,0 +1,186 @@
+"""``results/README.md`` from the experiments' CSV and JSON files, the paper's figures beside ours.
+
+    python experiments/report.py
+
+Reads ``results/comparison.csv``, ``all30.csv``, ``strategies.csv``, ``gradient-cost.json`` and
+``equilibrium.json`` (whichever exist; a missing one is listed as missing) and writes the
+summary. Every table states the command that produced its rows and the commits and machines
+they came from.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results"
+
+# Table comparison-lasa of the paper: best RMSE per shape over TS / Exp / DC.
+PAPER_BEST = {
+    "GShape": 0.11,
+    "NShape": 0.18,
+    "WShape": 0.06,
+    "BendedLine": 0.27,
+    "Multi_Models_4": 0.11,
+    "CShape": 0.0064,
+    "Sshape": 0.0049,
+    "Zshape": 0.0061,
+    "Leaf_1": 0.0037,
+    "Multi_Models_3": 0.0018,
+}
+PAPER_MEDIAN_TIME = 135.0  # s per model, three-stage, 24-core CPU
+PAPER_STRATEGIES = {"three-stage": (135.0, 0.11), "direct": (364.0, 0.14)}
+
+
+def _rows(name: str) -> list[dict]:
+    from experiments.lasa import read_rows
+
+    return read_rows(RESULTS / f"{name}.csv")
+
+
+def _provenance(rows: list[dict]) -> str:
+    commits = sorted({r["commit"] for r in rows if r["commit"]})
+    machines = sorted({r["machine"] for r in rows})
+    commands = sorted({r["command"] for r in rows})
+    dates = sorted(r["date"] for r in rows)
+    return (
+        f"Commands: {'; '.join(f'`{c}`' for c in commands)}. Commits: {', '.join(commits)}. "
+        f"Machines: {'; '.join(machines)}. Dates: {dates[0]} to {dates[-1]}."
+    )
+
+
+def comparison_section(rows: list[dict]) -> list[str]:
+    out = ["## Solver comparison (Table comparison-lasa)", ""]
+    if not rows:
+        return out + ["_Missing: run `python experiments/lasa.py comparison`._", ""]
+    families = sorted({r["dataset"].split(":")[0] for r in rows})
+    solvers = ["ts", "exp", "dc"]
+    for fam in families:
+        fr = [r for r in rows if r["dataset"].startswith(fam + ":")]
+        shapes = list(dict.fromkeys(r["dataset"].split(":", 1)[1] for r in fr))
+        out += [f"### {fam}", ""]
+        head = "| shape | " + " | ".join(f"{s} RMSE (rel.)" for s in solvers)
+        head += " | best | paper best | met | time (s) |"
+        out += [head, "|" + "---|" * (len(solvers) + 5)]
+        for shape in shapes:
+            cells, best, times = [], None, []
+            for s in solvers:
+                rs = [r for r in fr if r["dataset"].endswith(":" + shape) and r["solver"] == s]
+                if not rs:
+                    cells.append("—")
+                    continue
+                v = statistics.median(float(r["rmse"]) for r in rs)
+                rel = statistics.median(float(r["rmse_relative"]) for r in rs)
+                times += [float(r["time_s"]) for r in rs]
+                cells.append(f"{v:.3g} ({rel:.2f})")
+                best = v if best is None else min(best, v)
+            paper = PAPER_BEST.get(shape) if fam.startswith("rlasa2") else None
+            met = "—" if paper is None or best is None else ("yes" if best <= paper else "no")
+            t = f"{statistics.median(times):.0f}" if times else "—"
+            out.append(
+                f"| {shape} | {' | '.join(cells)} | {best:.3g} | "
+                f"{paper if paper is not None else '—'} | {met} | {t} |"
+            )
+        out.append("")
+    times = [float(r["time_s"]) for r in rows]
+    out += [
+        f"Median training time per model: {statistics.median(times):.0f} s over {len(rows)} "
+        f"models (paper: {PAPER_MEDIAN_TIME:.0f} s on a 24-core CPU).",
+        "",
+        _provenance(rows),
+        "",
+    ]
+    return out
+
+
+def all30_section(rows: list[dict]) -> list[str]:
+    out = ["## All 30 shapes", ""]
+    if not rows:
+        return out + ["_Missing: run `python experiments/lasa.py all30`._", ""]
+    for fam in sorted({r["dataset"].split(":")[0] for r in rows}):
+        fr = sorted(
+            (r for r in rows if r["dataset"].startswith(fam + ":")), key=lambda r: r["dataset"]
+        )
+        out += [f"### {fam} ({fr[0]['solver']})", "", "| shape | RMSE | relative | time (s) |"]
+        out.append("|---|---|---|---|")
+        for r in fr:
+            out.append(
+                f"| {r['dataset'].split(':', 1)[1]} | {float(r['rmse']):.3g} | "
+                f"{float(r['rmse_relative']):.3f} | {float(r['time_s']):.0f} |"
+            )
+        med = statistics.median(float(r["rmse"]) for r in fr)
+        out += ["", f"{len(fr)} shapes; median RMSE {med:.3g}.", ""]
+        pic = RESULTS / f"all30-{fam}.png"
+        if pic.is_file():
+            out += [f"![{fam}](all30-{fam}.png)", ""]
+    return out + [_provenance(rows), ""]
+
+
+def strategies_section(rows: list[dict]) -> list[str]:
+    out = ["## Training strategies (three-stage vs direct, Exp)", ""]
+    if not rows:
+        return out + ["_Missing: run `python experiments/lasa.py strategies`._", ""]
+    out += ["| strategy | runs | median time (s) | median RMSE | paper time (s) | paper RMSE |"]
+    out.append("|---|---|---|---|---|---|")
+    med = {}
+    for strategy in ("three-stage", "direct"):
+        rs = [r for r in rows if r["strategy"] == strategy]
+        if not rs:
+            continue
+        t = statistics.median(float(r["time_s"]) for r in rs)
+        v = statistics.median(float(r["rmse"]) for r in rs)
+        med[strategy] = (t, v)
+        pt, pv = PAPER_STRATEGIES[strategy]
+        out.append(f"| {strategy} | {len(rs)} | {t:.0f} | {v:.3g} | {pt:.0f} | {pv} |")
+    if len(med) == 2:
+        out += [
+            "",
+            f"Speed-up of three-stage over direct (ratio of median times): "
+            f"{med['direct'][0] / med['three-stage'][0]:.2f}x (paper: 1.99x at 0.11 vs 0.14).",
+        ]
+    return out + ["", _provenance(rows), ""]
+
+
+def json_section(title: str, name: str, command: str) -> list[str]:
+    out = [f"## {title}", ""]
+    p = RESULTS / f"{name}.json"
+    if not p.is_file():
+        return out + [f"_Missing: run `{command}`._", ""]
+    data = json.loads(p.read_text())
+    out += ["```json", json.dumps(data.get("summary", data), indent=2), "```", ""]
+    for fig in data.get("figures", []):
+        out += [f"![{name}]({fig})", ""]
+    return out + [f"Command: `{data.get('command', command)}`.", ""]
+
+
+def main() -> int:
+    sys.path.insert(0, str(ROOT))
+    lines = [
+        "# Results",
+        "",
+        "Produced by `python experiments/report.py` from the files in this folder; each section "
+        "names the command, commits and machine of its rows. Timings are wall-clock seconds on "
+        "the machine named (a shared 2-core CPU unless stated), so they vary from run to run.",
+        "",
+    ]
+    lines += comparison_section(_rows("comparison"))
+    lines += all30_section(_rows("all30"))
+    lines += strategies_section(_rows("strategies"))
+    lines += json_section(
+        "Gradient cost (g vs f)", "gradient-cost", "python benchmarks/gradient_cost.py --json"
+    )
+    lines += json_section(
+        "The equilibrium issue (Manek-Kolter vs sNMODE)",
+        "equilibrium",
+        "python experiments/equilibrium.py",
+    )
+    (RESULTS / "README.md").write_text("\n".join(lines))
+    print(f"wrote {RESULTS / 'README.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
