@@ -13,6 +13,10 @@
 - ``robottasks9:<task>``: RoboTasks9 on ``R3xS3`` (9 demos x 1000, metres); option ``root``
   (else ``$SNMODE_ROBOTTASKS9``).
 - ``multi:<k>``: the first ``k = 2..9`` RoboTasks9 tasks on ``(R3xS3)^k``; option ``root``.
+- ``shelving`` (one dataset, no argument): 20 synthesised Panda demonstrations on ``R3xS3``
+  (place a lying book upright on a shelf, metres, 100 Hz), the embedded file made by
+  ``snmode data generate shelving --seed 0`` (`snmode_drake.datasets.shelving`); options
+  ``seed``, ``n_demos``, ``rate_hz`` generate a fresh set instead.
 
 Shape names match case-insensitively (``rlasa-s3:sshape`` is ``rlasa-s3:Sshape``).
 """
@@ -28,14 +32,20 @@ from snmode_drake.datasets.lasa import SHAPES, lasa
 from snmode_drake.datasets.rlasa import load_sdsrm_mat, rlasa_s3, rlasa_spd
 from snmode_drake.datasets.rlasa2 import rlasa2_s3, rlasa2_spd
 from snmode_drake.datasets.robottasks import TASKS, multi, robottasks9
+from snmode_drake.datasets.shelving import N_DEMOS as SHELVING_DEMOS
+from snmode_drake.datasets.shelving import RATE_HZ as SHELVING_RATE
+from snmode_drake.datasets.shelving import WINDOW_S as SHELVING_WINDOW
+from snmode_drake.datasets.shelving import generate_shelving, shelving
 
 __all__ = [
     "FAMILIES",
     "SHAPES",
+    "SINGLES",
     "TASKS",
     "Dataset",
     "catalog",
     "csv_columns",
+    "generate_shelving",
     "lasa",
     "load",
     "load_sdsrm_mat",
@@ -46,6 +56,7 @@ __all__ = [
     "rlasa_s3",
     "rlasa_spd",
     "robottasks9",
+    "shelving",
     "sign_continuous",
 ]
 
@@ -110,10 +121,27 @@ FAMILIES: dict[str, dict[str, Any]] = {
 }
 
 
+# Single datasets, named without an argument: name -> (manifold, n_demos, n_samples, description).
+# Not in FAMILIES: a family name without an argument stands for all its members (`snmode data
+# plot rlasa-s3` draws the grid), while a single dataset's name is the dataset itself.
+SINGLES: dict[str, dict[str, Any]] = {
+    "shelving": {
+        "manifold": "R3xS3",
+        "n_demos": SHELVING_DEMOS,
+        "n_samples": int(round(SHELVING_WINDOW * SHELVING_RATE)) + 1,
+        "about": "synthesised Panda demonstrations: a lying book placed upright on a shelf "
+        "(end-effector poses, metres, 100 Hz)",
+    },
+}
+
+
 def names() -> list[str]:
     """Every dataset name. ``robottasks9:*`` and ``multi:*`` are listed even when their data
-    folder is unknown; loading them then needs ``root`` or ``$SNMODE_ROBOTTASKS9``."""
-    return [f"{fam}:{arg}" for fam, spec in FAMILIES.items() for arg in spec["args"]]
+    folder is unknown; loading them then needs ``root`` or ``$SNMODE_ROBOTTASKS9``. Single
+    datasets (`SINGLES`, e.g. ``shelving``) come last."""
+    return [f"{fam}:{arg}" for fam, spec in FAMILIES.items() for arg in spec["args"]] + list(
+        SINGLES
+    )
 
 
 def catalog(root: str | Path | None = None) -> list[dict[str, Any]]:
@@ -143,18 +171,39 @@ def catalog(root: str | Path | None = None) -> list[dict[str, Any]]:
                     "available": available,
                 }
             )
+    for name, spec in SINGLES.items():
+        rows.append(
+            {
+                "name": name,
+                "manifold": spec["manifold"],
+                "n_demos": spec["n_demos"],
+                "n_samples": spec["n_samples"],
+                "available": True,
+            }
+        )
     return rows
 
 
 def load(name: str, **options) -> Dataset:
     """The dataset called ``name`` (see the module docstring); ``options`` go to the family's
     loader (``root``; for ``rlasa2-*`` also ``preset``, ``gain``, ``tangent_scale``,
-    ``frame``, ``substeps``). ValueError for an unknown family or argument, with close matches."""
+    ``frame``, ``substeps``; for ``shelving`` ``seed``, ``n_demos``, ``rate_hz``). ValueError
+    for an unknown family or argument, with close matches."""
+    if isinstance(name, str) and name.split(":", 1)[0].strip().lower() in SINGLES:
+        single = name.split(":", 1)[0].strip().lower()
+        if ":" in name:
+            raise ValueError(
+                f"datasets: {single} is a single dataset and takes no argument (got {name!r}); "
+                f"load {single!r} (families: {', '.join(FAMILIES)}; single datasets: "
+                f"{', '.join(SINGLES)})"
+            )
+        return shelving(**options)
     if not isinstance(name, str) or ":" not in name:
         raise ValueError(
             f"datasets: {name!r} is not a dataset name; expected <family>:<argument> with "
             f"family one of {', '.join(FAMILIES)} (e.g. lasa:Angle, rlasa-s3:Sshape, "
-            "robottasks9:openbox, multi:3); `snmode data list` lists them all"
+            "robottasks9:openbox, multi:3), or a single dataset "
+            f"({', '.join(SINGLES)}); `snmode data list` lists them all"
         )
     fam, arg = name.split(":", 1)
     fam = fam.strip().lower()
