@@ -221,9 +221,9 @@ def load(name: str, **options) -> Dataset:
     if fam == "rlasa-spd":
         return rlasa_spd(arg, **options)
     if fam == "rlasa2-s3":
-        return rlasa2_s3(arg, **options)
+        return rlasa2_s3(*_preset(arg), **options)
     if fam == "rlasa2-spd":
-        return rlasa2_spd(arg, **options)
+        return rlasa2_spd(*_preset(arg), **options)
     if fam == "robottasks9":
         return robottasks9(arg, **options)
     try:
@@ -231,3 +231,9 @@ def load(name: str, **options) -> Dataset:
     except ValueError:
         raise ValueError(f"multi: k must be an integer in 2..9, got {arg!r}") from None
     return multi(k, **options)
+
+
+def _preset(arg: str) -> tuple[str, ...]:
+    """``Shape`` or ``Shape:preset`` (``rlasa2-s3:GShape:legible``) -> positional arguments."""
+    shape, sep, preset = arg.partition(":")
+    return (shape.strip(), preset.strip()) if sep else (shape.strip(),)

@@ -257,7 +257,7 @@ def rlasa2_s3(
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     q[:, -1] = e
     return Dataset(
-        name=f"rlasa2-s3:{shape}",
+        name=f"rlasa2-s3:{shape}" + ("" if preset == "literal" else f":{preset}"),
         manifold="S3",
         demos=q,
         times=DT * np.arange(q.shape[1]),
@@ -310,7 +310,7 @@ def rlasa2_spd(
     spd = 0.5 * (spd + np.swapaxes(spd, -1, -2))
     spd[:, -1] = goal
     return Dataset(
-        name=f"rlasa2-spd:{shape}",
+        name=f"rlasa2-spd:{shape}" + ("" if preset == "default" else f":{preset}"),
         manifold="SPD2",
         demos=spd,
         times=DT * np.arange(spd.shape[1]),

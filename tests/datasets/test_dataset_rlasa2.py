@@ -18,6 +18,7 @@ S3_COVERAGE = {
     "BendedLine": 3.095329910,
     "Multi_Models_4": 2.530789382,
 }
+LEGIBLE_GSHAPE = 1.411465218  # max distance to the goal of rlasa2-s3:GShape:legible
 SPD_COVERAGE = {
     "CShape": 2.742232903,
     "Sshape": 2.757021140,
@@ -120,15 +121,33 @@ def test_registry_and_options():
         load("rlasa2-s3:Circle")
 
 
+def test_legible_preset_by_name():
+    ds = load("rlasa2-s3:GShape:legible")
+    assert ds.name == "rlasa2-s3:GShape:legible"
+    _check_valid(ds)
+    c = ds.meta["construction"]
+    assert (c["preset"], c["gain"], c["tangent_scale"]) == ("legible", 20.0, 0.001)
+    # a tenth of the literal tangent scale: far beyond the original (0.38 rad), no winding
+    assert float(np.max(ds.goal_distances())) == pytest.approx(LEGIBLE_GSHAPE, abs=1e-6)
+    path = ds.manifold.dist(ds.demos[:, :-1], ds.demos[:, 1:]).sum(axis=1)
+    assert np.all(path < 4.0)
+    assert load("rlasa2-spd:CShape:literal").name == "rlasa2-spd:CShape:literal"
+    with pytest.raises(ValueError, match="preset"):
+        load("rlasa2-s3:GShape:paper")
+
+
 @pytest.mark.slow
 def test_all_shapes_coverage():
-    """All 30 shapes (about 2 minutes): S3 literal 2.53-3.11 rad, gain 1 0.40-0.74 rad; SPD
+    """All 30 shapes (about 2 minutes): S3 literal 2.53-3.11 rad, gain 1 0.40-0.74 rad, legible
+    0.80-1.43 rad; SPD
     default 1.39-3.09, literal preset 6.6-14.1."""
     for shape in SHAPES:
         d = np.max(load(f"rlasa2-s3:{shape}").goal_distances())
         assert 2.4 <= d <= 3.15, (shape, d)
         d1 = np.max(rlasa2_s3(shape, gain=1).goal_distances())
         assert 0.39 <= d1 <= 0.75, (shape, d1)
+        d = np.max(load(f"rlasa2-s3:{shape}:legible").goal_distances())
+        assert 0.80 <= d <= 1.44, (shape, d)
         ds = load(f"rlasa2-spd:{shape}")
         _check_valid(ds)
         d = np.max(ds.goal_distances())
