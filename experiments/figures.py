@@ -32,31 +32,28 @@ def all30_grid(family: str, rows_csv: Path | None = None) -> Path:
     """A grid of every shape of ``family`` in ``results/all30.csv`` (one model per shape)."""
     from matplotlib.figure import Figure
 
-    from experiments.lasa import read_rows
+    from experiments.lasa import read_rows, split_name
     from snmode_drake.datasets.plot import save_figure
     from snmode_drake.evaluate import evaluate_model, load_dataset
     from snmode_drake.runtime import load_model
 
-    rows = [
-        r
-        for r in read_rows(rows_csv or RESULTS / "all30.csv")
-        if r["dataset"].startswith(family + ":")
-    ]
+    rows = read_rows(rows_csv or RESULTS / "all30.csv")
+    rows = [r for r in rows if split_name(r["dataset"])[0] == family]
     rows = [r for r in rows if (ROOT / r["model"]).is_file()]
     if not rows:
         raise FileNotFoundError(f"no {family} models of results/all30.csv in results/models")
     cols = 6
     nrows = math.ceil(len(rows) / cols)
     fig = Figure(figsize=(2.2 * cols, 2.2 * nrows), dpi=120)
-    for i, r in enumerate(sorted(rows, key=lambda r: r["dataset"].lower())):
+    for i, r in enumerate(sorted(rows, key=lambda r: split_name(r["dataset"])[1].lower())):
         model = load_model(ROOT / r["model"])
         rep, _ = evaluate_model(model, load_dataset(r["dataset"]))
         ax = fig.add_subplot(nrows, cols, i + 1, projection="3d")
-        _panel(ax, rep, model, r["dataset"].split(":", 1)[1])
+        _panel(ax, rep, model, split_name(r["dataset"])[1])
     fig.suptitle(
         f"{family}: demonstrations (blue) and sNMODE solutions (orange, dashed) from each demo's "
         "start",
         fontsize=9,
     )
     fig.tight_layout()
-    return save_figure(fig, RESULTS / f"all30-{family}.png")
+    return save_figure(fig, RESULTS / f"all30-{family.replace(':', '-')}.png")

@@ -1,11 +1,12 @@
 """The paper's Riemannian LASA experiments: solver comparison, all 30 shapes, training strategies.
 
-    python experiments/lasa.py comparison [--families rlasa2-s3,rlasa2-spd,rlasa-s3,rlasa-spd]
+    python experiments/lasa.py comparison [--families rlasa2-s3:legible,rlasa2-spd,rlasa-s3,...]
                                           [--solvers ts,exp,dc] [--seeds 0] [--max-time S]
     python experiments/lasa.py all30      [--families rlasa2-s3,rlasa2-spd] [--seeds 0]
     python experiments/lasa.py strategies [--seeds 0,1,2]      # three-stage vs direct, Exp, S^3
     python experiments/lasa.py grid       [--families ...]     # picture of all30's solutions
 
+A family may carry a dataset preset (``rlasa2-s3:legible`` -> ``rlasa2-s3:GShape:legible``).
 Each job trains one model with `training.trainer.Trainer` (the defaults of `training/config.py`
 unless ``--config``), writes it to ``results/models/`` (not committed; 140 kB each) and appends
 one row to ``results/<experiment>.csv``: dataset, solver, strategy, seed, RMSE (the paper's
@@ -57,7 +58,20 @@ FIELDS = [
 
 
 def _kind(family: str) -> str:
-    return "s3" if family.endswith("s3") or "-s3:" in family else "spd"
+    return "s3" if family.split(":")[0].endswith("s3") else "spd"
+
+
+def dataset_name(family: str, shape: str) -> str:
+    """``rlasa2-s3`` + ``GShape`` -> ``rlasa2-s3:GShape``; a family with a preset,
+    ``rlasa2-s3:legible``, -> ``rlasa2-s3:GShape:legible``."""
+    fam, _, preset = family.partition(":")
+    return f"{fam}:{shape}" + (f":{preset}" if preset else "")
+
+
+def split_name(dataset: str) -> tuple[str, str]:
+    """Inverse of `dataset_name`: (family, shape)."""
+    parts = dataset.split(":")
+    return (parts[0] + "".join(f":{p}" for p in parts[2:]), parts[1])
 
 
 def read_rows(path: Path) -> list[dict]:
@@ -138,7 +152,7 @@ def jobs(args) -> list[tuple]:
             for shape in SHAPES[_kind(fam)]:
                 for solver in args.solvers.split(","):
                     for seed in seeds:
-                        out.append((f"{fam}:{shape}", solver, "three-stage", seed))
+                        out.append((dataset_name(fam, shape), solver, "three-stage", seed))
     elif args.experiment == "all30":
         from snmode_drake.datasets.lasa import SHAPES as ALL
         from training.config import default_config
@@ -147,20 +161,20 @@ def jobs(args) -> list[tuple]:
             for shape in ALL:
                 solver = default_config("S3" if _kind(fam) == "s3" else "SPD2").solver
                 for seed in seeds:
-                    out.append((f"{fam}:{shape}", solver, "three-stage", seed))
+                    out.append((dataset_name(fam, shape), solver, "three-stage", seed))
     elif args.experiment == "strategies":
         for shape in SHAPES["s3"]:
             for strategy in ("three-stage", "direct"):
                 for seed in seeds:
-                    out.append((f"{fams[0]}:{shape}", "exp", strategy, seed))
+                    out.append((dataset_name(fams[0], shape), "exp", strategy, seed))
     return out
 
 
 DEFAULT_FAMILIES = {
-    "comparison": "rlasa2-s3,rlasa2-spd,rlasa-s3,rlasa-spd",
-    "all30": "rlasa2-s3,rlasa2-spd",
-    "strategies": "rlasa2-s3",
-    "grid": "rlasa2-s3,rlasa2-spd",
+    "comparison": "rlasa2-s3:legible,rlasa2-s3,rlasa2-spd,rlasa-s3,rlasa-spd",
+    "all30": "rlasa2-s3:legible,rlasa2-spd",
+    "strategies": "rlasa2-s3:legible",
+    "grid": "rlasa2-s3:legible,rlasa2-spd",
 }
 
 

@@ -52,15 +52,27 @@ def _provenance(rows: list[dict]) -> str:
     )
 
 
+def _fam(r: dict) -> str:
+    from experiments.lasa import split_name
+
+    return split_name(r["dataset"])[0]
+
+
+def _shape(r: dict) -> str:
+    from experiments.lasa import split_name
+
+    return split_name(r["dataset"])[1]
+
+
 def comparison_section(rows: list[dict]) -> list[str]:
     out = ["## Solver comparison (Table comparison-lasa)", ""]
     if not rows:
         return out + ["_Missing: run `python experiments/lasa.py comparison`._", ""]
-    families = sorted({r["dataset"].split(":")[0] for r in rows})
+    families = list(dict.fromkeys(_fam(r) for r in rows))
     solvers = ["ts", "exp", "dc"]
     for fam in families:
-        fr = [r for r in rows if r["dataset"].startswith(fam + ":")]
-        shapes = list(dict.fromkeys(r["dataset"].split(":", 1)[1] for r in fr))
+        fr = [r for r in rows if _fam(r) == fam]
+        shapes = list(dict.fromkeys(_shape(r) for r in fr))
         out += [f"### {fam}", ""]
         head = "| shape | " + " | ".join(f"{s} RMSE (rel.)" for s in solvers)
         head += " | best | paper best | met | time (s) |"
@@ -68,7 +80,7 @@ def comparison_section(rows: list[dict]) -> list[str]:
         for shape in shapes:
             cells, best, times = [], None, []
             for s in solvers:
-                rs = [r for r in fr if r["dataset"].endswith(":" + shape) and r["solver"] == s]
+                rs = [r for r in fr if _shape(r) == shape and r["solver"] == s]
                 if not rs:
                     cells.append("—")
                     continue
@@ -100,22 +112,20 @@ def all30_section(rows: list[dict]) -> list[str]:
     out = ["## All 30 shapes", ""]
     if not rows:
         return out + ["_Missing: run `python experiments/lasa.py all30`._", ""]
-    for fam in sorted({r["dataset"].split(":")[0] for r in rows}):
-        fr = sorted(
-            (r for r in rows if r["dataset"].startswith(fam + ":")), key=lambda r: r["dataset"]
-        )
+    for fam in dict.fromkeys(_fam(r) for r in rows):
+        fr = sorted((r for r in rows if _fam(r) == fam), key=lambda r: _shape(r).lower())
         out += [f"### {fam} ({fr[0]['solver']})", "", "| shape | RMSE | relative | time (s) |"]
         out.append("|---|---|---|---|")
         for r in fr:
             out.append(
-                f"| {r['dataset'].split(':', 1)[1]} | {float(r['rmse']):.3g} | "
+                f"| {_shape(r)} | {float(r['rmse']):.3g} | "
                 f"{float(r['rmse_relative']):.3f} | {float(r['time_s']):.0f} |"
             )
         med = statistics.median(float(r["rmse"]) for r in fr)
         out += ["", f"{len(fr)} shapes; median RMSE {med:.3g}.", ""]
-        pic = RESULTS / f"all30-{fam}.png"
+        pic = RESULTS / f"all30-{fam.replace(':', '-')}.png"
         if pic.is_file():
-            out += [f"![{fam}](all30-{fam}.png)", ""]
+            out += [f"![{fam}]({pic.name})", ""]
     return out + [_provenance(rows), ""]
 
 

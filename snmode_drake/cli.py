@@ -96,13 +96,20 @@ def _run_data(args: argparse.Namespace) -> int:
     return run_data(args)
 
 
+def _run_data_generate(args: argparse.Namespace) -> int:
+    from snmode_drake.datasets.shelving import run_generate
+
+    return run_generate(args)
+
+
 def _add_data(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "data",
         help="list the demonstration datasets, show one or plot it",
         description=(
             "Demonstration datasets by name: lasa:<Shape>, rlasa-s3:<Shape>, rlasa-spd:<Shape>, "
-            "robottasks9:<task>, multi:<k>. RoboTasks9 names need the data folder (--root or "
+            "rlasa2-s3:<Shape>[:legible], rlasa2-spd:<Shape>[:literal], robottasks9:<task>, "
+            "multi:<k>, shelving. RoboTasks9 names need the data folder (--root or "
             "the environment variable SNMODE_ROBOTTASKS9). Exit status 2 on an error."
         ),
     )
@@ -138,6 +145,26 @@ def _add_data(subparsers: argparse._SubParsersAction) -> None:
         help="SPD2 view: 3-D Mandel coordinates or 2-D ellipses (default: %(default)s)",
     )
     q.set_defaults(data_action="plot")
+    q = sub.add_parser(
+        "generate",
+        help="synthesise a generated dataset (shelving) from a seed into a file",
+        description=(
+            "Generate the synthesised shelving demonstrations (Panda end-effector poses on "
+            "R3xS3, metres, 100 Hz, one shared goal in the shelf) from a seed and write them as "
+            ".npz (Dataset.save_npz layout). Deterministic: --seed 0 gives the embedded default "
+            "that `shelving` loads. Exit status 2 on an error."
+        ),
+    )
+    q.add_argument("name", choices=("shelving",), help="dataset to generate")
+    q.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    q.add_argument(
+        "--n-demos", type=int, default=20, help="number of demonstrations (default: %(default)s)"
+    )
+    q.add_argument(
+        "--rate-hz", type=float, default=100.0, help="sample rate in Hz (default: %(default)g)"
+    )
+    q.add_argument("--out", required=True, help="file to write (.npz); the folder must exist")
+    q.set_defaults(data_action="generate", handler=_run_data_generate)
 
 
 DATASET_HELP = (

@@ -23,7 +23,9 @@ def run_data(args: argparse.Namespace) -> int:
         print(f"snmode data: {e}", file=sys.stderr)
         return 2
     print(
-        "snmode data: choose a subcommand: list, show NAME or plot NAME --out FILE", file=sys.stderr
+        "snmode data: choose a subcommand: list, show NAME, plot NAME --out FILE or "
+        "generate shelving --out FILE",
+        file=sys.stderr,
     )
     return 2
 

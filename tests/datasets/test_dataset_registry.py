@@ -8,19 +8,19 @@ from shared_data import ROBOTTASKS9 as ROOT
 from shared_data import needs_robottasks
 
 from snmode_drake.cli import main
-from snmode_drake.datasets import FAMILIES, catalog, load, names
+from snmode_drake.datasets import FAMILIES, SINGLES, catalog, load, names
 from snmode_drake.datasets.robottasks import ENV_VAR
 from snmode_drake.manifolds import get_manifold
 
 
 def test_names():
     all_names = names()
-    assert len(all_names) == 30 * 5 + 9 + 8 == len(set(all_names))
+    assert len(all_names) == 30 * 5 + 9 + 8 + 1 == len(set(all_names))
     assert "rlasa-s3:heee" in all_names and "robottasks9:openbox" in all_names
     assert "multi:2" in all_names and "multi:9" in all_names and "multi:1" not in all_names
-    assert {n.split(":")[0] for n in all_names} == set(FAMILIES)
+    assert {n.split(":")[0] for n in all_names} == set(FAMILIES) | set(SINGLES)
     assert "rlasa2-s3:GShape" in all_names and "rlasa2-spd:Leaf_1" in all_names
-    assert not any(n.startswith("shelving") for n in all_names)
+    assert all_names[-1] == "shelving"
 
 
 def test_catalog_availability():
