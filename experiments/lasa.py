@@ -114,7 +114,7 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
     result = trainer.run()
     if result.interrupted:
         raise KeyboardInterrupt
-    models = RESULTS / "models"
+    models = Path(args.models) if args.models else RESULTS / "models"
     models.mkdir(parents=True, exist_ok=True)
     name = f"{dataset.replace(':', '-')}-{solver}-{strategy}-s{seed}.npz"
     command = " ".join(["python", Path(sys.argv[0]).as_posix(), *sys.argv[1:]])
@@ -135,12 +135,19 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         "stage_times_s": json.dumps({k: round(v, 2) for k, v in result.stage_times.items()}),
         "nonfinite_steps": result.nonfinite_steps,
         "diverged": result.diverged or "",
-        "model": f"results/models/{name}",
+        "model": _relative(models / name),
         "commit": git_commit() or "",
         "machine": machine(),
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "command": command,
     }
+
+
+def _relative(p: Path) -> str:
+    try:
+        return p.resolve().relative_to(ROOT).as_posix()
+    except ValueError:
+        return str(p)
 
 
 def jobs(args) -> list[tuple]:
@@ -192,6 +199,7 @@ def main(argv=None) -> int:
     ap.add_argument("--force", action="store_true", help="retrain jobs already in the CSV")
     ap.add_argument("--progress", action="store_true", help="tqdm bars per stage")
     ap.add_argument("--out", default=None, help="CSV (default results/<experiment>.csv)")
+    ap.add_argument("--models", default=None, help="model folder (default results/models)")
     args = ap.parse_args(argv)
     args.families = args.families or DEFAULT_FAMILIES[args.experiment]
     args.seeds = args.seeds or ("0,1,2" if args.experiment == "strategies" else "0")
