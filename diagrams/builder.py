@@ -1,0 +1,673 @@
+"""The closed loop: the Panda in a discrete `MultibodyPlant`, driven by an sNMODE through Drake's
+differential inverse kinematics.
+
+    loop = build_closed_loop("motion.npz", scene="shelving")
+    simulator = Simulator(loop.diagram)
+    loop.set_initial_positions(simulator.get_mutable_context(), q0)
+    simulator.Initialize()
+    simulator.AdvanceTo(5.0)
+
+Signal flow (one control period ``dt``, default 10 ms; the plant steps at 1 kHz)::
+
+    plant body poses -> SNMODESystem -> X_WE_desired = exp_x(dt f(x))
+      -> DifferentialInverseKinematicsIntegrator (step dt, from the measured joint positions)
+      -> q_cmd -> DesiredJointState [q_cmd; (q_cmd - q_sampled) / dt] (0 when it holds)
+      -> InverseDynamicsController (computed torque, gravity included) -> plant actuation
+
+The controller. The default, ``controller="inverse_dynamics"``, is Drake's
+`InverseDynamicsController` on an arm-only copy of the plant: ``tau = M(q) (kp e + kd e') +
+C(q, v) v - tau_g(q)``, gravity compensation included, with ``kp = 100 /s^2`` and ``kd = 20 /s``
+(critically damped, 10 rad/s) on every joint. Its desired velocity is the velocity of the step
+the IK integrator commands, ``(q_cmd - q_k) / dt`` with ``q_k`` the joint positions it measured at
+the tick (`DesiredJointState`): the arm then makes the model's Euler step in one period. The
+alternative ``controller="pd"`` puts PD gains in the plant's actuators (implicit in Drake's SAP
+solver) with the arm's gravity switched off, which is a gravity-compensation feed-forward
+``-tau_g(q)`` exact at every plant step at no cost. Measured here (``benchmarks/
+closed_loop_speed.py``, untrained R3xS3 model, 4 s from the ready pose): following the model's
+own Exp-Euler solution the inverse-dynamics loop deviated by at most 1.1 mm / 0.14 deg, the
+plant PD (kp 600..50 N m/rad, kd 50..10) by 3.6 mm / 0.26 deg; without the desired velocity both
+lag by 56-64 mm. The plant with inverse dynamics also steps at about half the cost (TAMSI, no
+implicit PD constraints: 0.25 s against 0.54 s of CPU per simulated 5 s).
+
+Unreachable targets. The IK integrator limits joint positions (with a margin), joint velocities
+and the end effector's speed (`DiffIKLimits`), scaling the commanded step down rather than
+following it; a target it cannot approach makes it report "stuck" and chatter. Its last status
+is state of the integrator: `ClosedLoop.diff_ik_status` reads it, and `diagrams.rollout` stops a
+rollout whose IK stays stuck.
+
+Scenes: ``"empty"`` (the arm alone) and ``"shelving"``: the table, the shelf and the book of
+`snmode_drake.datasets.shelving` (its `ShelvingScene`), the book welded to the tool centre point
+(book frame = TCP frame) and massless. Scene geometry is illustration only unless
+``scene_collision=True`` (the demonstrations touch the table at the start and the shelf board at
+the goal).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import Box as BoxShape
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsIntegrator,
+    DifferentialInverseKinematicsParameters,
+    DifferentialInverseKinematicsStatus,
+)
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import (
+    AddMultibodyPlantSceneGraph,
+    CoulombFriction,
+    DiscreteContactApproximation,
+    ExternallyAppliedSpatialForce,
+    MultibodyPlant,
+)
+from pydrake.systems.controllers import InverseDynamicsController
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
+
+from diagrams.panda import PandaModel, add_panda
+from snmode_drake.runtime import Model, load_model
+from systems.snmode_system import SUPPORTED_MANIFOLDS, AddSNMODESystem, SNMODESystem
+
+SCENES = ("empty", "shelving")
+CONTROLLERS = ("inverse_dynamics", "pd")
+#: plant step (s): 1 kHz
+TIME_STEP = 1e-3
+#: control period (s): the sNMODE's Euler step and the IK integrator's step
+CONTROL_PERIOD = 0.01
+#: inverse-dynamics gains, per joint: kp in 1/s^2, kd in 1/s (critically damped at 10 rad/s)
+ID_KP = 100.0
+ID_KD = 20.0
+#: plant PD gains (N m/rad, N m s/rad), joints 1..7 (Franka's joint-impedance example values)
+PD_KP = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)
+PD_KD = (50.0, 50.0, 50.0, 20.0, 20.0, 20.0, 10.0)
+SOLUTION_FOUND = int(DifferentialInverseKinematicsStatus.kSolutionFound)
+_STATUS = {
+    int(DifferentialInverseKinematicsStatus.kSolutionFound): "solution_found",
+    int(DifferentialInverseKinematicsStatus.kNoSolutionFound): "no_solution",
+    int(DifferentialInverseKinematicsStatus.kStuck): "stuck",
+}
+
+
+@dataclass(frozen=True)
+class DiffIKLimits:
+    """Limits handed to the IK integrator (`DifferentialInverseKinematicsParameters`).
+
+    Attributes:
+        joint_margin: rad kept from each joint's position limits.
+        velocity_fraction: share of the URDF joint speed limits allowed.
+        ee_speed: m/s, bound on each coordinate of the TCP's translational velocity.
+        ee_angular_speed: rad/s, bound on the TCP's angular speed.
+        centering_gain: 1/s, pull of the arm's null-space motion towards ``nominal`` (the ready
+            pose when None).
+    """
+
+    joint_margin: float = 0.02
+    velocity_fraction: float = 0.9
+    ee_speed: float = 1.0
+    ee_angular_speed: float = 2.0
+    centering_gain: float = 0.5
+    nominal: tuple[float, ...] | None = None
+
+    def parameters(self, panda: PandaModel, control_period: float):
+        """The `DifferentialInverseKinematicsParameters` for ``panda`` at this step."""
+        for name in ("joint_margin", "velocity_fraction", "ee_speed", "ee_angular_speed"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"DiffIKLimits.{name} must be a finite number > 0, got {v!r}")
+        if not (self.velocity_fraction <= 1.0 and self.centering_gain >= 0):
+            raise ValueError("DiffIKLimits: velocity_fraction must be <= 1, centering_gain >= 0")
+        n = len(panda.joints)
+        p = DifferentialInverseKinematicsParameters(n, n)
+        p.set_time_step(control_period)
+        lo, hi = panda.q_lower + self.joint_margin, panda.q_upper - self.joint_margin
+        p.set_joint_position_limits((lo, hi))
+        v = self.velocity_fraction * panda.v_max
+        p.set_joint_velocity_limits((-v, v))
+        s = np.full(3, self.ee_speed)
+        p.set_end_effector_translational_velocity_limits(-s, s)
+        p.set_end_effector_angular_speed_limit(self.ee_angular_speed)
+        nominal = panda.q_ready if self.nominal is None else np.asarray(self.nominal, float)
+        p.set_nominal_joint_position(nominal)
+        p.set_joint_centering_gain(self.centering_gain * np.eye(n))
+        return p
+
+
+@dataclass(frozen=True)
+class WrenchPulse:
+    """A constant wrench on a body of the arm for ``duration`` seconds from ``start``.
+
+    Attributes:
+        force_W: N, ``(3,)``, in the world frame.
+        torque_W: N m, ``(3,)``, in the world frame, about the application point.
+        start, duration: s.
+        body: name of the arm's body (default the hand).
+        p_BoBq_B: m, application point in the body frame.
+    """
+
+    force_W: tuple[float, float, float]
+    torque_W: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    start: float = 1.0
+    duration: float = 0.1
+    body: str = "panda_hand"
+    p_BoBq_B: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+class SpatialForcePulse(LeafSystem):
+    """Outputs ``spatial_forces`` (abstract ``list[ExternallyAppliedSpatialForce]``, for
+    `MultibodyPlant.get_applied_spatial_force_input_port`): the `WrenchPulse`'s wrench during
+    ``[start, start + duration)``, an empty list otherwise. Depends on time only."""
+
+    def __init__(self, pulse: WrenchPulse, body_index):
+        super().__init__()
+        force = ExternallyAppliedSpatialForce()
+        force.body_index = body_index
+        force.p_BoBq_B = np.asarray(pulse.p_BoBq_B, dtype=np.float64)
+        tau, f = (np.asarray(v, dtype=np.float64) for v in (pulse.torque_W, pulse.force_W))
+        force.F_Bq_W = SpatialForce(tau, f)
+        self._force = force
+        self._window = (float(pulse.start), float(pulse.start + pulse.duration))
+        self.DeclareAbstractOutputPort(
+            "spatial_forces",
+            lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._calc,
+            prerequisites_of_calc={self.time_ticket()},
+        )
+
+    def _calc(self, context, output):
+        t0, t1 = self._window
+        output.set_value([self._force] if t0 <= context.get_time() < t1 else [])
+
+
+class DesiredJointState(LeafSystem):
+    """The controller's desired state from the IK integrator's command.
+
+    At every control tick (and at initialisation) it samples the measured joint positions
+    ``q_k`` (the ones the IK integrator linearises about at the same tick) and whether the
+    sNMODE commands a motion (``V_WE_desired != 0``). Its output is ``[q_cmd; (q_cmd - q_k) /
+    dt]``: the commanded positions and the velocity that makes the commanded step in one
+    period, which is the model's velocity ``J+ f(x_k)`` mapped to the joints. When the sNMODE
+    holds (a rejected measurement: ``V_WE_desired = 0``) the desired velocity is zero: the step
+    towards a held pose is an error to correct, and feeding it forward at ``1/dt`` would make the
+    hold ring. The output depends on ``q_cmd`` and the system's own state only (not on time or the
+    plant's state), so Drake's caches keep it between ticks.
+
+    Ports: input ``q_cmd`` (n), input ``robot_state`` (2n, ``[q; v]``), input
+    ``V_WE_desired`` (6), output ``desired_state`` (2n).
+    """
+
+    def __init__(self, num_positions: int, control_period: float):
+        super().__init__()
+        n = int(num_positions)
+        self._n, self._dt = n, float(control_period)
+        self._q_cmd = self.DeclareVectorInputPort("q_cmd", n)
+        self._state = self.DeclareVectorInputPort("robot_state", 2 * n)
+        self._motion = self.DeclareVectorInputPort("V_WE_desired", 6)
+        self._q_k = self.DeclareDiscreteState(n)
+        self._moving = self.DeclareDiscreteState(1)
+        self.DeclareInitializationDiscreteUpdateEvent(self._sample)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._sample)
+        self.DeclareVectorOutputPort(
+            "desired_state",
+            2 * n,
+            self._calc,
+            prerequisites_of_calc={
+                self._q_cmd.ticket(),
+                self.discrete_state_ticket(self._q_k),
+                self.discrete_state_ticket(self._moving),
+            },
+        )
+
+    def _sample(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._q_k).SetFromVector(
+            self._state.Eval(context)[: self._n]
+        )
+        moving = bool(np.any(self._motion.Eval(context) != 0.0))
+        discrete_state.get_mutable_vector(self._moving).SetAtIndex(0, float(moving))
+
+    def _calc(self, context, output):
+        q_cmd = self._q_cmd.Eval(context)
+        q_k = context.get_discrete_state(self._q_k).get_value()
+        moving = context.get_discrete_state(self._moving).get_value()[0]
+        output.SetFromVector(np.concatenate([q_cmd, moving * (q_cmd - q_k) / self._dt]))
+
+
+class FramePose(LeafSystem):
+    """The pose of a frame from a plant's body poses.
+
+    Ports: input ``body_poses``; output ``X_WE`` (abstract ``RigidTransform``) and ``pose``
+    (vector 7, ``[p (m), q wxyz]``, the quaternion flipped into the hemisphere of
+    ``q_reference``, so a log is sign-continuous). With ``nan_window = (t0, t1)`` the ``X_WE``
+    output is NaN for ``t0 <= t < t1`` (a measurement fault for whoever reads it, for tests of
+    the safe hold; it then also depends on time); ``pose`` always gives the true pose.
+    """
+
+    def __init__(
+        self,
+        body_index,
+        X_BE: RigidTransform,
+        q_reference: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
+        nan_window: tuple[float, float] | None = None,
+    ):
+        super().__init__()
+        self._body = int(body_index)
+        self._X_BE = X_BE
+        self._q_ref = np.asarray(q_reference, dtype=np.float64)
+        self._nan = None if nan_window is None else (float(nan_window[0]), float(nan_window[1]))
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()])
+        )
+        deps = {self._poses.ticket()}
+        self.DeclareAbstractOutputPort(
+            "X_WE",
+            lambda: AbstractValue.Make(RigidTransform()),
+            self._calc_X,
+            prerequisites_of_calc=deps if self._nan is None else deps | {self.time_ticket()},
+        )
+        self.DeclareVectorOutputPort("pose", 7, self._calc_pose, prerequisites_of_calc=deps)
+
+    def _faulty(self, context) -> bool:
+        return self._nan is not None and self._nan[0] <= context.get_time() < self._nan[1]
+
+    def _X(self, context) -> RigidTransform:
+        return self._poses.Eval(context)[self._body].multiply(self._X_BE)
+
+    def _calc_X(self, context, output):
+        if self._faulty(context):
+            output.set_value(RigidTransform(RotationMatrix(), np.full(3, np.nan)))
+        else:
+            output.set_value(self._X(context))
+
+    def _calc_pose(self, context, output):
+        X = self._X(context)
+        q = X.rotation().ToQuaternion().wxyz()
+        if float(q @ self._q_ref) < 0:
+            q = -q
+        output.SetFromVector(np.concatenate([X.translation(), q]))
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """What `build_closed_loop` built. Systems belong to ``diagram``; loggers log every
+    ``log_period`` seconds (the control period by default).
+
+    - ``plant`` (discrete), ``scene_graph``, ``panda`` (`PandaModel`), ``model`` (the runtime
+      `Model`), ``snmode`` (`SNMODESystem`), ``diff_ik``
+      (`DifferentialInverseKinematicsIntegrator`), ``desired_state`` (`DesiredJointState`),
+      ``controller`` (`InverseDynamicsController`, or None for ``"pd"``) and its arm-only
+      ``controller_plant``;
+    - ``tcp_pose`` (`FramePose`: the measured TCP pose, also what the sNMODE sees when a
+      measurement fault is injected);
+    - loggers: ``state_logger`` (the arm's ``[q; v]``, 14), ``pose_logger`` (TCP ``[p, q]``, 7),
+      ``V_logger`` (the sNMODE's ``V``, 1) and ``error_logger`` (its goal error ``[m, rad]``,
+      2), both None unless ``log_snmode``; ``rejected_logger`` (rejected measurements, 1);
+    - ``disturbance`` (`SpatialForcePulse` or None), ``meshcat`` and ``visualizer`` (or None);
+    - ``scene``, ``scene_bodies`` (names of the scene's geometries), ``control_period``,
+      ``time_step``, ``log_period``, ``limits`` (`DiffIKLimits`), ``options`` (the main
+      keyword arguments it was built with);
+      ``fk_context``: a plant context of its own, for `fk`.
+    """
+
+    diagram: Diagram
+    plant: MultibodyPlant
+    scene_graph: object
+    panda: PandaModel
+    model: Model
+    snmode: SNMODESystem
+    diff_ik: DifferentialInverseKinematicsIntegrator
+    desired_state: DesiredJointState
+    controller: InverseDynamicsController | None
+    controller_plant: MultibodyPlant | None
+    tcp_pose: FramePose
+    state_logger: object
+    pose_logger: object
+    V_logger: object | None
+    error_logger: object | None
+    rejected_logger: object
+    disturbance: SpatialForcePulse | None
+    meshcat: Meshcat | None
+    visualizer: MeshcatVisualizer | None
+    scene: str
+    scene_bodies: tuple[str, ...]
+    control_period: float
+    time_step: float
+    log_period: float
+    limits: DiffIKLimits
+    options: dict = field(default_factory=dict)
+    fk_context: object = field(default=None, repr=False)
+
+    @property
+    def loggers(self) -> tuple:
+        """Every logger of the loop (None entries left out)."""
+        logs = (
+            self.state_logger,
+            self.pose_logger,
+            self.V_logger,
+            self.error_logger,
+            self.rejected_logger,
+        )
+        return tuple(g for g in logs if g is not None)
+
+    def set_initial_positions(self, root_context, q0) -> None:
+        """Put the arm at rest at ``q0`` (7 joint positions, rad) in ``root_context``: the
+        plant's positions (velocities zero), the IK integrator's state and the desired-state
+        sample, so the controller starts with zero error. Clears the loggers' logs."""
+        q0 = np.asarray(q0, dtype=np.float64).reshape(-1)
+        n = len(self.panda.joints)
+        if q0.shape != (n,) or not np.all(np.isfinite(q0)):
+            raise ValueError(f"set_initial_positions: q0 must be {n} finite numbers, got {q0!r}")
+        mi = self.panda.model_instance
+        pc = self.plant.GetMyMutableContextFromRoot(root_context)
+        self.plant.SetPositions(pc, mi, q0)
+        self.plant.SetVelocities(pc, mi, np.zeros(n))
+        self.diff_ik.SetPositions(self.diff_ik.GetMyMutableContextFromRoot(root_context), q0)
+        dc = self.desired_state.GetMyMutableContextFromRoot(root_context)
+        dc.SetDiscreteState(0, q0)
+        dc.SetDiscreteState(1, [0.0])
+        for logger in self.loggers:
+            logger.FindMutableLog(root_context).Clear()
+
+    def diff_ik_status(self, root_context) -> str:
+        """The IK integrator's last status: ``"solution_found"``, ``"no_solution"`` or
+        ``"stuck"``."""
+        ctx = self.diff_ik.GetMyContextFromRoot(root_context)
+        return _STATUS[int(round(ctx.get_discrete_state(1).get_value()[0]))]
+
+    def fk(self, q) -> RigidTransform:
+        """The TCP pose at joint positions ``q`` (a private plant context)."""
+        ctx = self.fk_context
+        self.plant.SetPositions(ctx, self.panda.model_instance, np.asarray(q, dtype=np.float64))
+        return self.panda.ee_frame.CalcPoseInWorld(ctx)
+
+
+def as_model(model: Model | str | os.PathLike) -> Model:
+    """A runtime `Model` from a `Model` or a model file's path, checked for a manifold the loop
+    drives (``R3xS3`` or ``S3``). ValueError with a clear message for a missing or unreadable
+    file and for another manifold."""
+    if not isinstance(model, Model):
+        path = os.fspath(model)
+        try:
+            model = load_model(path)
+        except FileNotFoundError:
+            raise ValueError(f"model file not found: {path}") from None
+        except ValueError as e:  # ModelFileError
+            raise ValueError(f"cannot read model file {path}: {e}") from None
+    name = model.manifold.name
+    if name not in SUPPORTED_MANIFOLDS:
+        raise ValueError(
+            f"the model's manifold is {name!r}: the Panda's end effector needs a model on "
+            f"{' or '.join(repr(s) for s in SUPPORTED_MANIFOLDS)} (pose, or orientation only)"
+        )
+    return model
+
+
+def add_shelving_scene(plant: MultibodyPlant, panda: PandaModel, *, collision: bool = False):
+    """Register the shelving scene (`snmode_drake.datasets.shelving.SCENE`) on ``plant`` (not
+    finalized): the table and the shelf boxes on the world body, the book on the TCP's body
+    (book frame = TCP frame, no mass). Illustration geometry always; proximity geometry too
+    with ``collision`` (friction 0.5). Returns the geometry names."""
+    try:
+        from snmode_drake.datasets.shelving import SCENE
+    except ImportError as e:
+        raise ValueError(
+            f"scene 'shelving' takes its geometry from snmode_drake.datasets.shelving, which "
+            f"cannot be imported ({e})"
+        ) from None
+
+    friction = CoulombFriction(0.5, 0.5)
+    colours = {"table": [0.55, 0.42, 0.3, 1.0], "book": [0.75, 0.15, 0.12, 1.0]}
+    shelf = [0.82, 0.7, 0.52, 1.0]
+    body = panda.ee_frame.body()
+    X_BE = panda.ee_frame.GetFixedPoseInBodyFrame()
+    names = []
+    book = SCENE.book_box()
+    for b, on_world in [(b, True) for b in SCENE.boxes()] + [(book, False)]:
+        X = RigidTransform(Quaternion(np.asarray(b.quat, dtype=np.float64)), np.asarray(b.center))
+        target = plant.world_body() if on_world else body
+        if not on_world:
+            X = X_BE.multiply(X)
+        shape = BoxShape(*b.size)
+        plant.RegisterVisualGeometry(target, X, shape, b.name, colours.get(b.name, shelf))
+        if collision:
+            plant.RegisterCollisionGeometry(target, X, shape, b.name, friction)
+        names.append(b.name)
+    return tuple(names)
+
+
+def build_closed_loop(
+    model: Model | str | os.PathLike,
+    *,
+    scene: str = "empty",
+    controller: str = "inverse_dynamics",
+    control_period: float = CONTROL_PERIOD,
+    time_step: float = TIME_STEP,
+    speed: float = 1.0,
+    position_scale: float = 1.0,
+    gains: tuple[Sequence[float] | float, Sequence[float] | float] | None = None,
+    limits: DiffIKLimits | None = None,
+    collision: str = "primitive",
+    scene_collision: bool = False,
+    log_period: float | None = None,
+    log_snmode: bool = True,
+    disturbance: WrenchPulse | None = None,
+    measurement_fault: tuple[float, float] | None = None,
+    meshcat: Meshcat | None = None,
+    publish_period: float = 1 / 32,
+    cache: str | os.PathLike | None = None,
+) -> ClosedLoop:
+    """Build the closed loop (module docstring) and return its `ClosedLoop` handles.
+
+    Args:
+        model: a runtime `Model` or a model file (``R3xS3`` or ``S3``; `as_model`).
+        scene: ``"empty"`` or ``"shelving"``.
+        controller: ``"inverse_dynamics"`` (default) or ``"pd"`` (module docstring).
+        control_period: s, the sNMODE's step, the IK integrator's step and the update period
+            of the desired state.
+        time_step: s, the plant's discrete step (1 ms).
+        speed, position_scale: passed to `SNMODESystem`.
+        gains: ``(kp, kd)``, a number or 7 per joint: 1/s^2 and 1/s for inverse dynamics
+            (default `ID_KP`, `ID_KD`), N m/rad and N m s/rad for ``"pd"`` (`PD_KP`, `PD_KD`).
+        limits: `DiffIKLimits` (default ``DiffIKLimits()``).
+        collision: the Panda's collision geometry, ``"primitive"`` (default, cheaper) or
+            ``"mesh"``.
+        scene_collision: register the scene's boxes and the book as proximity geometry too.
+        log_period: s, the loggers' period (default ``control_period``).
+        log_snmode: log the sNMODE's ``V`` and goal error in the diagram. Each sample costs one
+            more evaluation of the field (the system's cache is invalidated by its update at
+            the same tick) and of ``V`` (~0.3 ms together); `diagrams.rollout` turns this off
+            and evaluates both in one batch from the logged TCP poses.
+        disturbance: a `WrenchPulse` applied through the plant's applied-spatial-force port.
+        measurement_fault: ``(t0, t1)``: the sNMODE then reads the TCP pose from
+            `FramePose` and sees NaN during ``[t0, t1)`` (it holds; see `SNMODESystem`).
+        meshcat: add a `MeshcatVisualizer` (illustration role) publishing every
+            ``publish_period`` s.
+        cache: root of the converted Panda cache (`diagrams.panda.panda_cache`).
+
+    Raises ValueError for unknown options and models it cannot drive.
+    """
+    model = as_model(model)
+    if scene not in SCENES:
+        raise ValueError(f"scene must be one of {', '.join(SCENES)}, got {scene!r}")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
+    for name, v in (("control_period", control_period), ("time_step", time_step)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+    ratio = control_period / time_step
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        raise ValueError(
+            f"control_period ({control_period:g} s) must be a whole number of plant steps "
+            f"({time_step:g} s)"
+        )
+    log_period = control_period if log_period is None else float(log_period)
+    if not (math.isfinite(log_period) and log_period > 0):
+        raise ValueError(f"log_period must be a finite number > 0, got {log_period!r}")
+    if measurement_fault is not None:
+        t0, t1 = (float(t) for t in measurement_fault)
+        if not (math.isfinite(t0) and math.isfinite(t1) and 0 <= t0 < t1):
+            raise ValueError(f"measurement_fault must be (t0, t1) with 0 <= t0 < t1, got {t0, t1}")
+    limits = DiffIKLimits() if limits is None else limits
+    options = {
+        "scene": scene,
+        "controller": controller,
+        "control_period": float(control_period),
+        "time_step": float(time_step),
+        "speed": float(speed),
+        "position_scale": float(position_scale),
+        "collision": collision,
+        "scene_collision": bool(scene_collision),
+    }
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, float(time_step))
+    plant.set_name("plant")
+    use_pd = controller == "pd"
+    kp, kd = _gains(gains, use_pd)
+    panda = add_panda(
+        plant, scene_graph, collision=collision, pd_gains=(kp, kd) if use_pd else None, cache=cache
+    )
+    mi = panda.model_instance
+    scene_bodies: tuple[str, ...] = ()
+    if scene == "shelving":
+        scene_bodies = add_shelving_scene(plant, panda, collision=scene_collision)
+    if use_pd:
+        # PD in the plant needs a SAP-based discrete solver; gravity off on the arm = the exact
+        # gravity-compensation feed-forward -tau_g(q) at every step.
+        plant.set_discrete_contact_approximation(DiscreteContactApproximation.kLagged)
+        plant.set_gravity_enabled(mi, False)
+    else:
+        plant.set_discrete_contact_approximation(DiscreteContactApproximation.kTamsi)
+    plant.Finalize()
+
+    q_ref = model.x_e[-4:]
+    ee_body = panda.ee_frame.body()
+    X_BE = panda.ee_frame.GetFixedPoseInBodyFrame()
+    tcp = builder.AddSystem(FramePose(ee_body.index(), X_BE, q_ref, measurement_fault))
+    tcp.set_name("tcp_pose")
+    builder.Connect(plant.get_body_poses_output_port(), tcp.get_input_port())
+    snmode_options = dict(control_period=control_period, speed=speed, position_scale=position_scale)
+    if measurement_fault is None:
+        motion = AddSNMODESystem(builder, model, plant, panda.ee_frame, **snmode_options)
+    else:
+        # the sNMODE reads the (faulty) pose from FramePose instead of the body poses
+        motion = builder.AddSystem(SNMODESystem(model, **snmode_options))
+        motion.set_name("snmode")
+        builder.Connect(tcp.GetOutputPort("X_WE"), motion.get_pose_input_port())
+
+    diff_ik = builder.AddSystem(
+        DifferentialInverseKinematicsIntegrator(
+            plant, panda.ee_frame, control_period, limits.parameters(panda, control_period)
+        )
+    )
+    diff_ik.set_name("diff_ik")
+    builder.Connect(motion.get_X_WE_desired_output_port(), diff_ik.GetInputPort("X_AE_desired"))
+    builder.Connect(plant.get_state_output_port(mi), diff_ik.GetInputPort("robot_state"))
+    use_state = builder.AddSystem(ConstantValueSource(AbstractValue.Make(True)))
+    use_state.set_name("use_robot_state")
+    builder.Connect(use_state.get_output_port(), diff_ik.GetInputPort("use_robot_state"))
+
+    n = len(panda.joints)
+    desired = builder.AddSystem(DesiredJointState(n, control_period))
+    desired.set_name("desired_state")
+    builder.Connect(diff_ik.get_output_port(), desired.GetInputPort("q_cmd"))
+    builder.Connect(plant.get_state_output_port(mi), desired.GetInputPort("robot_state"))
+    builder.Connect(motion.get_V_WE_desired_output_port(), desired.GetInputPort("V_WE_desired"))
+
+    idc = controller_plant = None
+    if use_pd:
+        builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(mi))
+        zero = builder.AddSystem(ConstantVectorSource(np.zeros(n)))
+        builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(mi))
+    else:
+        controller_plant = MultibodyPlant(0.0)
+        add_panda(controller_plant, collision="primitive", cache=cache)
+        controller_plant.Finalize()
+        idc = builder.AddSystem(
+            InverseDynamicsController(controller_plant, kp, np.zeros(n), kd, False)
+        )
+        idc.set_name("controller")
+        builder.Connect(plant.get_state_output_port(mi), idc.get_input_port_estimated_state())
+        builder.Connect(desired.get_output_port(), idc.get_input_port_desired_state())
+        builder.Connect(idc.get_output_port_control(), plant.get_actuation_input_port(mi))
+
+    pulse = None
+    if disturbance is not None:
+        body = plant.GetBodyByName(disturbance.body, mi)
+        pulse = builder.AddSystem(SpatialForcePulse(disturbance, body.index()))
+        pulse.set_name("disturbance")
+        builder.Connect(pulse.get_output_port(), plant.get_applied_spatial_force_input_port())
+
+    state_log = LogVectorOutput(plant.get_state_output_port(mi), builder, log_period)
+    pose_log = LogVectorOutput(tcp.GetOutputPort("pose"), builder, log_period)
+    V_log = error_log = None
+    if log_snmode:
+        V_log = LogVectorOutput(motion.get_V_output_port(), builder, log_period)
+        error_log = LogVectorOutput(motion.get_goal_error_output_port(), builder, log_period)
+    rejected_log = LogVectorOutput(motion.get_rejected_count_output_port(), builder, log_period)
+    for logger, name in (
+        (state_log, "state_logger"),
+        (pose_log, "pose_logger"),
+        (V_log, "V_logger"),
+        (error_log, "error_logger"),
+        (rejected_log, "rejected_logger"),
+    ):
+        if logger is not None:
+            logger.set_name(name)
+
+    visualizer = None
+    if meshcat is not None:
+        params = MeshcatVisualizerParams()
+        params.role = Role.kIllustration
+        params.publish_period = float(publish_period)
+        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+
+    diagram = builder.Build()
+    diagram.set_name("snmode_closed_loop")
+    return ClosedLoop(
+        diagram=diagram,
+        plant=plant,
+        scene_graph=scene_graph,
+        panda=panda,
+        model=model,
+        snmode=motion,
+        diff_ik=diff_ik,
+        desired_state=desired,
+        controller=idc,
+        controller_plant=controller_plant,
+        tcp_pose=tcp,
+        state_logger=state_log,
+        pose_logger=pose_log,
+        V_logger=V_log,
+        error_logger=error_log,
+        rejected_logger=rejected_log,
+        disturbance=pulse,
+        meshcat=meshcat,
+        visualizer=visualizer,
+        scene=scene,
+        scene_bodies=scene_bodies,
+        control_period=float(control_period),
+        time_step=float(time_step),
+        log_period=log_period,
+        limits=limits,
+        options=options,
+        fk_context=plant.CreateDefaultContext(),
+    )
+
+
+def _gains(gains, use_pd: bool) -> tuple[np.ndarray, np.ndarray]:
+    if gains is None:
+        gains = (PD_KP, PD_KD) if use_pd else (ID_KP, ID_KD)
+    out = []
+    for name, g in zip(("kp", "kd"), gains, strict=True):
+        a = np.broadcast_to(np.asarray(g, dtype=np.float64), (7,)).copy()
+        if not (np.all(np.isfinite(a)) and np.all(a >= 0)):
+            raise ValueError(f"gains: {name} must be finite and >= 0, got {g!r}")
+        out.append(a)
+    return out[0], out[1]
