@@ -1,0 +1,148 @@
+"""The handlers of ``snmode simulate`` and ``snmode record`` (diagrams/commands.py), called with
+the namespaces their argparse registration makes."""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import json
+import re
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pydrake")
+pytest.importorskip("torch")
+
+from loop_models import make_models, save_model  # noqa: E402
+
+from diagrams.commands import find_chromium, run_record, run_simulate  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def models(tmp_path_factory, panda_cache_root):
+    return make_models(tmp_path_factory.mktemp("cli-models"), panda_cache_root)
+
+
+@pytest.fixture(autouse=True)
+def panda_cache_env(panda_cache_root, monkeypatch):
+    monkeypatch.setenv("SNMODE_CACHE", str(panda_cache_root))
+
+
+def simulate_args(model, **kw):
+    args = dict(
+        model=str(model),
+        perturb_joints=0.0,
+        perturb_pose=None,
+        duration=2.5,
+        seed=0,
+        scene="empty",
+        plot=None,
+        json=False,
+    )
+    args.update(kw)
+    return argparse.Namespace(**args)
+
+
+def test_simulate_prints_the_figures_and_plots(models, tmp_path, capsys):
+    """A model without demos starts at the ready pose; the goal is near it (Q_GOAL)."""
+    plot = tmp_path / "rollout.png"
+    rc = run_simulate(simulate_args(models["R3xS3"], perturb_pose=[0.01, 3.0], plot=str(plot)))
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    for text in (
+        "converged",
+        "final position error",
+        "final orientation error",
+        "convergence time",
+        "max increase of V",
+        "min joint-limit margin",
+    ):
+        assert text in out
+    assert plot.is_file() and plot.stat().st_size > 20_000
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_simulate_json(models, capsys):
+    rc = run_simulate(simulate_args(models["R3xS3"], perturb_joints=0.05, duration=0.5, json=True))
+    report = json.loads(capsys.readouterr().out)
+    assert rc == 1 and report["status"] == "not converged"  # 0.5 s is too short
+    assert report["seed"] == 0 and len(report["joint_margins_rad"]) == 7
+    assert report["final_position_error_m"] > 0 and report["convergence_time_s"] is None
+    assert np.isfinite(report["max_V_increase"]) and report["real_time_factor"] > 0
+
+
+@pytest.mark.parametrize(
+    "which, kw, match",
+    [
+        ("missing", {}, "model file not found"),
+        ("R3", {}, "manifold is 'R3'"),
+        ("far", {}, "out of the Panda's reach"),
+        ("R3xS3", {"plot": "/nonexistent/folder/x.png"}, "does not exist"),
+        ("R3xS3", {"scene": "moon"}, "scene"),
+    ],
+)
+def test_simulate_bad_input_exits_2_with_a_message(models, tmp_path, capsys, which, kw, match):
+    model = tmp_path / "missing.npz" if which == "missing" else models[which]
+    assert run_simulate(simulate_args(model, **kw)) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("snmode simulate: ") and match in err
+
+
+@pytest.fixture(scope="module")
+def shelving_model(tmp_path_factory):
+    from snmode_drake.datasets import load
+    from snmode_drake.datasets.shelving import SCENE
+
+    ds = load("shelving")
+    demos = np.asarray(ds.demos[:2, ::60])
+    path = tmp_path_factory.mktemp("shelving-model") / "shelving.npz"
+    return save_model(path, "R3xS3", SCENE.goal(), demos=demos)
+
+
+def test_record_writes_one_self_contained_html(shelving_model, tmp_path, capsys):
+    out = tmp_path / "shelving.html"
+    args = argparse.Namespace(
+        model=str(shelving_model), out=str(out), screenshot=None, duration=1.0
+    )
+    assert run_record(args) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    html = out.read_text(encoding="utf-8")
+    assert len(html) > 1_000_000  # meshes and the animation are inside
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:1000].lower()
+    assert '<script src="http' not in html and "<script src='http" not in html
+    assert 'src="http' not in html
+    # the scene travels as base64 msgpack commands: robot, scene, animation, camera
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    data = b"".join(base64.b64decode(b) for b in blobs)
+    for name in (b"book", b"table", b"shelf_back", b"panda_link0", b"animation", b"Cameras"):
+        assert name in data, name
+
+
+def test_record_bad_output_exits_2(shelving_model, tmp_path, capsys):
+    args = argparse.Namespace(
+        model=str(shelving_model), out=str(tmp_path / "x.txt"), screenshot=None, duration=1.0
+    )
+    assert run_record(args) == 2
+    assert "expected a .html file" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(find_chromium() is None, reason="no Chromium (Debian package chromium)")
+def test_record_screenshot_with_headless_chromium(shelving_model, tmp_path):
+    out, png = tmp_path / "s.html", tmp_path / "s.png"
+    args = argparse.Namespace(
+        model=str(shelving_model), out=str(out), screenshot=str(png), duration=0.5
+    )
+    assert run_record(args) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 30_000
+
+
+def test_record_without_chromium_says_so_and_skips(shelving_model, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("diagrams.commands.find_chromium", lambda: None)
+    out, png = tmp_path / "n.html", tmp_path / "n.png"
+    args = argparse.Namespace(
+        model=str(shelving_model), out=str(out), screenshot=str(png), duration=0.3
+    )
+    assert run_record(args) == 0
+    assert "--screenshot skipped: no Chromium found" in capsys.readouterr().err
+    assert out.is_file() and not png.exists()
