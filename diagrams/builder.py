@@ -199,14 +199,17 @@ class DesiredJointState(LeafSystem):
     hold ring. The output depends on ``q_cmd`` and the system's own state only (not on time or the
     plant's state), so Drake's caches keep it between ticks.
 
+    ``feedforward=False`` gives ``[q_cmd; 0]`` always (for comparison: the arm then lags).
+
     Ports: input ``q_cmd`` (n), input ``robot_state`` (2n, ``[q; v]``), input
     ``V_WE_desired`` (6), output ``desired_state`` (2n).
     """
 
-    def __init__(self, num_positions: int, control_period: float):
+    def __init__(self, num_positions: int, control_period: float, feedforward: bool = True):
         super().__init__()
         n = int(num_positions)
         self._n, self._dt = n, float(control_period)
+        self._ff = 1.0 if feedforward else 0.0
         self._q_cmd = self.DeclareVectorInputPort("q_cmd", n)
         self._state = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._motion = self.DeclareVectorInputPort("V_WE_desired", 6)
@@ -230,7 +233,7 @@ class DesiredJointState(LeafSystem):
             self._state.Eval(context)[: self._n]
         )
         moving = bool(np.any(self._motion.Eval(context) != 0.0))
-        discrete_state.get_mutable_vector(self._moving).SetAtIndex(0, float(moving))
+        discrete_state.get_mutable_vector(self._moving).SetAtIndex(0, self._ff * moving)
 
     def _calc(self, context, output):
         q_cmd = self._q_cmd.Eval(context)
@@ -451,6 +454,7 @@ def build_closed_loop(
     speed: float = 1.0,
     position_scale: float = 1.0,
     gains: tuple[Sequence[float] | float, Sequence[float] | float] | None = None,
+    feedforward: bool = True,
     limits: DiffIKLimits | None = None,
     collision: str = "primitive",
     scene_collision: bool = False,
@@ -474,6 +478,7 @@ def build_closed_loop(
         speed, position_scale: passed to `SNMODESystem`.
         gains: ``(kp, kd)``, a number or 7 per joint: 1/s^2 and 1/s for inverse dynamics
             (default `ID_KP`, `ID_KD`), N m/rad and N m s/rad for ``"pd"`` (`PD_KP`, `PD_KD`).
+        feedforward: feed the IK step's velocity forward (`DesiredJointState`).
         limits: `DiffIKLimits` (default ``DiffIKLimits()``).
         collision: the Panda's collision geometry, ``"primitive"`` (default, cheaper) or
             ``"mesh"``.
@@ -523,6 +528,7 @@ def build_closed_loop(
         "position_scale": float(position_scale),
         "collision": collision,
         "scene_collision": bool(scene_collision),
+        "feedforward": bool(feedforward),
     }
 
     builder = DiagramBuilder()
@@ -574,7 +580,7 @@ def build_closed_loop(
     builder.Connect(use_state.get_output_port(), diff_ik.GetInputPort("use_robot_state"))
 
     n = len(panda.joints)
-    desired = builder.AddSystem(DesiredJointState(n, control_period))
+    desired = builder.AddSystem(DesiredJointState(n, control_period, feedforward))
     desired.set_name("desired_state")
     builder.Connect(diff_ik.get_output_port(), desired.GetInputPort("q_cmd"))
     builder.Connect(plant.get_state_output_port(mi), desired.GetInputPort("robot_state"))
