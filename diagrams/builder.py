@@ -22,12 +22,14 @@ the IK integrator commands, ``(q_cmd - q_k) / dt`` with ``q_k`` the joint positi
 the tick (`DesiredJointState`): the arm then makes the model's Euler step in one period. The
 alternative ``controller="pd"`` puts PD gains in the plant's actuators (implicit in Drake's SAP
 solver) with the arm's gravity switched off, which is a gravity-compensation feed-forward
-``-tau_g(q)`` exact at every plant step at no cost. Measured here (``benchmarks/
-closed_loop_speed.py``, untrained R3xS3 model, 4 s from the ready pose): following the model's
-own Exp-Euler solution the inverse-dynamics loop deviated by at most 1.1 mm / 0.14 deg, the
-plant PD (kp 600..50 N m/rad, kd 50..10) by 3.6 mm / 0.26 deg; without the desired velocity both
-lag by 56-64 mm. The plant with inverse dynamics also steps at about half the cost (TAMSI, no
-implicit PD constraints: 0.25 s against 0.54 s of CPU per simulated 5 s).
+``-tau_g(q)`` exact at every plant step at no cost. Measured with
+``benchmarks/closed_loop_speed.py`` (untrained default-size R3xS3 model, starts 3 cm / 8 deg
+away, 3 seeds): the measured TCP deviated from the model's own Exp-Euler solution (a perfect
+kinematic robot) by at most 1.37 mm / 0.28 deg with inverse dynamics (1.52 mm with kp 400,
+kd 40) and 2.41 mm / 0.68 deg with the plant PD (kp 600..50 N m/rad, kd 50..10); without the
+desired velocity the arm lags by 25 mm (inverse dynamics) and 19 mm (PD). A 5-s rollout also
+costs less with inverse dynamics (1.28 s against 1.81 s of wall time on the loaded 2-core
+machine): the plant then steps with TAMSI and no implicit PD constraints.
 
 Unreachable targets. The IK integrator limits joint positions (with a margin), joint velocities
 and the end effector's speed (`DiffIKLimits`), scaling the commanded step down rather than

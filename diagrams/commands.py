@@ -28,8 +28,8 @@ from pathlib import Path
 
 #: camera for recordings and screenshots (m, world frame): in front of the shelf's opening (-y),
 #: to the robot's right, looking at the middle of robot, table and shelf
-CAMERA_POSITION = (1.25, -1.05, 0.8)
-CAMERA_TARGET = (0.3, 0.05, 0.22)
+CAMERA_POSITION = (0.8, -1.2, 0.7)
+CAMERA_TARGET = (0.3, 0.05, 0.2)
 #: Chromium flags that render Meshcat's WebGL headless on a CPU (DESIGN.md §8)
 CHROMIUM_FLAGS = (
     "--headless=new",
