@@ -52,6 +52,12 @@ class ModelFile:
         return self.meta["variant"]
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_model_file(path: str | os.PathLike, meta: dict, arrays: dict[str, np.ndarray]) -> Path:
     """Write ``arrays`` and ``meta`` (completed with format, version and array shapes)
     atomically to ``path``; returns the path."""
@@ -75,6 +81,7 @@ def write_model_file(path: str | os.PathLike, meta: dict, arrays: dict[str, np.n
     try:
         with os.fdopen(fd, "wb") as fh:
             np.savez(fh, **arrays, **{_META: blob})
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a model file is no secret
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
