@@ -18,6 +18,8 @@ the data point ``x_s`` where the fragment starts); the loss is the mean squared 
 fragment solutions to the data plus ``lambda_ms`` times the mean distance between the end of
 fragment ``k`` and the initial value of fragment ``k + 1``.
 
+SPD data are trained at unit scale and the model folded back exactly (`training.scaling`).
+
 Every model along the way is stable by construction (sNMODE's ``f`` is assembled from ``g`` and
 ``V`` whatever their parameters), so the model saved on an interruption is a valid one.
 """
@@ -40,6 +42,7 @@ from snmode_drake.metrics import strided_indices
 from snmode_drake.nmode import SNMODE
 from snmode_drake.solvers import odeint
 from training.config import STAGE_TITLES, STAGES, StageConfig, TrainConfig
+from training.scaling import rescale_model, scaled_dataset, spd_scale
 
 # Consecutive steps with a non-finite loss after which training stops (the equilibrium
 # experiment counts these aborts).
@@ -125,7 +128,10 @@ class Trainer:
     ):
         if max_time is not None and not (max_time > 0 and math.isfinite(max_time)):
             raise ValueError(f"max_time: must be a positive number of seconds, got {max_time!r}")
-        self.ds = dataset
+        # SPD data train at unit scale and the model is folded back exactly (training.scaling)
+        self.scale = spd_scale(dataset)
+        self.ds = scaled_dataset(dataset, self.scale)
+        dataset = self.ds
         self.cfg = config
         self.seed = int(seed)
         self.max_time = max_time
@@ -137,9 +143,12 @@ class Trainer:
         self.gen = torch.Generator().manual_seed(self.seed)
         self.data = _Data(dataset, config, self.dtype)
         self.m = dataset.manifold
-        self.model = model or SNMODE(
-            self.m, dataset.goal, config.model, dtype=self.dtype, seed=self.seed
-        )
+        if model is not None:
+            self.model = rescale_model(model, 1.0 / self.scale)
+        else:
+            self.model = SNMODE(
+                self.m, dataset.goal, config.model, dtype=self.dtype, seed=self.seed
+            )
         self.history: list[dict] = []
         self.stage_times: dict[str, float] = {}
         self.best: tuple[float, dict] | None = None
@@ -255,7 +264,7 @@ class Trainer:
         finally:
             torch.set_num_threads(threads_before)
         return TrainResult(
-            model=self.model,
+            model=rescale_model(self.model, self.scale),
             rmse=rmse,
             rmse_per_demo=[float(v) for v in per],
             elapsed=time.perf_counter() - self._t0,

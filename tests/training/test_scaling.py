@@ -1,0 +1,53 @@
+"""SPD models train at unit scale and are folded back exactly (`training.scaling`)."""
+
+import numpy as np
+import torch
+from training_data import small_dataset, tiny_config
+
+from snmode_drake.manifolds import get_manifold
+from snmode_drake.nmode import SNMODE, SNMODEConfig
+from training.scaling import rescale_model, scaled_dataset, spd_scale
+from training.trainer import Trainer
+
+
+def test_rescaled_model_is_the_scaled_model():
+    m = get_manifold("SPD2")
+    x_e = np.array([[1.2, 0.3], [0.3, 0.9]])
+    a = SNMODE("SPD2", x_e, SNMODEConfig(hidden=16, features=4, icnn_hidden=16), seed=0)
+    c = 100.0
+    b = rescale_model(a, c)
+    x = torch.as_tensor(m.random_point(20, rng=np.random.default_rng(1)))
+    with torch.no_grad():
+        fa, fb = a.f(x), b.f(c * x)
+        torch.testing.assert_close(fb, c * fa, rtol=1e-10, atol=1e-12 * c)
+        torch.testing.assert_close(b.V(c * x), a.V(x), rtol=1e-10, atol=1e-14)
+        torch.testing.assert_close(b.grad_V(c * x), c * a.grad_V(x), rtol=1e-10, atol=1e-12)
+    back = rescale_model(b, 1 / c)
+    for k, v in a.state_dict().items():
+        torch.testing.assert_close(back.state_dict()[k], v, rtol=1e-12, atol=1e-15)
+
+
+def test_spd_training_at_unit_scale_matches_the_runtime(tmp_path):
+    ds = small_dataset("SPD2")
+    big = ds.replace(demos=100 * ds.demos, goal=100 * ds.goal)
+    c = spd_scale(big)
+    assert c == np.exp(np.linalg.slogdet(big.goal)[1] / 2)
+    np.testing.assert_allclose(np.linalg.det(scaled_dataset(big, c).goal), 1.0)
+    result = Trainer(big, tiny_config("SPD2", steps=10), seed=0, progress=False).run()
+    np.testing.assert_allclose(result.model.x_e.numpy(), big.goal)
+    # the exported model on the data's scale reproduces the training's own evaluation
+    from snmode_drake.metrics import reproduction
+
+    with torch.no_grad():
+        rep = reproduction(
+            lambda x: result.model.f(torch.as_tensor(x)).numpy(),
+            "SPD2",
+            big.demos,
+            big.times,
+            solver="ts",
+            method="euler",
+            x_ref=big.goal,
+            stride=1,
+        )
+    assert rep.rmse == np.float64(result.rmse) or abs(rep.rmse - result.rmse) < 1e-9
+    assert spd_scale(small_dataset("S3")) == 1.0

@@ -1,0 +1,62 @@
+"""Training SPD models at unit scale, exactly.
+
+The networks read the flat ambient coordinates of a point. On SPD(n) those are matrix entries
+of the data's scale (the Riemannian LASA goal is ``100 I``), which saturates the tanh and
+softplus layers at initialisation and leaves the tangent outputs (entries of order ``100`` per
+second) far from the initial network's range. The affine-invariant geometry is invariant under
+``x -> x / c``: distances, inner products of tangents transported with the points, and hence the
+paper's loss are unchanged. So training runs on the data divided by ``c = det(x_e)^(1/n)``
+(goal of unit determinant), and the trained model is folded back exactly:
+
+    h(x) = c h'(x / c)        first layer's weights / c, last layer * c
+    H(x) = H'(x / c)          first layer's weights / c
+    C(F(x)) = C'(F'(x / c))   the ICNN's weights on the carried-over x (and w_x) / c
+
+which gives ``g(x) = c g'(x/c)``, ``V(x) = V'(x/c)``, ``grad V(x) = c grad V'(x/c)`` and
+``f(x) = c f'(x/c)``: the solutions are the scaled solutions, the certificate the same.
+Other manifolds train at their own scale (``c = 1``).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch
+
+from snmode_drake.datasets import Dataset
+from snmode_drake.manifolds import SPD
+from snmode_drake.nmode import SNMODE
+
+
+def spd_scale(ds: Dataset) -> float:
+    """``det(goal)^(1/n)`` on SPD(n), 1 elsewhere."""
+    if not isinstance(ds.manifold, SPD):
+        return 1.0
+    sign, logdet = np.linalg.slogdet(ds.goal)
+    return float(np.exp(logdet / ds.goal.shape[-1]))
+
+
+def scaled_dataset(ds: Dataset, c: float) -> Dataset:
+    if c == 1.0:
+        return ds
+    return ds.replace(demos=ds.demos / c, goal=ds.goal / c)
+
+
+@torch.no_grad()
+def rescale_model(model: SNMODE, c: float) -> SNMODE:
+    """The model for the data multiplied by ``c`` (module docstring: ``c`` takes a model
+    trained at unit scale back to the data's scale, ``1 / c`` the other way); ``model`` is left
+    as it is."""
+    if c == 1.0:
+        return model
+    out = copy.deepcopy(model)
+    out.x_e.mul_(c)
+    out.h.layers[0].weight.div_(c)
+    out.h.layers[-1].weight.mul_(c)
+    out.h.layers[-1].bias.mul_(c)
+    out.H.layers[0].weight.div_(c)
+    k = out.config.features
+    out.C.W.weight[:, k:].div_(c)
+    out.C.w[k:].div_(c)
+    return out
