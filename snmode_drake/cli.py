@@ -15,33 +15,152 @@ from snmode_drake import __version__
 
 
 def _run_demo(args: argparse.Namespace) -> int:
-    from snmode_drake.demo import run_demo
+    synthetic_defaults = {"manifold": "S3", "steps": 300, "points": 10000}
+    drake_only = {
+        "--model": args.model is not None,
+        "--train": args.train,
+        "--perturbed": args.perturbed is not None,
+        "--duration": args.duration is not None,
+        "--sweep-starts": args.sweep_starts is not None,
+        "--no-record": args.no_record,
+        "--screenshot": args.screenshot,
+    }
+    if args.synthetic:
+        bad = [flag for flag, given in drake_only.items() if given]
+        if bad:
+            raise SystemExit(f"snmode demo: {', '.join(bad)}: not options of --synthetic")
+        for name, value in synthetic_defaults.items():
+            if getattr(args, name) is None:
+                setattr(args, name, value)
+        from snmode_drake.demo import run_demo
 
+        return run_demo(args)
+    bad = [f"--{n}" for n in synthetic_defaults if getattr(args, n) is not None]
+    if bad:
+        raise SystemExit(
+            f"snmode demo: {', '.join(bad)}: options of the synthetic demo; add --synthetic"
+        )
+    try:
+        from diagrams.demo import DEFAULT_OUT, DURATION, PERTURBED, SWEEP_STARTS, run_demo
+    except ImportError as e:  # drake missing
+        print(f"snmode demo: needs the drake extra ({e}); pip install 'snmode-drake[drake]'")
+        print("  (`snmode demo --synthetic` runs without drake)")
+        return 2
+    args.out = args.out if args.out is not None else DEFAULT_OUT
+    args.perturbed = PERTURBED if args.perturbed is None else args.perturbed
+    args.duration = DURATION if args.duration is None else args.duration
+    args.sweep_starts = SWEEP_STARTS if args.sweep_starts is None else args.sweep_starts
+    if args.train:
+        # trained here: diagrams/ never imports torch (nor training)
+        try:
+            from training.commands import run_train
+        except ImportError as e:  # torch missing
+            msg = "pip install 'snmode-drake[torch]'"
+            print(f"snmode demo --train: needs the torch extra ({e}); {msg}")
+            return 2
+        from pathlib import Path
+
+        out = Path(args.out)
+        if out.suffix.lower() == ".npz" or (out.exists() and not out.is_dir()):
+            raise SystemExit(f"snmode demo: --out {out}: give a folder")
+        out.mkdir(parents=True, exist_ok=True)
+        train_args = argparse.Namespace(
+            dataset="shelving",
+            solver=None,
+            method=None,
+            config=None,
+            seed=args.seed,
+            max_time=None,
+            direct=False,
+            out=str(out / "shelving.npz"),
+            root=None,
+            manifold=None,
+            threads=1,
+            quiet=False,
+            json=False,
+        )
+        rc = run_train(train_args)
+        if rc != 0:
+            return rc
+        args.model = train_args.out
     return run_demo(args)
 
 
 def _add_demo(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "demo",
-        help="fit an sNMODE on a manifold for a few steps and check its stability certificate",
+        help="run the embedded shelving model on the simulated Panda: rollouts, table, recording",
         description=(
-            "Fit a small sNMODE on the chosen manifold for a few hundred steps, then check the "
-            "stability certificate L_f V <= -alpha V on sampled points."
+            "Run the package's embedded shelving model (trained by `snmode train --dataset "
+            "shelving`) on the simulated Panda in Drake: the nominal rollout from the first "
+            "demonstration's start and --perturbed ones (joints +-0.3 rad, or the pose +-10 cm "
+            "and +-30 deg), printed as a table; writes rollouts.csv, rollouts.png (errors "
+            "against time), recording.html (Meshcat recording of the nominal motion) and "
+            "sweep.png (a field sweep of the learned field and its basin) into --out. Exit "
+            "status 0 when every reachable rollout converged (<= 2 mm, <= 1 deg), 1 otherwise, "
+            "2 on bad input. --train trains a fresh model on the shelving demos first. "
+            "--synthetic runs the older demo instead: a small sNMODE fitted on --manifold and "
+            "its stability certificate (no drake needed)."
         ),
-    )
-    p.add_argument("--manifold", default="S3", help="manifold to fit on (default: %(default)s)")
-    p.add_argument("--steps", type=int, default=300, help="training steps (default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    p.add_argument(
-        "--points",
-        type=int,
-        default=10000,
-        help="sampled points for the certificate check (default: %(default)s)",
     )
     p.add_argument(
         "--out",
         default=None,
-        help="also write the fitted model file here (then try `snmode verify OUT`)",
+        metavar="DIR",
+        help="folder to write into (default: ./snmode-demo); with --synthetic: the model file "
+        "(.npz) to write",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    g = p.add_argument_group("the Drake demo")
+    src = g.add_mutually_exclusive_group()
+    src.add_argument(
+        "--model",
+        default=None,
+        metavar="FILE",
+        help="model file to run instead of the embedded one",
+    )
+    src.add_argument(
+        "--train",
+        action="store_true",
+        help="first train a fresh model on the shelving dataset (snmode train, minutes; saved "
+        "as DIR/shelving.npz), then run it",
+    )
+    g.add_argument(
+        "--perturbed", type=int, default=None, metavar="N", help="perturbed rollouts (default: 10)"
+    )
+    g.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="seconds simulated per rollout (default: 20)",
+    )
+    g.add_argument(
+        "--sweep-starts",
+        type=int,
+        default=None,
+        metavar="N",
+        help="starts of the field sweep (default: 1000; 0: no sweep)",
+    )
+    g.add_argument("--no-record", action="store_true", help="write no Meshcat recording")
+    g.add_argument(
+        "--screenshot",
+        action="store_true",
+        help="also render the recording to DIR/recording.png (headless Chromium)",
+    )
+    g = p.add_argument_group("the synthetic demo")
+    g.add_argument(
+        "--synthetic",
+        action="store_true",
+        help="fit a small sNMODE to synthetic demos and check its stability certificate instead",
+    )
+    g.add_argument("--manifold", default=None, help="manifold to fit on (default: S3)")
+    g.add_argument("--steps", type=int, default=None, help="training steps (default: 300)")
+    g.add_argument(
+        "--points",
+        type=int,
+        default=None,
+        help="sampled points for the certificate check (default: 10000)",
     )
     p.set_defaults(handler=_run_demo)
 
