@@ -1,23 +1,48 @@
+"""``snmode demo --synthetic``: the synthetic S3 / SPD / R3xS3 fit and its certificate (no drake),
+and the flags that belong to one demo or the other."""
+
 import pytest
 
 from snmode_drake.cli import main
 
 
 @pytest.mark.parametrize("spec", ["S3", "SPD2", "R3xS3"])
-def test_demo_fits_and_passes_its_certificate(spec, capsys):
-    assert main(["demo", "--manifold", spec, "--steps", "30", "--points", "500"]) == 0
+def test_synthetic_demo_fits_and_passes_its_certificate(spec, capsys):
+    argv = ["demo", "--synthetic", "--manifold", spec, "--steps", "30", "--points", "500"]
+    assert main(argv) == 0
     out = capsys.readouterr().out
     assert "certificate: PASS" in out
     assert "solution RMSE" in out
 
 
-def test_demo_rejects_unknown_manifold():
+def test_synthetic_demo_rejects_unknown_manifold():
     with pytest.raises(SystemExit, match="snmode demo: manifold: unknown manifold 'SO3'"):
-        main(["demo", "--manifold", "SO3"])
+        main(["demo", "--synthetic", "--manifold", "SO3"])
 
 
-def test_demo_writes_a_model_that_verifies(tmp_path, capsys):
+def test_synthetic_demo_writes_a_model_that_verifies(tmp_path, capsys):
     out = tmp_path / "demo.npz"
-    assert main(["demo", "--steps", "50", "--points", "300", "--out", str(out)]) == 0
+    argv = ["demo", "--synthetic", "--steps", "50", "--points", "300", "--out", str(out)]
+    assert main(argv) == 0
     assert main(["verify", str(out), "--points", "3000"]) == 0
     assert "demos 180" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("flag", [["--manifold", "S3"], ["--steps", "10"], ["--points", "10"]])
+def test_synthetic_options_need_the_synthetic_flag(flag):
+    with pytest.raises(SystemExit, match=f"{flag[0]}: options of the synthetic demo; add --synth"):
+        main(["demo", *flag])
+
+
+@pytest.mark.parametrize(
+    "flag", [["--model", "m.npz"], ["--train"], ["--perturbed", "2"], ["--no-record"]]
+)
+def test_drake_options_are_refused_with_synthetic(flag):
+    with pytest.raises(SystemExit, match=f"{flag[0]}: not options of --synthetic"):
+        main(["demo", "--synthetic", *flag])
+
+
+def test_model_and_train_exclude_each_other(capsys):
+    with pytest.raises(SystemExit):
+        main(["demo", "--model", "m.npz", "--train"])
+    assert "not allowed with argument" in capsys.readouterr().err
