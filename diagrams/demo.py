@@ -372,8 +372,9 @@ def run_demo(args: argparse.Namespace) -> int:
     except ValueError as e:
         return fail(str(e))
     print(
-        f"{len(perts)} rollouts of {duration:g} s in the shelving scene: the nominal start "
-        f"(the first demonstration's) and {len(perts) - 1} perturbed ones (seed {args.seed})",
+        f"{len(perts)} rollout{'s' * (len(perts) > 1)} of {duration:g} s in the shelving scene: "
+        f"the nominal start (the first demonstration's) and {len(perts) - 1} perturbed "
+        f"(seed {args.seed})",
         flush=True,
     )
     try:

@@ -15,7 +15,6 @@ from snmode_drake import __version__
 
 
 def _run_demo(args: argparse.Namespace) -> int:
-    synthetic_defaults = {"manifold": "S3", "steps": 300, "points": 10000}
     drake_only = {
         "--model": args.model is not None,
         "--train": args.train,
@@ -29,13 +28,10 @@ def _run_demo(args: argparse.Namespace) -> int:
         bad = [flag for flag, given in drake_only.items() if given]
         if bad:
             raise SystemExit(f"snmode demo: {', '.join(bad)}: not options of --synthetic")
-        for name, value in synthetic_defaults.items():
-            if getattr(args, name) is None:
-                setattr(args, name, value)
         from snmode_drake.demo import run_demo
 
         return run_demo(args)
-    bad = [f"--{n}" for n in synthetic_defaults if getattr(args, n) is not None]
+    bad = getattr(args, "synthetic_options", [])
     if bad:
         raise SystemExit(
             f"snmode demo: {', '.join(bad)}: options of the synthetic demo; add --synthetic"
@@ -148,21 +144,42 @@ def _add_demo(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="also render the recording to DIR/recording.png (headless Chromium)",
     )
+
+    class SyntheticOption(argparse.Action):
+        """Stores the value and notes the option: it belongs to ``--synthetic``."""
+
+        def __call__(self, parser, namespace, values, option_string=None):
+            setattr(namespace, self.dest, values)
+            given = getattr(namespace, "synthetic_options", [])
+            namespace.synthetic_options = [*given, option_string]
+
     g = p.add_argument_group("the synthetic demo")
     g.add_argument(
         "--synthetic",
         action="store_true",
         help="fit a small sNMODE to synthetic demos and check its stability certificate instead",
     )
-    g.add_argument("--manifold", default=None, help="manifold to fit on (default: S3)")
-    g.add_argument("--steps", type=int, default=None, help="training steps (default: 300)")
+    g.add_argument(
+        "--manifold",
+        default="S3",
+        action=SyntheticOption,
+        help="manifold to fit on (default: %(default)s)",
+    )
+    g.add_argument(
+        "--steps",
+        type=int,
+        default=300,
+        action=SyntheticOption,
+        help="training steps (default: %(default)s)",
+    )
     g.add_argument(
         "--points",
         type=int,
-        default=None,
-        help="sampled points for the certificate check (default: 10000)",
+        default=10000,
+        action=SyntheticOption,
+        help="sampled points for the certificate check (default: %(default)s)",
     )
-    p.set_defaults(handler=_run_demo)
+    p.set_defaults(handler=_run_demo, synthetic_options=[])
 
 
 def _run_verify(args: argparse.Namespace) -> int:
