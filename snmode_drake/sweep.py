@@ -516,7 +516,11 @@ def _integrate(
     fresh = np.zeros(0, np.int64)  # starts at a new point: evaluate and record
     new = np.zeros(0, np.int64)  # starts entering the pool
     queue = 0
+    shown = time.monotonic()
     while True:
+        if active.size and time.monotonic() - shown > 1.0:  # the stiff tail finishes rarely
+            shown = time.monotonic()
+            bar.set_postfix_str(f"{active.size} running, slowest at t = {t[active].min():.4g}")
         if active.size < pool and queue < len(todo):
             new = todo[queue : queue + pool - active.size]
             queue += len(new)
