@@ -51,6 +51,9 @@ relative (a solver can show increases of the order of its step error; an increas
 exceeds ``INCREASE_RTOL V + INCREASE_ATOL``). The Exp solver is second order whatever the stepper
 (`snmode_drake.solvers`): at the default step control its own excess over the bound is a few 1e-3
 on spheres and ~0.1 on SPD(2); ``solver="dc"`` keeps RK4's order (~1e-5) at about twice the cost.
+``solver="ts"`` integrates a different ODE away from ``x_e`` (the projection onto the tangent
+space at ``x_e`` is not the push-forward of ``f``), which the guarantee does not cover: measured
+on S^3, 43 % of uniform starts converged and V exceeded the bound by e^18.
 ``V(t)`` of the first `TRACES` starts is kept for the picture (`plot_basin`).
 """
 
@@ -584,11 +587,24 @@ def _integrate(
         if dt_fixed is not None:
             ok = np.ones(len(a), bool)
         else:
-            # the step's error scale: its distance from the Exp-Euler step exp_x(h f(x)),
-            # ~ h^2 |f'f| / 2, against the length of the step: f changes by at most about
-            # 2 STEP_RTOL of itself over an accepted step
+            # the step's error scale: its distance from the same solver's Euler step (for Exp
+            # exp_x(h f(x)), no new evaluation), ~ h^2 |f'f| / 2, against the length of the
+            # step: f changes by at most about 2 STEP_RTOL of itself over an accepted step
             move = np.sqrt(np.maximum(m.inner(xa, hf, hf), 0.0))
-            err = m.dist(xn, m.exp(xa, hf))
+            if solver == "exp":
+                xe1 = m.exp(xa, hf)
+            else:
+                xe1 = odeint(
+                    field,
+                    xa,
+                    np.array([0.0, 1.0]),
+                    m,
+                    solver=solver,
+                    method="euler",
+                    x_ref=xe,
+                    check=False,
+                )[-1]
+            err = m.dist(xn, xe1)
             target = STEP_RTOL * move + STEP_ATOL
             forced = (err > target) & (ha <= h_min)
             ok = (err <= target) | forced | ~np.isfinite(err)
