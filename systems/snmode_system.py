@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
@@ -93,21 +93,86 @@ class MotionCommand:
     x: np.ndarray | None = None
 
 
+class _Evaluation:
+    """The cache value of `SNMODESystem`: what one measured pose gives, independent of the
+    system's state (so the system's own updates never invalidate it).
+
+    ``accepted`` False: the measurement was rejected (then only ``accepted`` is meaningful).
+    Otherwise ``x`` the aligned model point, ``V_WE`` ``(6,)``, ``p`` the measured position (m,
+    3 floats), ``p_next`` the Euler step's position (m; the measured one for S3), ``q_next`` the
+    Euler step's unit quaternion (4 floats), ``angle`` the rotation angle to the goal (rad)."""
+
+    __slots__ = ("accepted", "x", "V_WE", "p", "p_next", "q_next", "angle")
+
+    def __init__(self, accepted, x=None, V_WE=None, p=None, p_next=None, q_next=None, angle=None):
+        self.accepted = accepted
+        self.x = x
+        self.V_WE = V_WE
+        self.p = p
+        self.p_next = p_next
+        self.q_next = q_next
+        self.angle = angle
+
+
+_REJECTED = _Evaluation(False)
+
+
+def rotation_to_quaternion(R) -> tuple[float, float, float, float] | None:
+    """The unit quaternion ``(w, x, y, z)``, ``w >= 0``, of a rotation matrix given as 9 floats
+    row by row, as Drake's ``RotationMatrix.ToQuaternion()`` computes it (to rounding); None
+    when the matrix is not a rotation (non-finite, off orthonormal by more than
+    `ROTATION_TOLERANCE`, or a reflection). Plain float arithmetic: a few microseconds."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    if not math.isfinite(r00 + r01 + r02 + r10 + r11 + r12 + r20 + r21 + r22):
+        return None
+    # R R^T - I, its six distinct entries
+    tol = ROTATION_TOLERANCE
+    if (
+        abs(r00 * r00 + r01 * r01 + r02 * r02 - 1.0) > tol
+        or abs(r10 * r10 + r11 * r11 + r12 * r12 - 1.0) > tol
+        or abs(r20 * r20 + r21 * r21 + r22 * r22 - 1.0) > tol
+        or abs(r00 * r10 + r01 * r11 + r02 * r12) > tol
+        or abs(r00 * r20 + r01 * r21 + r02 * r22) > tol
+        or abs(r10 * r20 + r11 * r21 + r12 * r22) > tol
+    ):
+        return None
+    det = (
+        r00 * (r11 * r22 - r12 * r21)
+        - r01 * (r10 * r22 - r12 * r20)
+        + r02 * (r10 * r21 - r11 * r20)
+    )
+    if det < 0:
+        return None
+    # Shepperd's choice of the largest of 1 + trace and the diagonal (as Eigen and Drake)
+    tr = r00 + r11 + r22
+    if tr >= r00 and tr >= r11 and tr >= r22:
+        w, x, y, z = 1.0 + tr, r21 - r12, r02 - r20, r10 - r01
+    elif r00 >= r11 and r00 >= r22:
+        w, x, y, z = r21 - r12, 1.0 - (tr - 2.0 * r00), r10 + r01, r02 + r20
+    elif r11 >= r22:
+        w, x, y, z = r02 - r20, r10 + r01, 1.0 - (tr - 2.0 * r11), r21 + r12
+    else:
+        w, x, y, z = r10 - r01, r02 + r20, r21 + r12, 1.0 - (tr - 2.0 * r22)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0:
+        n = -n
+    return w / n, x / n, y / n, z / n
+
+
 class SNMODESystem(LeafSystem):
     """Maps the measured end-effector pose to the sNMODE's commanded motion.
 
     For the measured pose ``X_WE`` the system makes the model point ``x`` (positions times
-    ``position_scale``, quaternion flipped into the goal's hemisphere by `Model.prepare`),
+    ``position_scale``, quaternion flipped into the goal's hemisphere, as `Model.prepare`),
     evaluates ``f(x)`` (`Model.f_single`: compiled where numba is installed) and outputs
 
     - ``V_WE_desired = speed * [w_W; v_W / position_scale]`` from ``f(x)`` (module docstring),
     - ``X_WE_desired = exp_x(speed * control_period * f(x))``, one Euler step on the manifold
       (sphere exponential on ``q``, ``p + dt v`` on the position), in metres,
-    - ``V(x)`` and the goal error, for logging.
+    - ``V(x)`` and the goal error, for logging, and ``has_desired_pose``.
 
-    Outputs are computed from the current input (direct feedthrough; one evaluation of ``f``
-    per new input, shared by the outputs through a cache entry), not sampled into state. The
-    reason is the consumer: ``DifferentialInverseKinematicsIntegrator`` is itself a discrete
+    Outputs are computed from the current input (direct feedthrough), not sampled into state.
+    The reason is the consumer: ``DifferentialInverseKinematicsIntegrator`` is itself a discrete
     system that samples ``X_WE_desired`` at its updates. Fed directly, it commands
     ``exp_x(dt f(x))`` at the pose ``x`` it measures now and the robot makes exactly one Euler
     step per period. A sample-and-hold copy here would add a period of delay: the measured pose
@@ -116,9 +181,22 @@ class SNMODESystem(LeafSystem):
     output is its state, so plant -> this system -> IK -> plant has no algebraic loop; the
     ports declare their prerequisites, so no symbolic conversion is needed to find that out.
 
-    State, updated at initialisation (``Simulator.Initialize()``) and every ``control_period``
-    seconds after: the last accepted desired pose, the held position of an S3 model, and the
-    number of rejected measurements.
+    Cost. ``f`` is evaluated once per new measured pose, into a cache entry that depends on the
+    pose input only: the system's own updates do not invalidate it, so reading every output
+    (and logging ``V`` or the goal error at the update times) evaluates ``f`` once per tick.
+    Everything around ``f`` is plain float arithmetic (no `RigidTransform` arithmetic, no
+    manifold calls). Measured on the loaded 2-core machine: one evaluation 46 µs, of which
+    `Model.f_single` (compiled) 28 µs; ``X_WE_desired`` 12 µs more (the `RigidTransform` it
+    outputs). The former path (`Model.prepare`, manifold maps, `RotationMatrix` churn) took
+    ~10x ``f``.
+
+    State, set at initialisation (``Simulator.Initialize()``) and updated every
+    ``control_period`` seconds from t = 0 (offset 0, as the IK integrator's and the plant's
+    periodic events, so their ticks fall on the same floating-point times and the simulator
+    takes no extra steps between them): the last accepted desired pose, whether there is one,
+    the held position of an S3 model, and the number of rejected measurements. The
+    initialisation event only seeds the state; rejected measurements are counted by the
+    periodic updates, once per tick (t = 0 included).
 
     Time and units: the model's field is per model time unit; ``speed`` multiplies it (the
     motion plays ``speed`` times faster; 1: the model's time unit is the second). Model
@@ -126,15 +204,19 @@ class SNMODESystem(LeafSystem):
     datasets; 100 for a model trained on centimetres).
 
     An ``S3`` model (orientation only) commands the orientation; the position is held at
-    ``hold_position`` (metres, world frame) or, when None, at the position measured at
-    initialisation (the measured position itself in a context never initialised); ``v_W`` is 0.
+    ``hold_position`` (metres, world frame) or, when None, at the first position accepted at
+    an update (initialisation included; the measured position itself in a context never
+    updated); ``v_W`` is 0.
 
     A measurement that is non-finite, or whose rotation matrix is not a rotation (off
     orthonormal by more than `ROTATION_TOLERANCE`, or a reflection), is rejected: zero velocity,
     the desired pose stays the last accepted one (sampled at the updates), ``V`` and the goal
-    error are NaN, and each update that samples such a measurement adds one to
-    ``rejected_count``. Before any accepted update, the last accepted desired pose is the
-    model's goal (for S3: at ``hold_position``, else the origin).
+    error are NaN, and each periodic update that samples such a measurement adds one to
+    ``rejected_count``. Before any accepted measurement there is no desired pose to hold:
+    ``has_desired_pose`` is 0 and ``X_WE_desired`` is the model's goal (for S3 at
+    ``hold_position``, else the origin), which is not a pose to drive to. Whoever follows
+    ``X_WE_desired`` must hold the robot where it is while ``has_desired_pose`` is 0; the
+    closed loop of `diagrams.builder` does (its `DesiredJointState` holds the joints).
 
     Ports:
 
@@ -147,6 +229,8 @@ class SNMODESystem(LeafSystem):
       evaluated only when this port is read, ~0.1 ms).
     - output ``goal_error`` (vector, 2): ``[position error (m), rotation angle (rad)]`` from the
       measured pose to the goal (to the held position for S3); the angle is ``2 d_S3(q, q_e)``.
+    - output ``has_desired_pose`` (vector, 1): 1 when ``X_WE_desired`` comes from an accepted
+      measurement (the current one or an earlier one), 0 before any.
     - output ``rejected_count`` (vector, 1): rejected measurements sampled so far.
     """
 
@@ -170,8 +254,8 @@ class SNMODESystem(LeafSystem):
             position_scale: model position units per metre (> 0); ignored by S3 models.
             pose_input: ``"X_WE"`` (a pose input port) or ``"body_poses"`` (a plant's body
                 poses, with ``body_index`` and optional ``X_BE``, the pose of E in that body).
-            hold_position: S3 models only: the position (3, metres) to hold; None: the one
-                measured at initialisation.
+            hold_position: S3 models only: the position (3, metres) to hold; None: the first
+                one accepted (see the class docstring).
 
         Raises ValueError for a model on another manifold than ``R3xS3`` or ``S3`` and for
         invalid options, naming the problem.
@@ -223,8 +307,13 @@ class SNMODESystem(LeafSystem):
         self.pose_input = pose_input
         self._body_index = None if body_index is None else int(body_index)
         self._X_BE = X_BE
+        self._M_BE = None if X_BE is None else X_BE.GetAsMatrix4()
         self._q_e = model.x_e[-4:].copy()
+        self._q_e_t = tuple(float(v) for v in self._q_e)
         self._p_e = None if self._orientation_only else model.x_e[:3] / self.position_scale
+        self._p_e_t = None if self._p_e is None else tuple(float(v) for v in self._p_e)
+        self._zero6 = np.zeros(6)
+        self._nan2 = np.full(2, np.nan)
 
         if pose_input == "X_WE":
             self._pose_port = self.DeclareAbstractInputPort(
@@ -241,45 +330,41 @@ class SNMODESystem(LeafSystem):
         held = 0.0 if hold_position is None else 1.0
         self._last_desired = self.DeclareDiscreteState(np.concatenate([p0, self._q_e]))
         self._hold = self.DeclareDiscreteState(np.concatenate([[held], p0]))  # [held?, p (m)]
+        self._has_desired = self.DeclareDiscreteState(1)
         self._rejected = self.DeclareDiscreteState(1)
-        self.DeclareInitializationDiscreteUpdateEvent(self._update)
-        # offset one period: the initialisation event already samples t = 0
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            self.control_period, self.control_period, self._update
-        )
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        # offset 0, as the IK integrator and the plant: their ticks coincide exactly
+        self.DeclarePeriodicDiscreteUpdateEvent(self.control_period, 0.0, self._update)
 
-        depends = {
-            self._pose_port.ticket(),
-            self.discrete_state_ticket(self._last_desired),
-            self.discrete_state_ticket(self._hold),
-        }
-        self._command_cache = self.DeclareCacheEntry(
-            description="snmode command",
+        self._eval_cache = self.DeclareCacheEntry(
+            description="snmode evaluation of the measured pose",
             value_producer=ValueProducer(
-                allocate=lambda: AbstractValue.Make(None),
-                calc=lambda context, value: value.set_value(self._calc_command(context)),
+                allocate=lambda: AbstractValue.Make(_REJECTED),
+                calc=lambda context, value: value.set_value(self._evaluate(context)),
             ),
-            prerequisites_of_calc=depends,
+            prerequisites_of_calc={self._pose_port.ticket()},
         )
-        cmd = {self._command_cache.ticket()}
+        ev = self._eval_cache.ticket()
+        last = self.discrete_state_ticket(self._last_desired)
+        hold = self.discrete_state_ticket(self._hold)
+        has = self.discrete_state_ticket(self._has_desired)
         self._X_des_port = self.DeclareAbstractOutputPort(
             "X_WE_desired",
             alloc=lambda: AbstractValue.Make(RigidTransform()),
             calc=self._calc_X_WE_desired,
-            prerequisites_of_calc=cmd,
+            prerequisites_of_calc={ev, last, hold},
         )
         self._V_des_port = self.DeclareVectorOutputPort(
-            "V_WE_desired",
-            6,
-            lambda context, out: out.SetFromVector(self.command(context).V_WE),
-            prerequisites_of_calc=cmd,
+            "V_WE_desired", 6, self._calc_V_WE_desired, prerequisites_of_calc={ev}
         )
-        self._V_port = self.DeclareVectorOutputPort("V", 1, self._calc_V, prerequisites_of_calc=cmd)
+        self._V_port = self.DeclareVectorOutputPort(
+            "V", 1, self._calc_V, prerequisites_of_calc={ev}
+        )
         self._error_port = self.DeclareVectorOutputPort(
-            "goal_error",
-            2,
-            lambda context, out: out.SetFromVector(self.command(context).goal_error),
-            prerequisites_of_calc=cmd,
+            "goal_error", 2, self._calc_goal_error, prerequisites_of_calc={ev, hold}
+        )
+        self._has_desired_port = self.DeclareVectorOutputPort(
+            "has_desired_pose", 1, self._calc_has_desired, prerequisites_of_calc={ev, has}
         )
         self._rejected_port = self.DeclareStateOutputPort("rejected_count", self._rejected)
 
@@ -299,6 +384,9 @@ class SNMODESystem(LeafSystem):
 
     def get_goal_error_output_port(self):
         return self._error_port
+
+    def get_has_desired_pose_output_port(self):
+        return self._has_desired_port
 
     def get_rejected_count_output_port(self):
         return self._rejected_port
@@ -320,70 +408,142 @@ class SNMODESystem(LeafSystem):
         return np.concatenate([self.position_scale * X_WE.translation(), q])
 
     def command(self, context) -> MotionCommand:
-        """The `MotionCommand` for the pose at the input port (cached per input)."""
-        return self._command_cache.Eval(context)
-
-    def _calc_command(self, context) -> MotionCommand:
-        X_WE = self.measured_pose(context)
-        R = X_WE.rotation().matrix()
-        try:
-            if not (np.all(np.isfinite(R)) and np.all(np.isfinite(X_WE.translation()))):
-                raise ValueError("X_WE: non-finite pose")
-            if np.max(np.abs(R @ R.T - np.eye(3))) > ROTATION_TOLERANCE or np.linalg.det(R) < 0:
-                raise ValueError("X_WE: not a rotation")
-            x = self.model.prepare(self.model_point(X_WE))
-        except ValueError:
+        """The `MotionCommand` for the pose at the input port (its evaluation is cached per
+        input)."""
+        e = self._eval_cache.Eval(context)
+        if not e.accepted:
             last = context.get_discrete_state(self._last_desired).get_value()
             return MotionCommand(
                 False, np.zeros(6), last[:3].copy(), last[3:].copy(), np.full(2, np.nan)
             )
-        f = self.speed * np.asarray(self.model.f_single(x), dtype=np.float64)
-        x_next = self.model.manifold.exp(x, self.control_period * f)
-        q = x[-4:]
-        w_W = angular_velocity_world(q, f[-4:])
-        p = np.array(X_WE.translation())
-        if self._orientation_only:
-            hold = context.get_discrete_state(self._hold).get_value()
-            p_goal = p_des = hold[1:].copy() if hold[0] else p
-            v_W = np.zeros(3)
-        else:
-            p_goal = self._p_e
-            p_des = x_next[:3] / self.position_scale
-            v_W = f[:3] / self.position_scale
-        # rotation angle to the goal: 2 atan2(|Im(conj(q_e) q)|, |<q, q_e>|)
-        s = float(np.linalg.norm(quat_mul(self._q_e * _CONJ, q)[1:]))
-        angle = 2.0 * math.atan2(s, abs(float(q @ self._q_e)))
         return MotionCommand(
             True,
-            np.concatenate([w_W, v_W]),
-            p_des,
-            x_next[-4:],
-            np.array([float(np.linalg.norm(p - p_goal)), angle]),
-            x,
+            e.V_WE.copy(),
+            np.array(self._p_desired(context, e)),
+            np.array(e.q_next),
+            self._goal_error(context, e),
+            e.x.copy(),
         )
+
+    def _measured_matrix(self, context) -> list:
+        """The measured ``X_WE`` as its 4x4 matrix, rows as lists of floats."""
+        if self.pose_input == "X_WE":
+            return self._pose_port.Eval(context).GetAsMatrix4().tolist()
+        M = self._pose_port.Eval(context)[self._body_index].GetAsMatrix4()
+        if self._M_BE is not None:
+            M = M @ self._M_BE
+        return M.tolist()
+
+    def _evaluate(self, context) -> _Evaluation:
+        """One measured pose -> `_Evaluation` (plain float arithmetic around ``f``)."""
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = self._measured_matrix(
+            context
+        )
+        if not math.isfinite(px + py + pz):
+            return _REJECTED
+        q = rotation_to_quaternion((r00, r01, r02, r10, r11, r12, r20, r21, r22))
+        if q is None:
+            return _REJECTED
+        qw, qx, qy, qz = q
+        ew, ex, ey, ez = self._q_e_t
+        c = qw * ew + qx * ex + qy * ey + qz * ez
+        if c < 0:  # into the goal's hemisphere (`Model.align`)
+            qw, qx, qy, qz, c = -qw, -qx, -qy, -qz, -c
+        s = self.position_scale
+        if self._orientation_only:
+            x = np.array((qw, qx, qy, qz))
+            uw, ux, uy, uz = self.model.f_single(x).tolist()
+        else:
+            x = np.array((s * px, s * py, s * pz, qw, qx, qy, qz))
+            vx, vy, vz, uw, ux, uy, uz = self.model.f_single(x).tolist()
+        k, dt = self.speed, self.control_period
+        uw, ux, uy, uz = k * uw, k * ux, k * uy, k * uz
+        # w_W = 2 Im(u (x) conj(q))
+        wx = 2.0 * (-uw * qx + ux * qw - uy * qz + uz * qy)
+        wy = 2.0 * (-uw * qy + ux * qz + uy * qw - uz * qx)
+        wz = 2.0 * (-uw * qz - ux * qy + uy * qx + uz * qw)
+        # exp_q(dt u) on S^3 (as `Sphere.exp`: sin(n)/n finite at u = 0, renormalised)
+        n = math.sqrt(dt * dt * (uw * uw + ux * ux + uy * uy + uz * uz) + 1e-300)
+        cn, sn = math.cos(n), dt * math.sin(n) / n
+        nw, nx, ny, nz = cn * qw + sn * uw, cn * qx + sn * ux, cn * qy + sn * uy, cn * qz + sn * uz
+        m = math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+        q_next = (nw / m, nx / m, ny / m, nz / m)
+        # rotation angle to the goal: 2 atan2(|Im(conj(q_e) q)|, |<q, q_e>|)
+        iw = ew * qx - ex * qw - ey * qz + ez * qy
+        jw = ew * qy + ex * qz - ey * qw - ez * qx
+        kw = ew * qz - ex * qy + ey * qx - ez * qw
+        angle = 2.0 * math.atan2(math.sqrt(iw * iw + jw * jw + kw * kw), c)
+        p = (px, py, pz)
+        if self._orientation_only:
+            V_WE = np.array((wx, wy, wz, 0.0, 0.0, 0.0))
+            return _Evaluation(True, x, V_WE, p, p, q_next, angle)
+        vx, vy, vz = k * vx / s, k * vy / s, k * vz / s
+        V_WE = np.array((wx, wy, wz, vx, vy, vz))
+        p_next = (px + dt * vx, py + dt * vy, pz + dt * vz)
+        return _Evaluation(True, x, V_WE, p, p_next, q_next, angle)
+
+    def _p_desired(self, context, e: _Evaluation):
+        if self._orientation_only:
+            hold = context.get_discrete_state(self._hold).get_value()
+            if hold[0]:
+                return hold[1:].tolist()
+        return e.p_next
+
+    def _goal_error(self, context, e: _Evaluation) -> np.ndarray:
+        if self._orientation_only:
+            hold = context.get_discrete_state(self._hold).get_value()
+            goal = hold[1:].tolist() if hold[0] else e.p
+        else:
+            goal = self._p_e_t
+        d = math.dist(e.p, goal)
+        return np.array((d, e.angle))
+
+    def _store(self, context, discrete_state, count: bool):
+        e = self._eval_cache.Eval(context)
+        if not e.accepted:
+            if count:
+                n = context.get_discrete_state(self._rejected).get_value()[0]
+                discrete_state.get_mutable_vector(self._rejected).SetAtIndex(0, n + 1.0)
+            return
+        p_des = self._p_desired(context, e)
+        discrete_state.get_mutable_vector(self._last_desired).SetFromVector(
+            np.array((*p_des, *e.q_next))
+        )
+        discrete_state.get_mutable_vector(self._has_desired).SetAtIndex(0, 1.0)
+        if self._orientation_only and not context.get_discrete_state(self._hold).get_value()[0]:
+            discrete_state.get_mutable_vector(self._hold).SetFromVector(np.array((1.0, *p_des)))
+
+    def _initialize(self, context, discrete_state):
+        self._store(context, discrete_state, count=False)
 
     def _update(self, context, discrete_state):
-        cmd = self.command(context)
-        if not cmd.accepted:
-            count = context.get_discrete_state(self._rejected).get_value()[0]
-            discrete_state.get_mutable_vector(self._rejected).SetAtIndex(0, count + 1.0)
-            return
-        discrete_state.get_mutable_vector(self._last_desired).SetFromVector(
-            np.concatenate([cmd.p_des, cmd.q_des])
-        )
-        if self._orientation_only and not context.get_discrete_state(self._hold).get_value()[0]:
-            discrete_state.get_mutable_vector(self._hold).SetFromVector(
-                np.concatenate([[1.0], cmd.p_des])
-            )
+        self._store(context, discrete_state, count=True)
 
     def _calc_X_WE_desired(self, context, output):
-        cmd = self.command(context)
-        q = cmd.q_des / np.linalg.norm(cmd.q_des)
-        output.set_value(RigidTransform(RotationMatrix(Quaternion(q)), cmd.p_des))
+        e = self._eval_cache.Eval(context)
+        if e.accepted:
+            p, q = self._p_desired(context, e), e.q_next
+        else:
+            last = context.get_discrete_state(self._last_desired).get_value()
+            p, q = last[:3], last[3:] / np.linalg.norm(last[3:])
+        output.set_value(RigidTransform(Quaternion(np.array(q)), np.array(p)))
+
+    def _calc_V_WE_desired(self, context, output):
+        e = self._eval_cache.Eval(context)
+        output.SetFromVector(e.V_WE if e.accepted else self._zero6)
 
     def _calc_V(self, context, output):
-        x = self.command(context).x
-        output.SetAtIndex(0, math.nan if x is None else float(self.model.V(x)))
+        e = self._eval_cache.Eval(context)
+        output.SetAtIndex(0, float(self.model.V(e.x)) if e.accepted else math.nan)
+
+    def _calc_goal_error(self, context, output):
+        e = self._eval_cache.Eval(context)
+        output.SetFromVector(self._goal_error(context, e) if e.accepted else self._nan2)
+
+    def _calc_has_desired(self, context, output):
+        e = self._eval_cache.Eval(context)
+        has = e.accepted or context.get_discrete_state(self._has_desired).get_value()[0] > 0
+        output.SetAtIndex(0, 1.0 if has else 0.0)
 
 
 def AddSNMODESystem(

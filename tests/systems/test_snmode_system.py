@@ -12,7 +12,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, ZeroOrderHold
 
 import snmode_drake
 from snmode_drake.manifolds import Sphere, get_manifold
@@ -79,6 +79,7 @@ def outputs(system, context):
         "V": system.get_V_output_port().Eval(context)[0],
         "err": system.get_goal_error_output_port().Eval(context),
         "rejected": system.get_rejected_count_output_port().Eval(context)[0],
+        "has": system.get_has_desired_pose_output_port().Eval(context)[0],
     }
 
 
@@ -248,17 +249,22 @@ def test_rejected_measurements_hold_and_are_counted(models, kind):
     system = SNMODESystem(rt, control_period=dt)
     ctx = fixed(system, nan_pose(kind))
     sim = Simulator(system, ctx)
-    sim.AdvanceTo(0.035)  # samples at 0 (initialisation), 0.01, 0.02, 0.03
+    sim.Initialize()  # seeds the state, counts nothing: the periodic update at t = 0 counts
+    assert outputs(system, ctx)["rejected"] == 0
+    sim.AdvanceTo(0.035)  # periodic updates at 0, 0.01, 0.02, 0.03
     out = outputs(system, ctx)
     assert out["rejected"] == 4
     np.testing.assert_array_equal(out["V_WE"], np.zeros(6))
-    np.testing.assert_allclose(out["X"].translation(), P_E)  # no accepted pose yet: the goal
+    # no accepted pose yet: X_WE_desired is the goal, flagged as no desired pose
+    np.testing.assert_allclose(out["X"].translation(), P_E)
+    assert out["has"] == 0
     assert np.isnan(out["V"]) and np.all(np.isnan(out["err"]))
     # a good pose: the outputs follow the input at once; no more rejections
     good = pose(P_E + [0.1, -0.05, 0.0], near(Q_E, 0.5, np.random.default_rng(4)))
     system.get_pose_input_port().FixValue(ctx, good)
     expected = outputs(system, ctx)
     assert np.linalg.norm(expected["V_WE"]) > 0 and np.isfinite(expected["V"])
+    assert expected["has"] == 1  # at once: the current measurement is accepted
     sim.AdvanceTo(0.055)
     assert outputs(system, ctx)["rejected"] == 4
     # bad again: zero velocity, the last accepted desired pose, one more count per sample
@@ -266,19 +272,93 @@ def test_rejected_measurements_hold_and_are_counted(models, kind):
     out = outputs(system, ctx)
     np.testing.assert_array_equal(out["V_WE"], np.zeros(6))
     assert out["X"].IsNearlyEqualTo(expected["X"], 1e-12)
+    assert out["has"] == 1  # it holds a desired pose now
     sim.AdvanceTo(0.075)
     assert outputs(system, ctx)["rejected"] == 6
 
 
 def test_updates_happen_at_the_control_period(models):
+    """Periodic updates at k * period from t = 0 (offset 0, like the IK integrator's and the
+    plant's events); each rejected measurement is counted once per tick, t = 0 included."""
     system = SNMODESystem(models["R3xS3"], control_period=0.025)
     ctx = fixed(system, nan_pose("nan position"))
     sim = Simulator(system, ctx)
-    counts = []
+    sim.Initialize()  # the initialisation event samples t = 0 but counts nothing
+    counts = [system.get_rejected_count_output_port().Eval(ctx)[0]]
     for t in (0.0, 0.01, 0.024, 0.026, 0.049, 0.051, 0.1):
         sim.AdvanceTo(t)
         counts.append(system.get_rejected_count_output_port().Eval(ctx)[0])
-    assert counts == [1, 1, 1, 2, 2, 3, 4]  # an update at the end time comes with the next step
+    # AdvanceTo(0) takes the (zero-length) step of the update at t = 0; an update at the end
+    # time of a later AdvanceTo comes with the next step
+    assert counts == [0, 1, 1, 1, 2, 2, 3, 4]
+
+    # the ticks fall on the times of other offset-0 events of the same period (the IK
+    # integrator's) and of a 1-ms clock (the plant's): the simulator takes no extra steps
+    def steps(with_snmode: bool) -> int:
+        builder = DiagramBuilder()
+        src = builder.AddSystem(ConstantVectorSource([0.0]))
+        for period in (0.001, 0.01):
+            zoh = builder.AddSystem(ZeroOrderHold(period, 1))
+            builder.Connect(src.get_output_port(), zoh.get_input_port())
+        if with_snmode:
+            a = builder.AddSystem(SNMODESystem(models["R3xS3"], control_period=0.01))
+        diagram = builder.Build()
+        ctx = diagram.CreateDefaultContext()
+        if with_snmode:
+            a.get_pose_input_port().FixValue(a.GetMyMutableContextFromRoot(ctx), nan_pose("x"))
+        sim = Simulator(diagram, ctx)
+        sim.AdvanceTo(3.0)
+        if with_snmode:
+            rejected = a.get_rejected_count_output_port().Eval(a.GetMyContextFromRoot(ctx))[0]
+            assert rejected == 300  # ticks at 0, 0.01, ..., 2.99
+        return sim.get_num_steps_taken()
+
+    assert steps(True) == steps(False) == 3000
+
+
+def test_no_desired_pose_before_the_first_accepted_measurement(models):
+    """``has_desired_pose`` is 0 while every measurement so far was rejected (X_WE_desired is
+    then the goal: not a pose to drive to), 1 once one is accepted, and stays 1 through later
+    rejections (the last accepted desired pose is held)."""
+    system = SNMODESystem(models["R3xS3"], control_period=0.01)
+    ctx = fixed(system, nan_pose("nan rotation"))
+    sim = Simulator(system, ctx)
+    sim.AdvanceTo(0.025)
+    assert outputs(system, ctx)["has"] == 0
+    good = pose(P_E + [0.05, 0.0, 0.0], Q_E)
+    system.get_pose_input_port().FixValue(ctx, good)
+    assert outputs(system, ctx)["has"] == 1
+    system.get_pose_input_port().FixValue(ctx, nan_pose("nan rotation"))
+    assert outputs(system, ctx)["has"] == 0  # no update has stored the good one yet
+    system.get_pose_input_port().FixValue(ctx, good)
+    sim.AdvanceTo(0.035)  # the update at 0.03 stores it
+    system.get_pose_input_port().FixValue(ctx, nan_pose("nan rotation"))
+    out = outputs(system, ctx)
+    assert out["has"] == 1
+    np.testing.assert_allclose(out["X"].translation(), P_E + [0.05, 0.0, 0.0], atol=0.01)
+
+
+def test_one_field_evaluation_per_measured_pose(models, monkeypatch):
+    """Reading every output, updating the state and reading them again evaluates f once: the
+    evaluation is cached per measured pose, and the system's own updates do not invalidate
+    it (logging V or the goal error at the update times costs no second evaluation)."""
+    rt = models["R3xS3"]
+    calls = []
+    f_single = rt.f_single
+    monkeypatch.setattr(rt, "f_single", lambda x: calls.append(1) or f_single(x))
+    system = SNMODESystem(rt, control_period=0.01)
+    ctx = fixed(system, pose(P_E + [0.1, 0.0, 0.0], near(Q_E, 0.3, np.random.default_rng(8))))
+    first = outputs(system, ctx)
+    assert len(calls) == 1
+    sim = Simulator(system, ctx)
+    sim.AdvanceTo(0.035)  # initialisation and four updates change the state
+    again = outputs(system, ctx)
+    assert len(calls) == 1
+    assert again["X"].IsExactlyEqualTo(first["X"])
+    np.testing.assert_array_equal(again["V_WE"], first["V_WE"])
+    system.get_pose_input_port().FixValue(ctx, pose(P_E, Q_E))  # a new measurement
+    outputs(system, ctx)
+    assert len(calls) == 2
 
 
 def test_no_direct_feedthrough_to_the_count_and_declared_feedthrough_elsewhere(models):
