@@ -32,9 +32,9 @@ Exit status 0 when every reachable rollout converged, 1 when one did not, 2 on b
 (missing or unusable model, unreachable goal or nominal start, an ``--out`` that is a file).
 
 Time: from a fresh install (Panda mesh conversion and numba compilation included) the whole job
-took 72 s of wall time on the 2-core development machine at a load average of 2.5-3.3 and 119 s
-at 5, 65 s of CPU time: ~3 s per 20-s rollout, ~4 s for the recording, ~27 s for the default
-sweep (`SWEEP_STARTS` starts, at most `SWEEP_MAX_STEPS` steps each).
+took 72 s of wall time on the 2-core development machine at a load average of 2.5-3.3 and
+116-119 s at 5-7, 62-65 s of CPU time: ~3 s per 20-s rollout, ~4 s for the recording, ~27 s
+for the default sweep (`SWEEP_STARTS` starts, at most `SWEEP_MAX_STEPS` steps each).
 """
 
 from __future__ import annotations
