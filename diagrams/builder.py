@@ -7,29 +7,49 @@ differential inverse kinematics.
     simulator.Initialize()
     simulator.AdvanceTo(5.0)
 
-Signal flow (one control period ``dt``, default 10 ms; the plant steps at 1 kHz)::
+Signal flow (one control period ``dt``, default `CONTROL_PERIOD`; the plant steps at 1 kHz)::
 
-    plant body poses -> SNMODESystem -> X_WE_desired = exp_x(dt f(x))
+    plant body poses -> SNMODESystem -> X_WE_desired = exp_x(dt f(x)), has_desired_pose
       -> DifferentialInverseKinematicsIntegrator (step dt, from the measured joint positions)
-      -> q_cmd -> DesiredJointState [q_cmd; (q_cmd - q_sampled) / dt] (0 when it holds)
-      -> InverseDynamicsController (computed torque, gravity included) -> plant actuation
+      -> q_cmd -> DesiredJointState [q_cmd; (q_cmd - q_sampled) / dt] (0 when it holds;
+         [q_hold; 0] while the sNMODE has no desired pose yet)
+      -> computed torque (inverse dynamics, gravity included) -> plant actuation
 
-The controller. The default, ``controller="inverse_dynamics"``, is Drake's
-`InverseDynamicsController` on an arm-only copy of the plant: ``tau = M(q) (kp e + kd e') +
-C(q, v) v - tau_g(q)``, gravity compensation included, with ``kp = 100 /s^2`` and ``kd = 20 /s``
-(critically damped, 10 rad/s) on every joint. Its desired velocity is the velocity of the step
-the IK integrator commands, ``(q_cmd - q_k) / dt`` with ``q_k`` the joint positions it measured at
-the tick (`DesiredJointState`): the arm then makes the model's Euler step in one period. The
-alternative ``controller="pd"`` puts PD gains in the plant's actuators (implicit in Drake's SAP
-solver) with the arm's gravity switched off, which is a gravity-compensation feed-forward
-``-tau_g(q)`` exact at every plant step at no cost. Measured with
-``benchmarks/closed_loop_speed.py`` (untrained default-size R3xS3 model, starts 3 cm / 8 deg
-away, 3 seeds): the measured TCP deviated from the model's own Exp-Euler solution (a perfect
-kinematic robot) by at most 1.37 mm / 0.28 deg with inverse dynamics (1.52 mm with kp 400,
-kd 40) and 2.41 mm / 0.68 deg with the plant PD (kp 600..50 N m/rad, kd 50..10); without the
-desired velocity the arm lags by 25 mm (inverse dynamics) and 19 mm (PD). A 5-s rollout also
-costs less with inverse dynamics (1.28 s against 1.81 s of wall time on the loaded 2-core
-machine): the plant then steps with TAMSI and no implicit PD constraints.
+Timing. Every periodic event of the loop has offset 0 (the plant's 1 ms steps, the sNMODE's,
+the IK integrator's and the desired state's ticks, the loggers), so a tick is one simulator
+step at one floating-point time (5000 steps for 5 s). The plant's output ports are unsampled
+(`MultibodyPlant.SetUseSampledOutputPorts(False)`): at a tick, the loggers and the discrete
+controllers see the same state, and the sNMODE evaluates its field once per tick even when
+``V`` or the goal error are logged. The command computed at tick ``t_k`` from the state at
+``t_k`` drives the plant steps from ``t_k + 1 ms`` on (a one-plant-step computation delay).
+
+The controller. The default, ``controller="inverse_dynamics"``, is computed-torque control on
+an arm-only copy of the plant (`computed_torque_controller`: Drake's `InverseDynamics` after a
+gain, the law of `InverseDynamicsController` without its PID's integral state): ``tau = M(q)
+(kp e + kd e') + C(q, v) v - tau_g(q)``, gravity compensation included, with ``kp = 100 /s^2``
+and ``kd = 20 /s`` (critically damped, 10 rad/s) on every joint. Its desired velocity is the
+velocity of the step the IK integrator commands, ``(q_cmd - q_k) / dt`` with ``q_k`` the joint
+positions it measured at the tick (`DesiredJointState`): the arm then makes the model's Euler
+step in one period. The alternative ``controller="pd"`` puts PD gains in the plant's actuators
+(implicit in Drake's SAP solver) with the arm's gravity switched off, which is a
+gravity-compensation feed-forward ``-tau_g(q)`` exact at every plant step at no cost. Measured
+with ``benchmarks/closed_loop_speed.py`` (untrained default-size R3xS3 model, starts 3 cm /
+8 deg away, 3 seeds, control 20 ms): the measured TCP deviated from the model's own Exp-Euler
+solution (a perfect kinematic robot) by at most 1.30 mm / 0.27 deg with inverse dynamics (1.41
+mm at control 10 ms; 3.11 mm with kp 400, kd 40) and 5.18 mm / 1.34 deg with the plant PD (kp
+600..50 N m/rad, kd 50..10); without the desired velocity the arm lags by 23 mm (inverse
+dynamics) and 16 mm (PD).
+
+Speed (the same benchmark, 5-s rollouts, 2-core machine at a load average of 5.4-5.7: other
+jobs held the cores, so wall time ran up to twice the CPU time): 0.28 s wall / 0.20 s CPU by
+default (18x / 25x real time); control 10 ms 0.39 / 0.27 s; the arm's collision primitives
+0.49 / 0.33 s, meshes 0.57 / 0.31 s; the shelving scene's illustration geometry 0.54 / 0.28 s;
+the plant PD (SAP) 1.11 / 0.56 s. The loop before the changes of `CONTROL_PERIOD`, the
+geometry, the controller's state, the sNMODE's tick offset and its lean evaluation took 1.77 s
+wall / 0.89 s CPU (2.8x / 5.6x) against 0.52 / 0.27 s (9.7x / 18.7x) in the same alternating
+comparison (``--compare``). `CONTROL_PERIOD` is 20 ms: half the per-tick cost of 10 ms (the
+sNMODE, the IK integrator's QP, the desired state) with the plant still at 1 kHz, and the TCP
+path from 3 cm away stays within 0.56 mm of the path at 10 ms.
 
 Unreachable targets. The IK integrator limits joint positions (with a margin), joint velocities
 and the end effector's speed (`DiffIKLimits`), scaling the commanded step down rather than
@@ -70,20 +90,33 @@ from pydrake.multibody.plant import (
     ExternallyAppliedSpatialForce,
     MultibodyPlant,
 )
-from pydrake.systems.controllers import InverseDynamicsController
+from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import (
+    ConstantValueSource,
+    ConstantVectorSource,
+    LogVectorOutput,
+    MatrixGain,
+    Multiplexer,
+)
 
 from diagrams.panda import PandaModel, add_panda
 from snmode_drake.runtime import Model, load_model
-from systems.snmode_system import SUPPORTED_MANIFOLDS, AddSNMODESystem, SNMODESystem
+from systems.snmode_system import (
+    SUPPORTED_MANIFOLDS,
+    AddSNMODESystem,
+    SNMODESystem,
+    rotation_to_quaternion,
+)
 
 SCENES = ("empty", "shelving")
+#: the arm's collision geometry (`build_closed_loop`)
+COLLISIONS = ("none", "primitive", "mesh")
 CONTROLLERS = ("inverse_dynamics", "pd")
 #: plant step (s): 1 kHz
 TIME_STEP = 1e-3
 #: control period (s): the sNMODE's Euler step and the IK integrator's step
-CONTROL_PERIOD = 0.01
+CONTROL_PERIOD = 0.02
 #: inverse-dynamics gains, per joint: kp in 1/s^2, kd in 1/s (critically damped at 10 rad/s)
 ID_KP = 100.0
 ID_KD = 20.0
@@ -192,19 +225,26 @@ class DesiredJointState(LeafSystem):
     """The controller's desired state from the IK integrator's command.
 
     At every control tick (and at initialisation) it samples the measured joint positions
-    ``q_k`` (the ones the IK integrator linearises about at the same tick) and whether the
-    sNMODE commands a motion (``V_WE_desired != 0``). Its output is ``[q_cmd; (q_cmd - q_k) /
-    dt]``: the commanded positions and the velocity that makes the commanded step in one
-    period, which is the model's velocity ``J+ f(x_k)`` mapped to the joints. When the sNMODE
-    holds (a rejected measurement: ``V_WE_desired = 0``) the desired velocity is zero: the step
-    towards a held pose is an error to correct, and feeding it forward at ``1/dt`` would make the
-    hold ring. The output depends on ``q_cmd`` and the system's own state only (not on time or the
-    plant's state), so Drake's caches keep it between ticks.
+    ``q_k`` (the ones the IK integrator linearises about at the same tick), whether the
+    sNMODE commands a motion (``V_WE_desired != 0``) and whether it has a desired pose at all
+    (``has_desired_pose``). Its output is ``[q_cmd; (q_cmd - q_k) / dt]``: the commanded
+    positions and the velocity that makes the commanded step in one period, which is the
+    model's velocity ``J+ f(x_k)`` mapped to the joints. When the sNMODE holds a desired pose (a
+    rejected measurement: ``V_WE_desired = 0``) the desired velocity is zero: the step towards a
+    held pose is an error to correct, and feeding it forward at ``1/dt`` would make the hold
+    ring. When the sNMODE has no desired pose yet (every measurement so far rejected,
+    ``has_desired_pose = 0``), the IK integrator's command is ignored and the output is
+    ``[q_hold; 0]``, ``q_hold`` the joints sampled at the first tick of the hold: the arm stays
+    where it is (a true hold) until a measurement is accepted. The output depends on ``q_cmd``
+    and the system's own state only (not on time or the plant's state), so Drake's caches keep
+    it between ticks.
 
     ``feedforward=False`` gives ``[q_cmd; 0]`` always (for comparison: the arm then lags).
 
     Ports: input ``q_cmd`` (n), input ``robot_state`` (2n, ``[q; v]``), input
-    ``V_WE_desired`` (6), output ``desired_state`` (2n).
+    ``V_WE_desired`` (6), input ``has_desired_pose`` (1; optional: unconnected means 1), output
+    ``desired_state`` (2n). State groups: ``q_k`` (n), ``moving`` (1), ``holding`` (1),
+    ``q_hold`` (n).
     """
 
     def __init__(self, num_positions: int, control_period: float, feedforward: bool = True):
@@ -215,8 +255,11 @@ class DesiredJointState(LeafSystem):
         self._q_cmd = self.DeclareVectorInputPort("q_cmd", n)
         self._state = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._motion = self.DeclareVectorInputPort("V_WE_desired", 6)
+        self._valid = self.DeclareVectorInputPort("has_desired_pose", 1)
         self._q_k = self.DeclareDiscreteState(n)
         self._moving = self.DeclareDiscreteState(1)
+        self._holding = self.DeclareDiscreteState(1)
+        self._q_hold = self.DeclareDiscreteState(n)
         self.DeclareInitializationDiscreteUpdateEvent(self._sample)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._sample)
         self.DeclareVectorOutputPort(
@@ -227,21 +270,62 @@ class DesiredJointState(LeafSystem):
                 self._q_cmd.ticket(),
                 self.discrete_state_ticket(self._q_k),
                 self.discrete_state_ticket(self._moving),
+                self.discrete_state_ticket(self._holding),
+                self.discrete_state_ticket(self._q_hold),
             },
         )
 
     def _sample(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._q_k).SetFromVector(
-            self._state.Eval(context)[: self._n]
-        )
-        moving = bool(np.any(self._motion.Eval(context) != 0.0))
+        q = self._state.Eval(context)[: self._n]
+        discrete_state.get_mutable_vector(self._q_k).SetFromVector(q)
+        moving = self._motion.Eval(context).any()
         discrete_state.get_mutable_vector(self._moving).SetAtIndex(0, self._ff * moving)
+        valid = not self._valid.HasValue(context) or self._valid.Eval(context)[0] > 0
+        was_holding = context.get_discrete_state(self._holding).get_value()[0] > 0
+        discrete_state.get_mutable_vector(self._holding).SetAtIndex(0, 0.0 if valid else 1.0)
+        if not valid and not was_holding:
+            discrete_state.get_mutable_vector(self._q_hold).SetFromVector(q)
 
     def _calc(self, context, output):
+        if context.get_discrete_state(self._holding).get_value()[0] > 0:
+            q_hold = context.get_discrete_state(self._q_hold).get_value()
+            output.SetFromVector(np.concatenate((q_hold, np.zeros(self._n))))
+            return
         q_cmd = self._q_cmd.Eval(context)
-        q_k = context.get_discrete_state(self._q_k).get_value()
-        moving = context.get_discrete_state(self._moving).get_value()[0]
-        output.SetFromVector(np.concatenate([q_cmd, moving * (q_cmd - q_k) / self._dt]))
+        if context.get_discrete_state(self._moving).get_value()[0] > 0:
+            q_k = context.get_discrete_state(self._q_k).get_value()
+            output.SetFromVector(np.concatenate((q_cmd, (q_cmd - q_k) / self._dt)))
+        else:
+            output.SetFromVector(np.concatenate((q_cmd, np.zeros(self._n))))
+
+
+def computed_torque_controller(plant: MultibodyPlant, kp, kd) -> Diagram:
+    """Computed-torque control on ``plant`` (continuous, finalized; the result keeps it
+    alive): ``tau = M(q) (kp (q_d - q) + kd (v_d - v)) + C(q, v) v - tau_g(q)``, the law of
+    Drake's `InverseDynamicsController` with ``ki = 0`` and no reference acceleration, built
+    from `InverseDynamics` and a `MatrixGain` so it has no state (the PID's integral is
+    continuous state, which makes the simulator integrate it between the plant's steps).
+
+    Ports: input ``estimated_state`` and ``desired_state`` (``[q; v]``, 2n), output
+    ``control`` (n generalized forces)."""
+    n = plant.num_velocities()
+    K = np.hstack([np.diag(np.broadcast_to(kp, n)), np.diag(np.broadcast_to(kd, n))])
+    builder = DiagramBuilder()
+    mux = builder.AddSystem(Multiplexer([2 * n, 2 * n]))
+    gain = builder.AddSystem(MatrixGain(np.hstack([K, -K])))  # K (x_d - x)
+    dynamics = builder.AddSystem(
+        InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics)
+    )
+    builder.Connect(mux.get_output_port(), gain.get_input_port())
+    builder.Connect(gain.get_output_port(), dynamics.get_input_port_desired_acceleration())
+    builder.ExportInput(mux.get_input_port(1), "estimated_state")
+    builder.ConnectInput("estimated_state", dynamics.get_input_port_estimated_state())
+    builder.ExportInput(mux.get_input_port(0), "desired_state")
+    builder.ExportOutput(dynamics.get_output_port_generalized_force(), "control")
+    diagram = builder.Build()
+    diagram.set_name("computed_torque")
+    diagram._plant = plant  # InverseDynamics refers to the plant but does not keep it alive
+    return diagram
 
 
 class FramePose(LeafSystem):
@@ -264,7 +348,9 @@ class FramePose(LeafSystem):
         super().__init__()
         self._body = int(body_index)
         self._X_BE = X_BE
+        self._M_BE = X_BE.GetAsMatrix4()
         self._q_ref = np.asarray(q_reference, dtype=np.float64)
+        self._q_ref_t = tuple(float(v) for v in self._q_ref)
         self._nan = None if nan_window is None else (float(nan_window[0]), float(nan_window[1]))
         self._poses = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()])
@@ -291,11 +377,17 @@ class FramePose(LeafSystem):
             output.set_value(self._X(context))
 
     def _calc_pose(self, context, output):
-        X = self._X(context)
-        q = X.rotation().ToQuaternion().wxyz()
-        if float(q @ self._q_ref) < 0:
-            q = -q
-        output.SetFromVector(np.concatenate([X.translation(), q]))
+        M = (self._poses.Eval(context)[self._body].GetAsMatrix4() @ self._M_BE).tolist()
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = M
+        q = rotation_to_quaternion((r00, r01, r02, r10, r11, r12, r20, r21, r22))
+        if q is None:  # a non-finite (diverged) plant state
+            output.SetFromVector(np.full(7, np.nan))
+            return
+        qw, qx, qy, qz = q
+        rw, rx, ry, rz = self._q_ref_t
+        if qw * rw + qx * rx + qy * ry + qz * rz < 0:
+            qw, qx, qy, qz = -qw, -qx, -qy, -qz
+        output.SetFromVector(np.array((px, py, pz, qw, qx, qy, qz)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -303,10 +395,11 @@ class ClosedLoop:
     """What `build_closed_loop` built. Systems belong to ``diagram``; loggers log every
     ``log_period`` seconds (the control period by default).
 
-    - ``plant`` (discrete), ``scene_graph``, ``panda`` (`PandaModel`), ``model`` (the runtime
+    - ``plant`` (discrete), ``scene_graph`` (None when the loop has no geometry:
+      `build_closed_loop`), ``panda`` (`PandaModel`), ``model`` (the runtime
       `Model`), ``snmode`` (`SNMODESystem`), ``diff_ik``
       (`DifferentialInverseKinematicsIntegrator`), ``desired_state`` (`DesiredJointState`),
-      ``controller`` (`InverseDynamicsController`, or None for ``"pd"``) and its arm-only
+      ``controller`` (`computed_torque_controller`, or None for ``"pd"``) and its arm-only
       ``controller_plant``;
     - ``tcp_pose`` (`FramePose`: the measured TCP pose, also what the sNMODE sees when a
       measurement fault is injected);
@@ -328,7 +421,7 @@ class ClosedLoop:
     snmode: SNMODESystem
     diff_ik: DifferentialInverseKinematicsIntegrator
     desired_state: DesiredJointState
-    controller: InverseDynamicsController | None
+    controller: Diagram | None
     controller_plant: MultibodyPlant | None
     tcp_pose: FramePose
     state_logger: object
@@ -376,8 +469,16 @@ class ClosedLoop:
         dc = self.desired_state.GetMyMutableContextFromRoot(root_context)
         dc.SetDiscreteState(0, q0)
         dc.SetDiscreteState(1, [0.0])
+        dc.SetDiscreteState(2, [0.0])
+        dc.SetDiscreteState(3, q0)
         for logger in self.loggers:
             logger.FindMutableLog(root_context).Clear()
+
+    def holding(self, root_context) -> bool:
+        """Whether the loop holds the joints at the last tick because the sNMODE has no desired
+        pose yet (`DesiredJointState`); the IK integrator's command is then not followed."""
+        ctx = self.desired_state.GetMyContextFromRoot(root_context)
+        return bool(ctx.get_discrete_state(2).get_value()[0] > 0)
 
     def diff_ik_status(self, root_context) -> str:
         """The IK integrator's last status: ``"solution_found"``, ``"no_solution"`` or
@@ -458,7 +559,7 @@ def build_closed_loop(
     gains: tuple[Sequence[float] | float, Sequence[float] | float] | None = None,
     feedforward: bool = True,
     limits: DiffIKLimits | None = None,
-    collision: str = "primitive",
+    collision: str = "none",
     scene_collision: bool = False,
     log_period: float | None = None,
     log_snmode: bool = True,
@@ -482,14 +583,19 @@ def build_closed_loop(
             (default `ID_KP`, `ID_KD`), N m/rad and N m s/rad for ``"pd"`` (`PD_KP`, `PD_KD`).
         feedforward: feed the IK step's velocity forward (`DesiredJointState`).
         limits: `DiffIKLimits` (default ``DiffIKLimits()``).
-        collision: the Panda's collision geometry, ``"primitive"`` (default, cheaper) or
-            ``"mesh"``.
+        collision: the Panda's collision geometry: ``"none"`` (default: no contact is
+            simulated, the arm's links only move), ``"primitive"`` (spheres and cylinders) or
+            ``"mesh"`` (convex meshes).
         scene_collision: register the scene's boxes and the book as proximity geometry too.
+            The plant gets a `SceneGraph` only when there is geometry to use: ``meshcat``,
+            the shelving scene, ``scene_collision`` or arm collision; otherwise the loop has
+            none (``scene_graph`` None), which spares the plant its geometry queries.
         log_period: s, the loggers' period (default ``control_period``).
-        log_snmode: log the sNMODE's ``V`` and goal error in the diagram. Each sample costs one
-            more evaluation of the field (the system's cache is invalidated by its update at
-            the same tick) and of ``V`` (~0.3 ms together); `diagrams.rollout` turns this off
-            and evaluates both in one batch from the logged TCP poses.
+        log_snmode: log the sNMODE's ``V`` and goal error in the diagram. The field is not
+            evaluated again for them (the system caches its evaluation per measured pose), but
+            each sample of ``V`` costs one batch evaluation of ``V`` (~0.1 ms);
+            `diagrams.rollout` turns this off and evaluates ``V`` in one batch from the logged
+            TCP poses.
         disturbance: a `WrenchPulse` applied through the plant's applied-spatial-force port.
         measurement_fault: ``(t0, t1)``: the sNMODE then reads the TCP pose from
             `FramePose` and sees NaN during ``[t0, t1)`` (it holds; see `SNMODESystem`).
@@ -504,6 +610,8 @@ def build_closed_loop(
         raise ValueError(f"scene must be one of {', '.join(SCENES)}, got {scene!r}")
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
+    if collision not in COLLISIONS:
+        raise ValueError(f"collision must be one of {', '.join(COLLISIONS)}, got {collision!r}")
     for name, v in (("control_period", control_period), ("time_step", time_step)):
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
@@ -534,14 +642,24 @@ def build_closed_loop(
     }
 
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, float(time_step))
+    geometry = meshcat is not None or scene != "empty" or scene_collision or collision != "none"
+    if geometry:
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, float(time_step))
+    else:  # nothing to draw or touch: no SceneGraph, no geometry queries at every step
+        plant, scene_graph = builder.AddSystem(MultibodyPlant(float(time_step))), None
     plant.set_name("plant")
     use_pd = controller == "pd"
     kp, kd = _gains(gains, use_pd)
     panda = add_panda(
-        plant, scene_graph, collision=collision, pd_gains=(kp, kd) if use_pd else None, cache=cache
+        plant,
+        scene_graph,
+        collision="primitive" if collision == "none" else collision,
+        pd_gains=(kp, kd) if use_pd else None,
+        cache=cache,
     )
     mi = panda.model_instance
+    if collision == "none" and scene_graph is not None:
+        _remove_proximity(plant, scene_graph, mi)
     scene_bodies: tuple[str, ...] = ()
     if scene == "shelving":
         scene_bodies = add_shelving_scene(plant, panda, collision=scene_collision)
@@ -552,6 +670,10 @@ def build_closed_loop(
         plant.set_gravity_enabled(mi, False)
     else:
         plant.set_discrete_contact_approximation(DiscreteContactApproximation.kTamsi)
+    # Unsampled output ports: the controllers' updates at a tick see the state the loggers log
+    # at that tick (Drake's default, sampled ports, hands them the state one plant step later,
+    # so logging V or the goal error cost a second evaluation of the field per tick).
+    plant.SetUseSampledOutputPorts(False)
     plant.Finalize()
 
     q_ref = model.x_e[-4:]
@@ -587,6 +709,9 @@ def build_closed_loop(
     builder.Connect(diff_ik.get_output_port(), desired.GetInputPort("q_cmd"))
     builder.Connect(plant.get_state_output_port(mi), desired.GetInputPort("robot_state"))
     builder.Connect(motion.get_V_WE_desired_output_port(), desired.GetInputPort("V_WE_desired"))
+    builder.Connect(
+        motion.get_has_desired_pose_output_port(), desired.GetInputPort("has_desired_pose")
+    )
 
     idc = controller_plant = None
     if use_pd:
@@ -597,13 +722,11 @@ def build_closed_loop(
         controller_plant = MultibodyPlant(0.0)
         add_panda(controller_plant, collision="primitive", cache=cache)
         controller_plant.Finalize()
-        idc = builder.AddSystem(
-            InverseDynamicsController(controller_plant, kp, np.zeros(n), kd, False)
-        )
+        idc = builder.AddSystem(computed_torque_controller(controller_plant, kp, kd))
         idc.set_name("controller")
-        builder.Connect(plant.get_state_output_port(mi), idc.get_input_port_estimated_state())
-        builder.Connect(desired.get_output_port(), idc.get_input_port_desired_state())
-        builder.Connect(idc.get_output_port_control(), plant.get_actuation_input_port(mi))
+        builder.Connect(plant.get_state_output_port(mi), idc.GetInputPort("estimated_state"))
+        builder.Connect(desired.get_output_port(), idc.GetInputPort("desired_state"))
+        builder.Connect(idc.GetOutputPort("control"), plant.get_actuation_input_port(mi))
 
     pulse = None
     if disturbance is not None:
@@ -667,6 +790,15 @@ def build_closed_loop(
         options=options,
         fk_context=plant.CreateDefaultContext(),
     )
+
+
+def _remove_proximity(plant: MultibodyPlant, scene_graph, model_instance) -> None:
+    """Take the proximity role from the collision geometry of ``model_instance``'s bodies
+    (plant not finalized): it is then drawn but never touches anything."""
+    source = plant.get_source_id()
+    for index in plant.GetBodyIndices(model_instance):
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
+            scene_graph.RemoveRole(source, g, Role.kProximity)
 
 
 def _gains(gains, use_pd: bool) -> tuple[np.ndarray, np.ndarray]:

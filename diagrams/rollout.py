@@ -19,7 +19,9 @@ early with ``status = "stuck"``; a non-finite plant state stops it with ``"diver
 errors inside the run come out as RuntimeError naming the time. Non-finite measurements reach
 the sNMODE only through `build_closed_loop`'s ``measurement_fault``: the `SNMODESystem` then
 holds the last accepted desired pose (zero velocity) and counts them
-(`RolloutResult.rejected_measurements`).
+(`RolloutResult.rejected_measurements`); before any accepted measurement there is no desired
+pose, and the loop holds the joints where they are (`ClosedLoop.holding`; those ticks do not
+count for the stuck monitor).
 
 Errors along the run are measured from the logged TCP pose (every control period): position
 error in metres to the goal position (for an S3 model, to the position held), orientation error
@@ -457,9 +459,15 @@ class RolloutRunner:
         )
 
 
+_NOTHING = EventStatus.DidNothing()
+
+
 class _Monitor:
     """Simulator monitor: at every control tick, the IK integrator's status (stuck detection)
-    and the finiteness of the arm's positions."""
+    and the finiteness of the arm's positions. Ticks at which the loop holds the joints (the
+    sNMODE has no desired pose yet, `ClosedLoop.holding`) do not count: the IK integrator's
+    command is not followed then. Called after every simulator step (1 kHz): the steps between
+    ticks return at once."""
 
     def __init__(self, loop: ClosedLoop, window: float, stop_when_stuck: bool):
         self._loop = loop
@@ -477,12 +485,14 @@ class _Monitor:
     def __call__(self, root_context):
         t = root_context.get_time()
         if t + 1e-9 < self._next:
-            return EventStatus.DidNothing()
+            return _NOTHING
         self._next = t + self._dt
         q = self._plant.GetPositions(self._plant.GetMyContextFromRoot(root_context), self._mi)
-        if not np.all(np.isfinite(q)):
+        if not math.isfinite(float(q.sum())):
             self.status = "diverged"
             return EventStatus.ReachedTermination(self._loop.diagram, "non-finite plant state")
+        if self._loop.holding(root_context):
+            return _NOTHING
         code = self._ik.GetMyContextFromRoot(root_context).get_discrete_state(1).get_value()[0]
         failed = int(round(code)) != SOLUTION_FOUND
         self.failures += failed
@@ -491,7 +501,7 @@ class _Monitor:
         if self._stop and len(h) == h.maxlen and 2 * sum(h) >= len(h):
             self.status = "stuck"
             return EventStatus.ReachedTermination(self._loop.diagram, "differential IK stuck")
-        return EventStatus.DidNothing()
+        return _NOTHING
 
 
 def simulate_rollout(
