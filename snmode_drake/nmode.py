@@ -280,6 +280,14 @@ class SNMODE(nn.Module):
         grad = m.egrad2rgrad(x, m.from_flat(ds[..., None] * egrad)) - (2 * eps) * log_e
         return V, grad
 
+    def convex_gap(self, x, consts: dict | None = None):
+        """``C(F(x)) - C(F(x_e))``, the argument of the ReHU in ``V``: where it is <= 0 the
+        learned part of ``V`` vanishes (``V = eps d^2``) and passes no gradient to ``H``, ``C``."""
+        consts = consts or self.constants()
+        xf = self._flat(x)
+        c, _ = self.C(torch.cat([self.H(xf), xf], dim=-1), (consts["U"], consts["u"]))
+        return c - consts["C_e"]
+
     def V(self, x):
         return self.lyapunov(x)[0]
 

@@ -122,6 +122,12 @@ class TrainConfig:
         direct: train stage 3 alone from random initialisation (``direct_steps`` steps).
         direct_steps: steps of direct training.
         lyapunov_rollouts: solutions of ``g`` per demo start used in stage 2 (besides demos).
+        lyapunov_projection: weight in stage 2 of the mean squared correction of the stability
+            projection, ``(ReLU(L_g V + alpha V) / |grad V|)^2``, at the points of the demos and
+            solutions (0: the paper's loss alone; see `training.trainer.Trainer.lyapunov_loss`).
+        lyapunov_alive: weight in stage 2 of ``mean ReLU(-(C(F(x)) - C(F(x_e))))`` at those
+            points: where the ICNN term is below its value at x_e, the ReHU in V is 0 with zero
+            gradient, V is ``eps d^2`` alone and stage 2 cannot shape it (0: off).
         dtype: ``float64`` (default; the runtime's arithmetic) or ``float32``.
         tangent / shoot_g / lyapunov / shoot_f: the stages (`StageConfig`).
     """
@@ -133,6 +139,8 @@ class TrainConfig:
     direct: bool = False
     direct_steps: int = 1200
     lyapunov_rollouts: int = 1
+    lyapunov_projection: float = 1.0
+    lyapunov_alive: float = 1.0
     dtype: str = "float64"
     tangent: StageConfig = field(default_factory=lambda: _default_stages()["tangent"])
     shoot_g: StageConfig = field(default_factory=lambda: _default_stages()["shoot_g"])
@@ -151,6 +159,11 @@ class TrainConfig:
             low = 1 if name == "stride" else 0
             if not isinstance(v, int) or isinstance(v, bool) or v < low:
                 raise ConfigError(f"{name}: must be an integer >= {low}, got {v!r}")
+        for name in ("lyapunov_projection", "lyapunov_alive"):
+            v = getattr(self, name)
+            bad = not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v)
+            if bad or v < 0:
+                raise ConfigError(f"{name}: must be a finite number >= 0, got {v!r}")
         if not isinstance(self.direct, bool):
             raise ConfigError(f"direct: must be true or false, got {self.direct!r}")
         if self.dtype not in ("float64", "float32"):

@@ -203,10 +203,30 @@ class Trainer:
         return loss
 
     def lyapunov_loss(self, traj: torch.Tensor) -> torch.Tensor:
-        """``mean ReLU(V(x_i) - exp(-alpha t_i) V(x_0))`` over trajectories ``(B, N, *ps)``."""
-        V = self.model.V(traj)
-        decay = torch.exp(-self.model.alpha * self.data.times)
-        return torch.relu(V - decay * V[:, :1]).mean()
+        """``mean ReLU(V(x_i) - exp(-alpha t_i) V(x_0))`` over trajectories ``(B, N, *ps)``
+        (the paper's), plus ``lyapunov_projection`` times the mean squared size of the
+        stability projection's correction ``|f - g| = ReLU(L_g V + alpha V) / |grad V|`` at
+        their points: the paper's loss compares each point with the start only, so V may rise
+        and fall between samples, and wherever it does not fall at rate alpha the projection
+        bends f away from the g fitted in stage 1."""
+        m, mdl = self.m, self.model
+        consts = mdl.constants()
+        V, gV = mdl.lyapunov(traj, consts)
+        decay = torch.exp(-mdl.alpha * self.data.times)
+        loss = torch.relu(V - decay * V[:, :1]).mean()
+        w = self.cfg.lyapunov_projection
+        if w > 0:
+            with torch.no_grad():
+                g = mdl.g(traj, consts)
+            lg = m.inner(traj, gV, g)
+            n2 = m.inner(traj, gV, gV)
+            corr2 = torch.relu(lg + mdl.alpha * V) ** 2 / (n2 + torch.finfo(n2.dtype).tiny ** 0.5)
+            loss = loss + w * corr2.mean()
+        w = self.cfg.lyapunov_alive
+        if w > 0:
+            # keep the learned part of V alive on the data: ReHU(z) passes no gradient at z <= 0
+            loss = loss + w * torch.relu(-mdl.convex_gap(traj, consts)).mean()
+        return loss
 
     # --- evaluation ---------------------------------------------------------------------
     @torch.no_grad()

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 import torch
-from training_data import small_dataset, tiny_config
+from training_data import rising_dataset, small_dataset, tiny_config
 
 from training.trainer import Trainer
 
@@ -91,3 +91,27 @@ def test_non_uniform_grid_is_refused(s3_data):
     ds = s3_data.replace(times=t)
     with pytest.raises(ValueError, match="uniform time grid"):
         Trainer(ds, tiny_config(), progress=False)
+
+
+def test_stage_2_terms_keep_v_alive_and_f_close_to_g():
+    """With the projection and 'alive' terms, stage 2 leaves f close to g along the data; with
+    the paper's loss alone the ReHU stays dead on most points (V = eps d^2, which rises along
+    these demos) and the projection bends f (measured: alive on 4 % against 69 % of the points,
+    mean |f - g| 0.064 against 0.003)."""
+    ds = rising_dataset()
+    base = tiny_config("S3", steps=60)
+    base = base.replace(shoot_f=dataclasses.replace(base.shoot_f, steps=0))
+    out = {}
+    for name, cfg in {
+        "paper": base.replace(lyapunov_projection=0.0, lyapunov_alive=0.0),
+        "ours": base,
+    }.items():
+        tr = Trainer(ds, cfg, seed=0, progress=False)
+        tr.run()
+        x = tr.data.demos
+        with torch.no_grad():
+            gap = tr.model.convex_gap(x)
+            d = tr.m.norm(x, tr.model.f(x) - tr.model.g(x))
+        out[name] = (float((gap > 0).float().mean()), float(d.mean()))
+    assert out["ours"][0] > 0.5 > 0.1 > out["paper"][0]
+    assert out["ours"][1] < 0.2 * out["paper"][1]

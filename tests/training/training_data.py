@@ -34,3 +34,21 @@ def tiny_config(spec: str = "S3", steps: int = 30):
         shoot_f=stage,
         direct_steps=steps,
     )
+
+
+def rising_dataset() -> Dataset:
+    """Three demos on S^3 whose distance to the goal first rises (0.5 -> 0.8 rad), then falls:
+    ``eps d^2`` alone does not decrease along them."""
+    m = get_manifold("S3")
+    e = np.array([1.0, 0.0, 0.0, 0.0])
+    t = np.linspace(0.0, 2.0, 61)
+    s = t / 2
+    demos = []
+    for phi in (0.0, 0.4, 0.8):
+        r = (0.5 + 0.6 * np.sin(np.pi * s)) * (1 - s) ** 0.7
+        th = phi + 2.5 * s
+        v = np.stack([np.zeros_like(r), r * np.cos(th), r * np.sin(th), 0.2 * r], -1)
+        demos.append(m.exp(np.broadcast_to(e, v.shape), v))
+    demos = np.array(demos)
+    demos[:, -1] = e
+    return Dataset("rising-S3", m, demos, t, e)
