@@ -36,9 +36,12 @@ PAPER_STRATEGIES = {"three-stage": (135.0, 0.11), "direct": (364.0, 0.14)}
 
 
 def _rows(name: str) -> list[dict]:
+    """Rows of ``results/<name>.csv`` and of ``results/<name>-*.csv`` (parts run in parallel
+    processes write separate files)."""
     from experiments.lasa import read_rows
 
-    return read_rows(RESULTS / f"{name}.csv")
+    files = [RESULTS / f"{name}.csv", *sorted(RESULTS.glob(f"{name}-*.csv"))]
+    return [r for f in files for r in read_rows(f)]
 
 
 def _provenance(rows: list[dict]) -> str:
