@@ -1,12 +1,13 @@
-"""``snmode demo``: fit an sNMODE to synthetic demonstrations and check its certificate.
+"""``snmode demo --synthetic``: fit an sNMODE to synthetic demonstrations and check its
+certificate (the main ``snmode demo``, the Drake shelving job, is `diagrams.demo`).
 
 An embedded default that needs no data: three demonstrations on the chosen manifold, spirals
 into the goal drawn in its tangent space and mapped onto the manifold. An sNMODE is fitted to
 their tangents for a few hundred AdamW steps; the report gives the RMSE of its solutions
 against the demonstrations on the same time grid, then the model is written to a model file
 (``--out``, else a temporary one), read back by the numpy runtime and checked by the
-certificate of ``snmode verify``. Exit status 0 when the certificate holds. The Drake demo
-replaces this as the main job once the Drake issue lands.
+certificate of ``snmode verify``. Exit status 0 when the certificate holds. Needs neither
+Drake nor any data.
 """
 
 from __future__ import annotations
