@@ -699,7 +699,7 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
     Bottom row: ``V(t)/V_0`` of the traced starts (log scale) against the bound
     ``exp(-alpha t)``, and time to converge against the initial distance. Returns the path."""
     from matplotlib import colormaps
-    from matplotlib.colors import Normalize
+    from matplotlib.colors import ListedColormap, Normalize
     from matplotlib.figure import Figure
 
     from snmode_drake.datasets.plot import _ball, save_figure
@@ -721,7 +721,8 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
     vmin = float(np.nanmin(tc)) if np.isfinite(tc).any() else 0.0
     vmax = float(np.nanmax(tc)) if np.isfinite(tc).any() else 1.0
     norm = Normalize(vmin, max(vmax, vmin + 1e-12))
-    cmap = colormaps["viridis"]
+    # viridis without its yellow end, which reads as the orange of "step budget"
+    cmap = ListedColormap(colormaps["viridis"](np.linspace(0.0, 0.8, 256)))
     ncols = max(len(views), 2)
     fig = Figure(figsize=(6.0 * ncols, 10.4), dpi=100)
     gs = fig.add_gridspec(2, ncols, height_ratios=(1.25, 1.0))
@@ -767,7 +768,14 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
         cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), cax=cax)
         cb.set_label(f"time to converge (d <= {r.settings['tol']:g})")
     # V(t)/V0 against the bound
-    ax = fig.add_subplot(gs[1, 0])
+    # one view: time to converge beside it and V(t) below across; else both below
+    if len(views) == 1:
+        trace_cell, time_cell = gs[1, :], gs[0, 1]
+    elif not views:
+        trace_cell, time_cell = gs[:, 0], gs[:, 1]
+    else:
+        trace_cell, time_cell = gs[1, 0], gs[1, 1]
+    ax = fig.add_subplot(trace_cell)
     t_end = 0.0
     for i, t, V in r.traces:
         ok = V > 0
@@ -797,7 +805,7 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
     ax.legend(fontsize=8, frameon=False, loc="lower left")
     ax.grid(True, which="major", lw=0.3)
     # time to converge against the initial distance
-    ax = fig.add_subplot(gs[1, 1])
+    ax = fig.add_subplot(time_cell)
     ax.scatter(r.initial_distance[conv], tc[conv], c=tc[conv], cmap=cmap, norm=norm, s=size, lw=0)
     for sel, color, label in groups:
         if sel.any():
@@ -811,7 +819,7 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
                 label=f"{label} (at its last time)",
             )
     if bad.any():
-        ax.legend(fontsize=8, frameon=False)
+        ax.legend(fontsize=8, frameon=True, framealpha=0.8, loc="best")
     ax.set_xlabel("d(x(0), x_e)")
     ax.set_ylabel("time to converge")
     ax.set_title("time to converge against the initial distance", fontsize=10)
