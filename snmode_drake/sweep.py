@@ -102,6 +102,8 @@ BOUND_TOL = 1e-2
 #: starts integrated together, and starts whose V(t) is kept for the picture
 CHUNK = 2048
 TRACES = 40
+#: samples kept per trace at most (longer traces are thinned)
+TRACE_POINTS = 4000
 
 
 @dataclass
@@ -543,7 +545,10 @@ def _integrate(
             d = m.dist(np.broadcast_to(xe, x[e].shape), x[e])
             out.record(e, t[e], V[e], d, model.alpha, tol)
             for j in e[tracked[e]]:
-                traces[int(j)].append((float(t[j]), float(V[j])))
+                tr = traces[int(j)]
+                tr.append((float(t[j]), float(V[j])))
+                if len(tr) > TRACE_POINTS:  # thin out a long (stiff) trace, keep its ends
+                    tr[1:-1] = tr[2:-1:2]
             finite = np.isfinite(V[e]) & np.all(np.isfinite(m.to_flat(x[e])), axis=-1)
             budget = out.steps[e] + out.rejected[e] >= max_steps
             done = (V[e] <= v_stop) | ~finite | (t[e] >= duration * (1 - 1e-12)) | budget

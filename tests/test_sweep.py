@@ -238,3 +238,14 @@ def test_the_default_ten_thousand_starts(files):
     r = field_sweep(load_model(files["R3xS3"]))
     assert len(r.starts) == 10_000 and r.passed
     assert r.summary()["rate"]["min"] >= r.alpha * (1 - 0.01)
+
+
+def test_traces_are_thinned_and_keep_their_ends(files, monkeypatch):
+    import snmode_drake.sweep as sweep
+
+    monkeypatch.setattr(sweep, "TRACE_POINTS", 10)
+    r = field_sweep(load_model(files["S3"]), starts=5)
+    assert len(r.traces) == 5
+    for i, t, V in r.traces:
+        assert 2 <= len(t) <= 11 and t[0] == 0 and np.all(np.diff(t) > 0)
+        assert t[-1] == r.final_time[i] and V[0] == pytest.approx(r.V0[i], rel=1e-12)
