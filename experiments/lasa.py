@@ -171,7 +171,7 @@ def jobs(args) -> list[tuple]:
                     out.append((dataset_name(fam, shape), solver, "three-stage", seed))
     elif args.experiment == "strategies":
         for shape in SHAPES["s3"]:
-            for strategy in ("three-stage", "direct"):
+            for strategy in args.strategies.split(","):
                 for seed in seeds:
                     out.append((dataset_name(fams[0], shape), "exp", strategy, seed))
     return out
@@ -196,6 +196,9 @@ def main(argv=None) -> int:
     ap.add_argument("--config", default=None, help="YAML training config for every job")
     ap.add_argument("--max-time", type=float, default=None, help="budget per model (s)")
     ap.add_argument("--only", default=None, help="only datasets containing this text")
+    ap.add_argument(
+        "--strategies", default="three-stage,direct", help="strategies of `strategies` jobs"
+    )
     ap.add_argument("--force", action="store_true", help="retrain jobs already in the CSV")
     ap.add_argument("--progress", action="store_true", help="tqdm bars per stage")
     ap.add_argument("--out", default=None, help="CSV (default results/<experiment>.csv)")

@@ -132,10 +132,26 @@ def all30_section(rows: list[dict]) -> list[str]:
     return out + [_provenance(rows), ""]
 
 
-def strategies_section(rows: list[dict]) -> list[str]:
+def strategies_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     out = ["## Training strategies (three-stage vs direct, Exp)", ""]
     if not rows:
         return out + ["_Missing: run `python experiments/lasa.py strategies`._", ""]
+    fams = {_fam(r) for r in rows}
+    if not any(r["strategy"] == "three-stage" for r in rows):
+        # The three-stage runs of this experiment are the comparison's Exp runs: same data,
+        # config and seed, and training is deterministic given the seed (times differ by load).
+        reuse = [
+            r
+            for r in comparison
+            if r["solver"] == "exp" and _fam(r) in fams and r["strategy"] == "three-stage"
+        ]
+        rows = rows + reuse
+        if reuse:
+            out += [
+                "Three-stage rows: the Exp rows of the solver comparison (same data, config and "
+                "seed; training is deterministic given the seed).",
+                "",
+            ]
     out += ["| strategy | runs | median time (s) | median RMSE | paper time (s) | paper RMSE |"]
     out.append("|---|---|---|---|---|---|")
     med = {}
@@ -181,7 +197,7 @@ def main() -> int:
     ]
     lines += comparison_section(_rows("comparison"))
     lines += all30_section(_rows("all30"))
-    lines += strategies_section(_rows("strategies"))
+    lines += strategies_section(_rows("strategies"), _rows("comparison"))
     lines += json_section(
         "Gradient cost (g vs f)", "gradient-cost", "python benchmarks/gradient_cost.py --json"
     )
