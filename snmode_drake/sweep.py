@@ -733,26 +733,29 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
     gs = fig.add_gridspec(2, ncols, height_ratios=(1.25, 1.0))
     n = len(r.starts)
     size = 6 if n <= 2000 else 2
+    cross, cross_lw = (18, 0.8) if n <= 2000 else (6, 0.5)
     sc = None
     for k, (name, p, labels, is_s3) in enumerate(views):
         three = p.shape[-1] == 3
         ax = fig.add_subplot(gs[0, k], projection="3d" if three else None)
+        if three:
+            ax.computed_zorder = False  # draw in call order: the converged over the crosses
         if is_s3:
             _ball(ax, math.pi, small=False)
+        for sel, color, label in groups:
+            if sel.any():
+                ax.scatter(*p[sel].T, marker="x", color=color, s=cross, lw=cross_lw, label=label)
         sc = ax.scatter(
             *p[conv].T,
             c=tc[conv],
             cmap=cmap,
             norm=norm,
             s=size,
-            alpha=0.6,
+            alpha=0.8,
             lw=0,
             label="converged",
             **({"depthshade": False} if three else {}),
         )
-        for sel, color, label in groups:
-            if sel.any():
-                ax.scatter(*p[sel].T, marker="x", color=color, s=18, lw=0.8, label=label)
         if r.on_cut.any():
             ax.scatter(*p[r.on_cut].T, marker="^", color="k", s=18, label="on cut locus")
         g = goal[k][1][0]
@@ -765,7 +768,10 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
         else:
             ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(name, fontsize=10)
-        ax.legend(fontsize=8, loc="upper left", frameon=False)
+        leg = ax.legend(fontsize=8, loc="upper left", frameon=False)
+        for hnd in leg.legend_handles:
+            if hasattr(hnd, "set_sizes"):  # scatter markers at a legible size
+                hnd.set_sizes([20])
     if sc is not None:
         from matplotlib.cm import ScalarMappable
 
@@ -811,7 +817,9 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
     ax.grid(True, which="major", lw=0.3)
     # time to converge against the initial distance
     ax = fig.add_subplot(time_cell)
-    ax.scatter(r.initial_distance[conv], tc[conv], c=tc[conv], cmap=cmap, norm=norm, s=size, lw=0)
+    ax.scatter(
+        r.initial_distance[conv], tc[conv], c=tc[conv], cmap=cmap, norm=norm, s=size, lw=0, zorder=2
+    )
     for sel, color, label in groups:
         if sel.any():
             ax.scatter(
@@ -819,9 +827,10 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
                 r.final_time[sel],
                 marker="x",
                 color=color,
-                s=18,
-                lw=0.8,
+                s=cross,
+                lw=cross_lw,
                 label=f"{label} (at its last time)",
+                zorder=1,
             )
     if bad.any():
         ax.legend(fontsize=8, frameon=True, framealpha=0.8, loc="best")
