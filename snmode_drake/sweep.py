@@ -938,7 +938,8 @@ def format_report(r: SweepReport) -> str:
 def run_sweep_field(args) -> int:
     """``snmode sweep MODEL --level field``: exit status 0 when every start off the cut locus
     converged, 1 otherwise, 2 on bad input (unreadable model file, bad numbers, a --plot
-    folder that does not exist)."""
+    folder that does not exist). Options absent from ``args`` or None take the defaults of
+    `field_sweep` (``--starts`` 10,000, ``--seed`` 0), so one parser can serve every level."""
     from snmode_drake.modelfile import ModelFileError
     from snmode_drake.runtime import load_model
 
@@ -946,13 +947,15 @@ def run_sweep_field(args) -> int:
         print(f"snmode sweep: {msg}", file=sys.stderr)
         return 2
 
-    for name, v in (
-        ("starts", getattr(args, "starts", 10_000)),
-        ("max_steps", getattr(args, "max_steps", None)),
-    ):
+    starts = getattr(args, "starts", None)
+    starts = 10_000 if starts is None else starts
+    seed = getattr(args, "seed", None)
+    seed = 0 if seed is None else seed
+    for name, v in (("starts", starts), ("max_steps", getattr(args, "max_steps", None))):
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
             return fail(f"--{name.replace('_', '-')} must be an integer >= 1, got {v!r}")
-    starts = getattr(args, "starts", 10_000)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        return fail(f"--seed must be an integer >= 0, got {seed!r}")
     for name in ("duration", "dt", "tol", "box", "spd_radius"):
         v = getattr(args, name, None)
         if v is not None and not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
@@ -978,7 +981,7 @@ def run_sweep_field(args) -> int:
         report = field_sweep(
             model,
             starts=starts,
-            seed=getattr(args, "seed", 0),
+            seed=seed,
             progress=not getattr(args, "json", False),
             **options,
         )

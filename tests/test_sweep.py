@@ -184,6 +184,10 @@ def test_cli_table_json_plot_and_exit_status(files, tmp_path, capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["passed"] and d["summary"]["starts"] == 50 and d["plot"] == str(png)
     assert png.is_file()
+    # a parser shared with other levels may leave options out or None: field_sweep's defaults
+    ns = argparse.Namespace(model=str(files["S3"]), starts=30, seed=None, json=True)
+    assert run_sweep_field(ns) == 0
+    assert json.loads(capsys.readouterr().out)["settings"]["seed"] == 0
     # too short to converge: exit status 1, the farthest start named
     assert run_sweep_field(args(files["S3"], duration=0.5, starts=50)) == 1
     out = capsys.readouterr().out
@@ -196,6 +200,7 @@ def test_cli_table_json_plot_and_exit_status(files, tmp_path, capsys):
         {"model": "missing.npz"},
         {"starts": 0},
         {"max_steps": 0},
+        {"seed": -1},
         {"duration": -1.0},
         {"duration": math.nan},
         {"dt": 0.0},
