@@ -50,9 +50,12 @@ this package and Drake installed; the tasks and the returned rows are plain Pyth
 Output. One row (a dict) per rollout, in task order: `RolloutResult.summary` plus ``kind``,
 ``index``, ``seed``, ``perturbation`` (the range, text), the start (joints ``q0``, TCP pose
 ``start_pose`` ``[p (m), q wxyz]``; for an unreachable start the pose asked for), its distance
-from the nominal start (``start_offset_m``, ``start_offset_deg``), ``message`` and
+from the nominal start (``start_offset_m``, ``start_offset_deg``), for a rollout that did not
+converge ``model_path_out_of_reach_s`` (`model_path_out_of_reach`: the first time at which the
+model's own path from that start leaves the arm's reach, else None), ``message`` and
 ``task_wall_s`` (the task's wall time in its process: IK and measurement included, and for a
-process's first task the building of its runner).
+process's first task the building of its runner). Spawned workers silence Drake's warnings
+(the IK integrator logs each "stuck" episode; the rows count its failures).
 `write_csv` writes them (one line per rollout, `CSV_COLUMNS`, atomically), `plot_sweep` draws
 the final errors (mm against deg, with the 2 mm / 1 deg box), the convergence times and the
 start positions coloured by outcome, `summarize` and `format_summary` make the table
@@ -94,6 +97,9 @@ DEFAULT_DURATION = 30.0
 DEFAULT_JOINT_RANGE = 0.3
 DEFAULT_POSE_RANGE = (0.10, 30.0)
 UNREACHABLE = "unreachable start"
+#: `model_path_out_of_reach`: seconds between the poses checked, random IK seeds besides three
+PATH_CHECK_EVERY = 0.25
+PATH_CHECK_SEEDS = 6
 ERROR = "error"
 CSV_NAME = "sweep_robot.csv"
 PLOT_NAME = "sweep_robot.png"
@@ -128,6 +134,7 @@ CSV_COLUMNS = (
     "start_offset_deg",
     *(f"q0_{j}" for j in range(1, 8)),
     "diff_ik_failures",
+    "model_path_out_of_reach_s",
     "simulated_s",
     "wall_time_s",
     "real_time_factor",
@@ -219,8 +226,56 @@ def run_task(task: RobotSweepTask) -> dict:
     start = _pose_vector(runner.fk(result.q0))
     row["start_pose"] = start.tolist()
     row["start_offset_m"], row["start_offset_deg"] = _offset(start, X_nominal)
+    row["model_path_out_of_reach_s"] = None
+    if not result.converged:
+        try:
+            row["model_path_out_of_reach_s"] = model_path_out_of_reach(
+                runner, result.q0, task.duration
+            )
+        except Exception as e:  # a diagnosis only
+            row["message"] = f"path check failed: {type(e).__name__}: {e}"
     row["task_wall_s"] = time.perf_counter() - t0
     return row
+
+
+def model_path_out_of_reach(
+    runner: RolloutRunner, q_start, duration: float, every: float = PATH_CHECK_EVERY
+) -> float | None:
+    """Where the learned field itself leads out of the arm's reach: the model's own Exp-Euler
+    solution (at the control period: a perfect kinematic robot) from the TCP pose at
+    ``q_start``, checked every ``every`` s of its ``duration`` by inverse kinematics within the
+    joint limits (seeded at the previous solution, the goal's joints, the ready pose and
+    `PATH_CHECK_SEEDS` random ones). Returns the first time (s) with no solution, or None
+    when every checked pose is reachable. For rollouts that did not converge: it tells a field
+    that leaves the workspace from a loop that fails to follow a reachable path."""
+    from diagrams.ik import IKError
+    from diagrams.rollout import pose_from_vector
+
+    model, panda = runner.model, runner.panda
+    if model.manifold.name != "R3xS3":
+        return None
+    dt = runner.loop.control_period
+    scale = runner.loop.snmode.position_scale
+    X = runner.fk(q_start)
+    x = model.align(np.concatenate([scale * X.translation(), X.rotation().ToQuaternion().wxyz()]))
+    stride = max(1, round(every / dt))
+    rng = np.random.default_rng(0)
+    q = np.asarray(q_start, dtype=np.float64)
+    for k in range(round(duration / dt) + 1):
+        if k % stride == 0:
+            target = pose_from_vector(np.concatenate([x[:3] / scale, x[3:]]))
+            seeds = [q, runner.goal_q, panda.q_ready]
+            seeds += [rng.uniform(panda.q_lower, panda.q_upper) for _ in range(PATH_CHECK_SEEDS)]
+            for seed in seeds:
+                try:
+                    q = runner.ik(target, seed)
+                    break
+                except IKError:
+                    continue
+            else:
+                return k * dt
+        x = model.align(model.manifold.exp(x, dt * model.f_single(x)))
+    return None
 
 
 def _unreached(task: RobotSweepTask, X_nominal, message: str, status: str = UNREACHABLE) -> dict:
@@ -390,7 +445,9 @@ def robot_sweep(
         try:
             with (
                 _environment(SINGLE_THREADED),
-                ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool,
+                ProcessPoolExecutor(
+                    max_workers=workers, mp_context=context, initializer=_quiet_worker
+                ) as pool,
             ):
                 return _collect(pool.map(run_task, tasks), bar)
         except BrokenProcessPool as e:
@@ -402,6 +459,14 @@ def robot_sweep(
     finally:
         if bar is not None:
             bar.close()
+
+
+def _quiet_worker() -> None:
+    """Initializer of the spawned workers: Drake's warnings off (the IK integrator logs every
+    start and end of a "stuck" episode; the rows count its failures)."""
+    import logging
+
+    logging.getLogger("drake").setLevel(logging.ERROR)
 
 
 def _collect(results, bar) -> list[dict]:
@@ -475,6 +540,11 @@ def summarize(rows: Sequence[dict]) -> dict:
             "min_joint_margin_rad": worst("min_joint_margin_rad", min),
             "max_V_increase": worst("max_V_increase", max),
             "statuses": {s: sum(r["status"] == s for r in rs) for s in sorted(_statuses(rs))},
+            "path_out_of_reach": [
+                (r["kind"], r["index"], r["model_path_out_of_reach_s"])
+                for r in reach
+                if r.get("model_path_out_of_reach_s") is not None
+            ],
         }
 
     out = {"all": figures(rows)}
@@ -527,6 +597,13 @@ def format_summary(summary: dict, header: str = "") -> str:
     other = {k: v for k, v in a["statuses"].items() if k not in ("converged", UNREACHABLE)}
     if other:
         notes.append("statuses: " + ", ".join(f"{k} {v}" for k, v in other.items()))
+    if a["path_out_of_reach"]:
+        notes.append(
+            f"{len(a['path_out_of_reach'])} not converged where the model's own path leaves the "
+            "arm's reach (kind index at s: "
+            + ", ".join(f"{k} {i} at {t:g}" for k, i, t in a["path_out_of_reach"])
+            + ")"
+        )
     lines += [f"  {n}" for n in notes]
     lines.append(
         "robot sweep: "
@@ -560,6 +637,7 @@ def csv_row(row: dict) -> dict:
         "start_offset_m": row.get("start_offset_m"),
         "start_offset_deg": row.get("start_offset_deg"),
         "diff_ik_failures": row.get("diff_ik_failures"),
+        "model_path_out_of_reach_s": row.get("model_path_out_of_reach_s"),
         "simulated_s": row.get("simulated_s"),
         "wall_time_s": row.get("wall_time_s"),
         "real_time_factor": row.get("real_time_factor"),
