@@ -50,6 +50,7 @@ def _run_demo(args: argparse.Namespace) -> int:
         # trained here: diagrams/ never imports torch (nor training)
         try:
             from training.commands import run_train
+            from training.config import SHELVING_CONFIG
         except ImportError as e:  # torch missing
             msg = "pip install 'snmode-drake[torch]'"
             print(f"snmode demo --train: needs the torch extra ({e}); {msg}")
@@ -64,7 +65,7 @@ def _run_demo(args: argparse.Namespace) -> int:
             dataset="shelving",
             solver=None,
             method=None,
-            config=None,
+            config=str(SHELVING_CONFIG),  # the embedded model's config
             seed=args.seed,
             max_time=None,
             direct=False,
@@ -94,7 +95,8 @@ def _add_demo(subparsers: argparse._SubParsersAction) -> None:
             "against time), recording.html (Meshcat recording of the nominal motion) and "
             "sweep.png (a field sweep of the learned field and its basin) into --out. Exit "
             "status 0 when every reachable rollout converged (<= 2 mm, <= 1 deg), 1 otherwise, "
-            "2 on bad input. --train trains a fresh model on the shelving demos first. "
+            "2 on bad input. --train trains a fresh model on the shelving demos first (the "
+            "embedded model's command). "
             "--synthetic runs the older demo instead: a small sNMODE fitted on --manifold and "
             "its stability certificate (no drake needed)."
         ),

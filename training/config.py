@@ -30,6 +30,9 @@ from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.nmode import SNMODEConfig
 from snmode_drake.solvers import METHODS, SOLVERS
 
+#: the training config of the embedded shelving model (``snmode demo --train`` trains with it)
+SHELVING_CONFIG = Path(__file__).with_name("configs") / "shelving.yaml"
+
 
 class ConfigError(ValueError):
     """A training config that cannot be used; the message names the key."""

@@ -44,6 +44,7 @@ def test_embedded_model_is_the_trained_shelving_model():
     assert path.name == "shelving.npz" and model.manifold.name == "R3xS3"
     assert model.provenance["dataset"] == "shelving"
     assert model.provenance["command"].startswith("snmode train --dataset shelving")
+    assert "--config training/configs/shelving.yaml" in model.provenance["command"]
     line = demo.provenance_line(model, path, embedded=True)
     assert "(embedded)" in line and "trained by `snmode train --dataset shelving" in line
     assert f"RMSE {model.provenance['rmse']:.4g}" in line
@@ -144,6 +145,7 @@ def test_train_trains_on_shelving_into_the_folder_then_runs_it(tmp_path, capsys,
     def fake_run_train(args):
         ds, cfg = training.commands.prepare(args)
         seen.update(dataset=ds.name, seed=args.seed, out=args.out, quiet=args.quiet)
+        seen.update(lyapunov=(cfg.lyapunov_projection, cfg.lyapunov_alive))
         shutil.copy(demo.embedded_model_path(), args.out)
         return 0
 
@@ -152,5 +154,11 @@ def test_train_trains_on_shelving_into_the_folder_then_runs_it(tmp_path, capsys,
     argv = ["demo", "--train", "--out", str(out), "--seed", "3", "--perturbed", "0"]
     rc = main([*argv, "--duration", "1", "--sweep-starts", "0", "--no-record"])
     assert rc == 1  # 1 s is too short to converge; the wiring is what is tested
-    assert seen == dict(dataset="shelving", seed=3, out=str(out / "shelving.npz"), quiet=False)
+    assert seen == dict(
+        dataset="shelving",
+        seed=3,
+        out=str(out / "shelving.npz"),
+        quiet=False,
+        lyapunov=(0.0, 0.0),  # training/configs/shelving.yaml, the embedded model's config
+    )
     assert capsys.readouterr().out.startswith(f"model {out / 'shelving.npz'}; R3xS3")
