@@ -48,7 +48,13 @@ Per start: the empirical exponential rate, minus the least-squares slope of ``ln
 samples with ``V >= V_FIT_MIN``; the excess over the bound, ``max_t ln(V(t) / V_0) + alpha t``
 (<= 0 when the bound holds); the worst increase of ``V`` between consecutive steps, absolute and
 relative (a solver can show increases of the order of its step error; an increase counts when it
-exceeds ``INCREASE_RTOL V + INCREASE_ATOL``). The Exp solver is second order whatever the stepper
+exceeds ``INCREASE_RTOL V + INCREASE_ATOL``). Since the exact flow of ``f`` never raises ``V``,
+the adaptive step control rejects and halves a step that raises it by more than that (not for
+``ts``; a step at the smallest size is accepted and counted as forced), so increases left in the
+report come from forced steps (measured on the embedded shelving model, 10,000 starts: before
+this rule 8.3 % of the starts rose, the worst by 0.9 and the bound was exceeded by e^5.5; after
+it the worst rise is 2e-8 and the excess e^0.22, at the same cost: the step's evaluation at the
+new point is the next step's first). The Exp solver is second order whatever the stepper
 (`snmode_drake.solvers`): at the default step control its own excess over the bound is a few 1e-3
 on spheres and ~0.1 on SPD(2); ``solver="dc"`` keeps RK4's order (~1e-5) at about twice the cost.
 ``solver="ts"`` integrates a different ODE away from ``x_e`` (the projection onto the tangent
@@ -135,6 +141,7 @@ class SweepReport:
     increased: np.ndarray  # (n,) bool, an increase beyond INCREASE_RTOL/ATOL
     steps: np.ndarray  # (n,) steps taken
     rejected: np.ndarray  # (n,) step attempts rejected by the step control
+    rejected_rise: np.ndarray  # (n,) of which because V rose over the step
     forced: np.ndarray  # (n,) steps accepted at the smallest step above the error target
     status: np.ndarray  # (n,) str, one of STATUS
     traces: list = field(default_factory=list)  # [(start index, t (k,), V (k,)), ...]
@@ -192,6 +199,7 @@ class SweepReport:
                 "max": int(self.steps.max(initial=0)),
                 "total": int(self.steps.sum()),
                 "rejected": int(self.rejected.sum()),
+                "rejected for a rise of V": int(self.rejected_rise.sum()),
                 "forced at the smallest step": int(self.forced.sum()),
             },
             "ended": {k: int(np.sum(self.status == k)) for k in STATUS},
@@ -255,6 +263,7 @@ class SweepReport:
                 "increased",
                 "steps",
                 "rejected",
+                "rejected_rise",
                 "forced",
             )
             d["per_start"] = {k: [_num(v) for v in getattr(self, k).tolist()] for k in names}
@@ -429,6 +438,7 @@ def field_sweep(
         increased=out.increased,
         steps=out.steps,
         rejected=out.rejected,
+        rejected_rise=out.rejected_rise,
         forced=out.forced,
         status=np.array(STATUS, dtype=object)[out.status].astype(str),
         traces=[
@@ -455,6 +465,7 @@ class _Results:
         self.increased = np.zeros(n, bool)
         self.steps = np.zeros(n, np.int64)
         self.rejected = np.zeros(n, np.int64)
+        self.rejected_rise = np.zeros(n, np.int64)  # of which for a rise of V
         self.forced = np.zeros(n, np.int64)
         self.status = np.full(n, STATUS.index("cut locus"), np.int64)
         self.sums = np.zeros((5, n))  # count, sum t, sum t^2, sum y, sum t y (y = ln V)
@@ -517,6 +528,9 @@ def _integrate(
     h_min = H_MIN * h_max
     tracked = np.zeros(n, bool)
     tracked[list(traces)] = True
+    known = np.zeros(n, bool)  # f and V are those of the current point
+    # the exact flow of f never raises V; ts integrates another ODE (module docstring)
+    monotone = solver != "ts"
     active = np.zeros(0, np.int64)  # starts in flight
     fresh = np.zeros(0, np.int64)  # starts at a new point: evaluate and record
     new = np.zeros(0, np.int64)  # starts entering the pool
@@ -531,9 +545,11 @@ def _integrate(
             queue += len(new)
             active = np.concatenate([active, new])
         e = np.concatenate([fresh, new])
-        if e.size:
-            ev = model.evaluate(x[e])
-            f[e], V[e] = ev["f"], ev["V"]
+        stale = e[~known[e]]  # f and V not yet evaluated at the current point
+        if stale.size:
+            ev = model.evaluate(x[stale])
+            f[stale], V[stale] = ev["f"], ev["V"]
+            known[stale] = True
         if new.size:
             if dt_fixed is not None:
                 h[new] = float(dt_fixed)
@@ -611,12 +627,20 @@ def _integrate(
                 )[-1]
             err = m.dist(xn, xe1)
             target = STEP_RTOL * move + STEP_ATOL
-            forced = (err > target) & (ha <= h_min)
-            ok = (err <= target) | forced | ~np.isfinite(err)
+            # a step that raises V is an error of the step (the exact flow of f does not):
+            # rejected and halved, as an error over the target would be
+            evn = model.evaluate(xn)
+            Va = V[a]
+            rise = (evn["V"] > Va + INCREASE_RTOL * np.abs(Va) + INCREASE_ATOL) & monotone
+            bad = (err > target) | rise
+            forced = bad & (ha <= h_min)
+            ok = ~bad | forced | ~np.isfinite(err)
             out.forced[a[forced]] += 1
+            out.rejected_rise[a[rise & ~forced]] += 1
             with np.errstate(divide="ignore", invalid="ignore"):
                 fac = np.clip(0.9 * target / err, 0.2, GROWTH)  # err / move grows like h
             fac = np.where(np.isfinite(fac), fac, GROWTH)
+            fac = np.where(rise, np.minimum(fac, 0.5), fac)
             speed = move / np.maximum(ha, 1e-300)
             cap = np.minimum(h_max, STEP_LENGTH / np.maximum(speed, 1e-300))
             h[a] = np.clip(ha * fac, h_min, np.maximum(cap, h_min))
@@ -624,6 +648,10 @@ def _integrate(
         out.steps[acc] += 1
         out.rejected[a[~ok]] += 1
         x[acc] = xn[ok]
+        if dt_fixed is None:  # evaluated at the new points already
+            f[acc], V[acc] = evn["f"][ok], evn["V"][ok]
+        else:
+            known[acc] = False
         last = duration - t[acc] - ha[ok] <= 1e-12 * duration
         t[acc] = np.where(last, duration, t[acc] + ha[ok])
         fresh = acc
@@ -894,8 +922,9 @@ def format_report(r: SweepReport) -> str:
             + "%",
         ),
         (
-            "steps  max / total (rejected)",
-            f"{s['steps']['max']} / {s['steps']['total']} ({s['steps']['rejected']})",
+            "steps  max / total (rejected; V rose)",
+            f"{s['steps']['max']} / {s['steps']['total']} ({s['steps']['rejected']}; "
+            f"{s['steps']['rejected for a rise of V']})",
         ),
         ("final distance  max", g(s["final distance max"], ".3g")),
     ]
