@@ -78,7 +78,7 @@ def comparison_section(rows: list[dict]) -> list[str]:
         shapes = list(dict.fromkeys(_shape(r) for r in fr))
         out += [f"### {fam}", ""]
         head = "| shape | " + " | ".join(f"{s} RMSE (rel.)" for s in solvers)
-        head += " | best | paper best | met | time (s) |"
+        head += " | best | paper best | met | median time (s) |"
         out += [head, "|" + "---|" * (len(solvers) + 5)]
         for shape in shapes:
             cells, best, times = [], None, []
