@@ -339,8 +339,8 @@ class Trainer:
                 if name == "tangent":
                     loss = self.tangent_loss(idx)
                 elif name == "lyapunov":
-                    sel = d.batch(self.gen, st.batch and 2 * st.batch)
-                    loss = self.lyapunov_loss(trajs[sel % len(trajs)])
+                    # demos and solutions of g alike (batch 0: all of them)
+                    loss = self.lyapunov_loss(trajs[self._trajectory_batch(len(trajs), st)])
                 else:
                     frac = step / max(1, st.steps - 1)
                     shot = int(round(st.shot_min + (st.shot_max - st.shot_min) * frac))
@@ -396,6 +396,14 @@ class Trainer:
             rmse, _ = self.evaluate("f")
             if math.isfinite(rmse) and (self.best is None or rmse < self.best[0]):
                 self.best = (rmse, copy.deepcopy(self.model.state_dict()))
+
+    def _trajectory_batch(self, n: int, st) -> torch.Tensor:
+        """Indices of stage 2's trajectories for one step: all ``n`` when ``st.batch`` is 0,
+        else ``2 batch`` of them drawn at random (demos and solutions of ``g`` alike)."""
+        size = 2 * st.batch
+        if size <= 0 or size >= n:
+            return torch.arange(n)
+        return torch.randperm(n, generator=self.gen)[:size]
 
     @torch.no_grad()
     def _lyapunov_trajectories(self) -> torch.Tensor:

@@ -115,3 +115,32 @@ def test_stage_2_terms_keep_v_alive_and_f_close_to_g():
         out[name] = (float((gap > 0).float().mean()), float(d.mean()))
     assert out["ours"][0] > 0.5 > 0.1 > out["paper"][0]
     assert out["ours"][1] < 0.2 * out["paper"][1]
+
+
+@pytest.mark.parametrize("batch", [0, 1])
+def test_stage_2_fits_v_on_the_demos_and_on_solutions_of_g(s3_data, batch, monkeypatch):
+    """Stage 2 (DESIGN.md section 6) draws its trajectories from the demos and the solutions
+    of g from their starts: with batch 0 every step sees all of them, with batch b a random
+    2 b of them, solutions of g included."""
+    cfg = tiny_config(steps=12)
+    stages = {n: dataclasses.replace(cfg.stage(n), steps=0) for n in ("shoot_f",)}
+    lyap = dataclasses.replace(cfg.stage("lyapunov"), batch=batch)
+    cfg = cfg.replace(**stages, lyapunov=lyap, lyapunov_rollouts=1)
+    tr = Trainer(s3_data, cfg, seed=0, progress=False)
+    n = tr.data.n_demos
+    seen = []
+    loss = tr.lyapunov_loss
+    monkeypatch.setattr(tr, "lyapunov_loss", lambda traj: seen.append(traj.clone()) or loss(traj))
+    tr.run()
+    trajs = tr._lyapunov_trajectories()
+    assert len(trajs) == 2 * n and len(seen) == 12
+    demos = tr.data.demos
+
+    def is_demo(t):
+        return any(torch.equal(t, d) for d in demos)
+
+    if batch == 0:
+        assert all(len(s) == 2 * n for s in seen)
+    else:
+        assert all(len(s) == 2 for s in seen)
+    assert any(not is_demo(t) for s in seen for t in s)  # solutions of g are used
