@@ -1,0 +1,282 @@
+"""experiments/manytasks.py: one tiny job per subcommand, resuming, the fit, the profile's
+buckets, and bad input (exit status 2)."""
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("torch")
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "training"))
+sys.path.insert(0, str(ROOT / "tests" / "datasets"))
+from shared_data import ROBOTTASKS9, needs_robottasks  # noqa: E402
+from training_data import tiny_config  # noqa: E402
+
+from experiments import manytasks as mt  # noqa: E402
+from training.config import dump_config  # noqa: E402
+
+
+@pytest.fixture
+def tiny_yaml(tmp_path):
+    path = tmp_path / "tiny.yaml"
+    dump_config(tiny_config("R3xS3", steps=5).replace(stride=20), path)
+    return path
+
+
+def _csv(path: Path, fields: list[str], rows: list[dict]) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=fields)
+        w.writeheader()
+        w.writerows(rows)
+
+
+def test_help_documents_every_subcommand(capsys):
+    with pytest.raises(SystemExit) as e:
+        mt.main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    for word in ("single", "multi", "fit", "profile", "VmHWM", "--force"):
+        assert word in out
+    for sub in ("single", "multi", "fit", "profile"):
+        with pytest.raises(SystemExit):
+            mt.main([sub, "--help"])
+        assert "skipped" in capsys.readouterr().out or sub == "fit"
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["single", "--tasks", "openbox,nosuchtask"], "unknown task 'nosuchtask'"),
+        (["single", "--tasks", "openbx"], "did you mean openbox"),
+        (["multi", "--ks", "2,10"], "k = 10 is outside 1..9"),
+        (["multi", "--ks", "0"], "k = 0 is outside 1..9"),
+        (["multi", "--ks", "two"], "--ks: expected comma-separated integers"),
+        (["profile", "--k", "10"], "k = 10 is outside 1..9"),
+        (["single", "--seeds", "x"], "--seeds"),
+    ],
+)
+def test_bad_input_exits_2(argv, message, capsys):
+    assert mt.main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("sub", ["single", "multi", "profile"])
+def test_missing_data_folder_exits_2(sub, tmp_path, capsys):
+    missing = tmp_path / "no-such-folder"
+    assert mt.main([sub, "--root", str(missing)]) == 2
+    err = capsys.readouterr().err
+    assert f"data folder {missing} does not exist" in err
+
+
+def test_missing_task_file_exits_2(tmp_path, capsys):
+    (tmp_path / "openbox.npy").touch()
+    assert mt.main(["multi", "--ks", "2", "--root", str(tmp_path), "--out", "x.csv"]) == 2
+    assert "bottle2shelf.npy not found" in capsys.readouterr().err
+
+
+def test_resume_skips_jobs_in_the_csv(tmp_path, capsys):
+    # a data folder with the files present (never read: every job is already done)
+    for t in ("openbox", "bottle2shelf"):
+        (tmp_path / f"{t}.npy").touch()
+    single = tmp_path / "single.csv"
+    _csv(single, mt.SINGLE_FIELDS, [{"task": "openbox", "seed": 0, "rmse": "0.5"}])
+    before = single.read_text()
+    argv = ["single", "--tasks", "openbox", "--seeds", "0", "--root", str(tmp_path)]
+    assert mt.main([*argv, "--out", str(single)]) == 0
+    assert "skipped" in capsys.readouterr().out
+    assert single.read_text() == before
+    multi = tmp_path / "multi.csv"
+    _csv(multi, mt.MULTI_FIELDS, [{"k": 2, "dimension": 12, "seed": 0, "rmse": "0.5"}])
+    argv = ["multi", "--ks", "2", "--root", str(tmp_path), "--out", str(multi)]
+    assert mt.main(argv) == 0
+    assert "multi:2 seed 0: in" in capsys.readouterr().out
+
+
+def test_fit_on_a_synthetic_csv(tmp_path):
+    rows = []
+    rng = np.random.default_rng(0)
+    for k in (2, 3, 5, 7, 9):
+        for seed in (0, 1):
+            rows.append(
+                {
+                    "k": k,
+                    "dimension": 6 * k,
+                    "dataset": f"multi:{k}",
+                    "seed": seed,
+                    "time_s": 30.0 * 6 * k + 100.0,
+                    "rmse": 0.01 * k,
+                    "rmse_paper_units": 0.1 * k,
+                    "peak_rss_mib": 300 + 10 * k,
+                    "rss_before_training_mib": 290,
+                }
+            )
+    src = tmp_path / "multi.csv"
+    _csv(src, mt.MULTI_FIELDS, rows)
+    out = tmp_path / "fit.json"
+    png = tmp_path / "fit.png"
+    argv = ["fit", "--csv", str(src), "--json", str(out), "--png", str(png)]
+    assert mt.main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["fit"]["slope"] == pytest.approx(30.0)
+    assert data["fit"]["intercept"] == pytest.approx(100.0)
+    assert data["fit"]["r2"] == pytest.approx(1.0)
+    assert data["fit"]["n"] == 10
+    per_k = {p["k"]: p for p in data["per_k"]}
+    assert sorted(per_k) == [2, 3, 5, 7, 9]
+    assert per_k[2]["paper_loss"] == 0.05 and per_k[9]["paper_loss"] == 0.26
+    assert per_k[2]["paper_time_s"] == 1429 and per_k[9]["paper_time_s"] == 2794
+    assert per_k[5]["paper_time_s"] is None
+    assert data["paper"]["loss"]["6"] == 0.31
+    assert data["command"].startswith("python experiments/manytasks.py fit")
+    assert png.is_file() and png.stat().st_size > 1000
+
+    # with noise: R^2 of a least-squares line is the squared correlation
+    for r in rows:
+        r["time_s"] = float(r["time_s"]) + rng.normal(0, 200)
+    _csv(src, mt.MULTI_FIELDS, rows)
+    assert mt.main(argv) == 0
+    data = json.loads(out.read_text())
+    x = np.array([float(r["dimension"]) for r in rows])
+    y = np.array([float(r["time_s"]) for r in rows])
+    assert data["fit"]["r2"] == pytest.approx(np.corrcoef(x, y)[0, 1] ** 2)
+    assert data["fit"]["slope"] == pytest.approx(np.polyfit(x, y, 1)[0])
+
+
+def test_fit_needs_two_dimensions_and_the_csv(tmp_path, capsys):
+    src = tmp_path / "multi.csv"
+    _csv(src, mt.MULTI_FIELDS, [{"k": 2, "dimension": 12, "seed": 0, "time_s": 5}])
+    assert mt.main(["fit", "--csv", str(src), "--json", str(tmp_path / "f.json")]) == 2
+    assert "at least two different k" in capsys.readouterr().err
+    assert mt.main(["fit", "--csv", str(tmp_path / "none.csv")]) == 2
+    assert "none.csv not found" in capsys.readouterr().err
+
+
+def test_cprofile_time_goes_to_callers_in_proportion():
+    sph = str(ROOT / "snmode_drake" / "manifolds" / "sphere.py")
+    sol = str(ROOT / "snmode_drake" / "solvers.py")
+    ops = str(ROOT / "snmode_drake" / "backend.py")
+    red = ("~", 0, "<method 'reduce' of 'numpy.ufunc' objects>")
+    f_sph, f_sol, f_sum = (sph, 58, "exp"), (sol, 61, "odeint"), (ops, 90, "sum")
+    stats = {
+        # reduce: 1 s, all of it under backend.sum
+        red: (4, 4, 1.0, 1.0, {f_sum: (4, 4, 1.0, 1.0)}),
+        # backend.sum: 0.2 s self; called from the sphere (inclusive 0.9 s) and the solver (0.3)
+        f_sum: (4, 4, 0.2, 1.2, {f_sph: (3, 3, 0.15, 0.9), f_sol: (1, 1, 0.05, 0.3)}),
+        f_sph: (3, 3, 0.5, 1.4, {f_sol: (3, 3, 0.5, 1.4)}),
+        f_sol: (1, 1, 0.1, 1.8, {}),
+    }
+    alloc, top = mt.allocate_cprofile(stats)
+    assert alloc["manifold"] == pytest.approx(0.5 + 0.15 + 1.0 * 0.75)
+    assert alloc["solver"] == pytest.approx(0.1 + 0.05 + 1.0 * 0.25)
+    assert top[0]["self_s"] == 1.0 and top[0]["bucket"] == "manifold"
+
+
+def test_buckets_and_fused_field_sections():
+    torch_dir = Path(__import__("torch").__file__).parent
+    assert mt.classify(str(torch_dir / "nn" / "modules" / "linear.py"), "forward") == "networks"
+    assert mt.classify(str(torch_dir / "optim" / "adam.py"), "adam") == "other"
+    assert mt.classify(str(torch_dir / "functional.py"), "einsum") is None
+    assert mt.classify(str(ROOT / "snmode_drake" / "nmode.py"), "vjp") == "lyapunov"
+    assert mt.classify(str(ROOT / "snmode_drake" / "field.py"), "_proj_vjp") == "manifold"
+    assert mt.classify(str(ROOT / "training" / "trainer.py"), "shooting_loss") == "other"
+    # the markers still split snmode_drake/field.py's two fused functions
+    sections = mt.field_sections()
+    assert sections is not None
+    for name in ("stable_field_forward", "stable_field_backward"):
+        assert {"networks", "lyapunov"} <= set(sections[name].values())
+
+
+@needs_robottasks
+def test_job_function_writes_a_row_with_the_columns(tmp_path):
+    cfg = tiny_config("R3xS3", steps=5).replace(stride=20)
+    row = mt.train_job(
+        "robottasks9:openbox", 0, root=ROBOTTASKS9, config=cfg, models=tmp_path, command="test"
+    )
+    assert set(mt.METRICS) <= set(row)
+    rmse, pos, ori = (float(row[c]) for c in ("rmse", "rmse_position_m", "rmse_orientation_rad"))
+    assert rmse > 0 and pos > 0 and ori > 0
+    # the parts recombine into the trainer's RMSE; the paper's units scale positions by 100
+    assert np.hypot(pos, ori) == pytest.approx(rmse, rel=1e-5)
+    assert float(row["rmse_position_cm"]) == pytest.approx(100 * pos, rel=1e-5)
+    assert float(row["rmse_paper_units"]) == pytest.approx(np.hypot(100 * pos, ori), rel=1e-5)
+    assert row["_check"] < 1e-9
+    assert set(json.loads(row["stage_times_s"])) == {"tangent", "shoot_g", "lyapunov", "shoot_f"}
+    assert float(row["peak_rss_mib"]) >= float(row["rss_before_training_mib"]) > 0
+    assert row["peak_rss_source"] == "in-process VmHWM"
+    assert Path(row["model"]).is_file()
+
+
+@needs_robottasks
+def test_single_end_to_end_in_a_child_process_and_resume(tmp_path, tiny_yaml):
+    out = tmp_path / "single.csv"
+    cmd = [
+        sys.executable,
+        "experiments/manytasks.py",
+        "single",
+        "--tasks",
+        "openbox",
+        "--config",
+        str(tiny_yaml),
+        "--root",
+        str(ROBOTTASKS9),
+        "--out",
+        str(out),
+        "--models",
+        str(tmp_path / "models"),
+    ]
+    first = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0, first.stderr
+    assert "[1/1] robottasks9:openbox seed 0" in first.stdout
+    with out.open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        assert reader.fieldnames == mt.SINGLE_FIELDS
+        rows = list(reader)
+    assert len(rows) == 1
+    row = rows[0]
+    assert row["task"] == "openbox" and row["seed"] == "0" and float(row["rmse"]) > 0
+    assert row["peak_rss_source"] == "child VmHWM" and float(row["peak_rss_mib"]) > 50
+    assert row["command"].startswith("python experiments/manytasks.py single --tasks openbox")
+    assert row["machine"] and row["date"] and row["config"].endswith("tiny.yaml")
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and "skipped" in again.stdout
+    assert out.read_text().count("\n") == 2  # header and the one row
+
+
+@needs_robottasks
+def test_multi_row_has_k_and_dimension(tmp_path, tiny_yaml, capsys):
+    out = tmp_path / "multi.csv"
+    argv = ["multi", "--ks", "2", "--config", str(tiny_yaml), "--root", str(ROBOTTASKS9)]
+    argv += ["--out", str(out), "--models", str(tmp_path / "models")]
+    assert mt.main(argv) == 0
+    (row,) = mt.read_rows(out)
+    assert (row["k"], row["dimension"], row["dataset"]) == ("2", "12", "multi:2")
+    assert row["tasks"] == "openbox,bottle2shelf"
+    assert float(row["rmse_paper_units"]) > float(row["rmse"]) > 0
+
+
+@needs_robottasks
+def test_profile_buckets_and_resume(tmp_path, tiny_yaml, capsys):
+    out = tmp_path / "profile.json"
+    argv = ["profile", "--k", "2", "--steps", "2", "--steps-lyapunov", "3", "--warmup", "1"]
+    argv += ["--config", str(tiny_yaml), "--root", str(ROBOTTASKS9), "--out", str(out)]
+    assert mt.main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "stage shoot_f" in printed and "stage lyapunov" in printed
+    entry = json.loads(out.read_text())["profiles"]["2"]
+    assert entry["dimension"] == 12 and entry["command"].startswith("python experiments")
+    for stage in ("shoot_f", "lyapunov"):
+        r = entry["stages"][stage]
+        assert r["steps"] == (2 if stage == "shoot_f" else 3)
+        assert set(mt.BUCKETS) <= set(r["buckets"])
+        shares = [v["cprofile_share"] for v in r["buckets"].values()]
+        assert sum(shares) == pytest.approx(1.0)
+        assert r["buckets"]["networks"]["cprofile_s"] > 0
+    assert entry["stages"]["shoot_f"]["buckets"]["solver"]["cprofile_s"] > 0
+    assert mt.main(argv) == 0
+    assert "skipped" in capsys.readouterr().out
