@@ -267,9 +267,9 @@ def test_the_shelving_model_converges_from_100_perturbed_starts():
     shelving model, 30 s each (~3 min on 2 workers). The target is that every reachable start
     converges within the joint limits. Measured (seed 0): 99/100; the one that does not (pose
     start 94, 11 cm and 24 deg from the nominal start, at the edge of the workspace) follows a
-    model path that leaves the arm's reach 1.2 s in (IK finds no joints for it), so the arm stops
-    at the elbow's limit (crossed by 0.005 rad: TAMSI does not enforce joint limits) and the IK
-    integrator reports stuck. Asserted: no errors, and every reachable rollout converges
+    model path that leaves the arm's reach 1.44 s in (IK finds no joints for it), so the arm
+    stops at a joint limit (crossed by 0.008 rad: TAMSI does not enforce joint limits) and the
+    IK integrator reports stuck. Asserted: no errors, and every reachable rollout converges
     within the joint limits unless the model's own path leaves the workspace."""
     model = Path(sweep.__file__).parents[1] / "snmode_drake" / "models" / "shelving.npz"
     if not model.is_file():

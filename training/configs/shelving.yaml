@@ -4,9 +4,10 @@
 #
 # The defaults of training/config.py for R3xS3, with stage 2 on the paper's Lyapunov loss alone.
 # The two extra stage-2 terms (default 1.0; added for rlasa2-spd, where the paper's loss left
-# V = eps d^2) fit the demos as well here (RMSE 0.1706 against 0.1602) but gave a field that
-# the Panda follows worse away from the demos: in the robot sweep
+# V = eps d^2) fit the demos as well here (RMSE 0.1726 against 0.1712) but give a field that the
+# Panda follows worse away from the demos: in the robot sweep
 #   snmode sweep MODEL --level robot --joint-starts 50 --pose-starts 50
-# 85/100 starts converged with them against 99/100 without (seed 0 of both).
+# 86/100 starts converge with them against 99/100 without (training seed 0, sweep seed 0;
+# before stage 2 used the solutions of g, 85/100 against 99/100).
 lyapunov_projection: 0.0
 lyapunov_alive: 0.0
