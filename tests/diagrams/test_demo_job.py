@@ -108,7 +108,7 @@ def test_unreachable_start_is_reported_and_left_out_of_the_status(tmp_path, caps
 
     monkeypatch.setattr(demo, "perturbations", perts)
     out = tmp_path / "far"
-    argv = ["demo", "--out", str(out), "--duration", "7", "--sweep-starts", "0", "--no-record"]
+    argv = ["demo", "--out", str(out), "--duration", "10", "--sweep-starts", "0", "--no-record"]
     assert main(argv) == 0
     text = capsys.readouterr().out
     far = next(line for line in text.splitlines() if line.startswith("far "))
