@@ -141,14 +141,17 @@ class DiffIKLimits:
         ee_speed: m/s, bound on each coordinate of the TCP's translational velocity.
         ee_angular_speed: rad/s, bound on the TCP's angular speed.
         centering_gain: 1/s, pull of the arm's null-space motion towards ``nominal`` (the ready
-            pose when None).
+            pose when None). Default 0: the pull towards the ready pose drove the arm into a
+            joint limit from starts far from it (robot sweeps of the embedded shelving model,
+            100 starts each: 99/100 converged at 0.5 on sweep seeds 0 and 1, 100/100 at 0;
+            then 100/100 at 0 on seed 2, not used to choose).
     """
 
     joint_margin: float = 0.02
     velocity_fraction: float = 0.9
     ee_speed: float = 1.0
     ee_angular_speed: float = 2.0
-    centering_gain: float = 0.5
+    centering_gain: float = 0.0
     nominal: tuple[float, ...] | None = None
 
     def parameters(self, panda: PandaModel, control_period: float):

@@ -264,20 +264,14 @@ def test_the_command_exits_2_on_bad_input(models, tmp_path, capsys, monkeypatch,
 @pytest.mark.slow
 def test_the_shelving_model_converges_from_100_perturbed_starts():
     """50 joint starts (+-0.3 rad) and 50 pose starts (+-10 cm, +-30 deg) of the embedded
-    shelving model, 30 s each (~3 min on 2 workers). The target is that every reachable start
-    converges within the joint limits. Measured (seed 0): 99/100; the one that does not (pose
-    start 94, 11 cm and 24 deg from the nominal start, at the edge of the workspace) follows a
-    model path that leaves the arm's reach 1.44 s in (IK finds no joints for it), so the arm
-    stops at a joint limit (crossed by 0.008 rad: TAMSI does not enforce joint limits) and the
-    IK integrator reports stuck. Asserted: no errors, and every reachable rollout converges
-    within the joint limits unless the model's own path leaves the workspace."""
+    shelving model, 30 s each (~3 min on 2 workers): every reachable start converges to
+    <= 2 mm and <= 1 deg within the joint limits (the issue's target). Measured: 100/100 on
+    sweep seeds 0, 1 and 2 with the IK integrator's default centering gain 0; with 0.5, 99/100
+    on seeds 0 and 1 (the pull towards the ready pose drove one start into a joint limit)."""
     model = Path(sweep.__file__).parents[1] / "snmode_drake" / "models" / "shelving.npz"
     if not model.is_file():
         pytest.skip("the embedded shelving model is not there")
     rows = robot_sweep(model, n_joint=50, n_pose=50, seed=0)
     s = summarize(rows)
     assert s["all"]["errors"] == 0 and s["all"]["reachable"] >= 80
-    for r in rows:
-        if sweep.is_reachable(r) and r.get("model_path_out_of_reach_s") is None:
-            assert sweep.meets_target(r), r
-    assert s["all"]["converged_fraction"] >= 0.95, sweep.format_summary(s)
+    assert s["passed"], sweep.format_summary(s)
