@@ -179,10 +179,43 @@ def json_section(title: str, name: str, command: str) -> list[str]:
     if not p.is_file():
         return out + [f"_Missing: run `{command}`._", ""]
     data = json.loads(p.read_text())
-    out += ["```json", json.dumps(data.get("summary", data), indent=2), "```", ""]
+    out += summary_table(data.get("summary", data))
     for fig in data.get("figures", []):
         out += [f"![{name}]({fig})", ""]
-    return out + [f"Command: `{data.get('command', command)}`.", ""]
+    prov = [f"Command: `{data.get('command', command)}`."]
+    prov += [f"{k.capitalize()}: {data[k]}." for k in ("commit", "machine", "date") if k in data]
+    return out + [" ".join(prov), ""]
+
+
+def _cell(v) -> str:
+    if isinstance(v, bool) or v is None:
+        return str(v)
+    if isinstance(v, int | float):
+        return f"{v:.4g}"
+    if isinstance(v, list) and all(isinstance(x, int | float) for x in v):
+        return ", ".join(f"{x:.4g}" for x in v)
+    return str(v)
+
+
+def summary_table(summary: dict) -> list[str]:
+    """A JSON summary as a markdown table: one row per entry that is a dict (its keys are the
+    columns), then the plain entries as one more table of name and value."""
+    rows = {k: v for k, v in summary.items() if isinstance(v, dict)}
+    plain = {k: v for k, v in summary.items() if not isinstance(v, dict)}
+    out = []
+    if rows:
+        keys = (c for v in rows.values() for c in v if not isinstance(v[c], dict))
+        cols = list(dict.fromkeys(keys))
+        out += ["| | " + " | ".join(c.replace("_", " ") for c in cols) + " |"]
+        out += ["|---|" + "---|" * len(cols)]
+        for k, v in rows.items():
+            out.append(f"| {k} | " + " | ".join(_cell(v.get(c, "—")) for c in cols) + " |")
+        out.append("")
+    if plain:
+        out += ["| quantity | value |", "|---|---|"]
+        out += [f"| {k.replace('_', ' ')} | {_cell(v)} |" for k, v in plain.items()]
+        out.append("")
+    return out
 
 
 def main() -> int:
