@@ -771,11 +771,11 @@ def plot_sweep(rows: Sequence[dict], path, *, goal=None, nominal=None, title: st
 def run_sweep_robot(args) -> int:
     """``snmode sweep MODEL --level robot [--joint-starts N] [--pose-starts N] [--workers N]
     [--duration S] [--seed N] [--out-dir DIR] [--joint-range RAD] [--pose-range M DEG]
-    [--scene empty|shelving] [--json]``: run `robot_sweep`, write ``sweep_robot.csv``,
-    ``sweep_robot.png`` and ``sweep_robot.json`` (the summary) into ``--out-dir`` (created;
-    default ``sweep-robot``), print the summary table (or the summary as JSON). Exit status 0
-    when every reachable rollout converged within the joint limits, 1 otherwise (or when a
-    rollout failed to run), 2 on bad input."""
+    [--scene empty|shelving] [--ik-centering GAIN] [--json]``: run `robot_sweep`, write
+    ``sweep_robot.csv``, ``sweep_robot.png`` and ``sweep_robot.json`` (the summary) into
+    ``--out-dir`` (created; default ``sweep-robot``), print the summary table (or the summary
+    as JSON). Exit status 0 when every reachable rollout converged within the joint limits, 1
+    otherwise (or when a rollout failed to run), 2 on bad input."""
 
     def fail(msg: str) -> int:
         print(f"snmode sweep: {msg}", file=sys.stderr)
@@ -797,6 +797,14 @@ def run_sweep_robot(args) -> int:
         return fail(f"--seed must be an integer >= 0, got {seed!r}")
     workers = getattr(args, "workers", None)
     scene = getattr(args, "scene", None) or "empty"
+    options = {"scene": scene}
+    centering = getattr(args, "ik_centering", None)
+    if centering is not None:
+        if not (math.isfinite(centering) and centering >= 0):
+            return fail(f"--ik-centering must be a finite number >= 0, got {centering!r}")
+        from diagrams.builder import DiffIKLimits
+
+        options["limits"] = DiffIKLimits(centering_gain=float(centering))
     as_json = bool(getattr(args, "json", False))
     out_dir = Path(getattr(args, "out_dir", None) or "sweep-robot")
     if out_dir.exists() and not out_dir.is_dir():
@@ -815,7 +823,7 @@ def run_sweep_robot(args) -> int:
             seed=seed,
             workers=workers,
             progress=not as_json and sys.stderr.isatty(),
-            scene=scene,
+            **options,
         )
     except ValueError as e:
         return fail(str(e))
@@ -848,6 +856,7 @@ def run_sweep_robot(args) -> int:
             "pose_range": list(pose_range),
             "duration_s": duration,
             "seed": seed,
+            "ik_centering_gain": centering,
             "workers": n_workers,
             "wall_time_s": wall,
             "summary": summary,

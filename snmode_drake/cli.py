@@ -667,6 +667,13 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
     r.add_argument(
         "--scene", choices=("empty", "shelving"), default=None, help="scene (default: empty)"
     )
+    r.add_argument(
+        "--ik-centering",
+        type=float,
+        default=None,
+        metavar="GAIN",
+        help="null-space pull of the IK integrator towards the ready pose, 1/s (default: 0)",
+    )
     r.add_argument("--out-dir", default=None, help="folder for the CSV and plots")
     p.set_defaults(handler=_run_sweep)
 

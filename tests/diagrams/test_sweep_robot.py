@@ -6,6 +6,7 @@ recorded, not raised. The real 100-rollout sweep of the embedded shelving model 
 from __future__ import annotations
 
 import csv
+import json
 import math
 import pickle
 from argparse import Namespace
@@ -227,8 +228,9 @@ def test_the_command_prints_the_table_writes_the_files_and_exits_0(
 ):
     monkeypatch.setenv("SNMODE_CACHE", str(panda_cache_root))
     out = tmp_path / "out"
-    assert run_sweep_robot(_args(models["R3xS3"], out)) == 0
+    assert run_sweep_robot(_args(models["R3xS3"], out, ik_centering=0.5)) == 0
     text = capsys.readouterr().out
+    assert json.loads((out / sweep.SUMMARY_NAME).read_text())["ik_centering_gain"] == 0.5
     assert "PASS" in text and "joint" in text and "pose" in text and "worst mm" in text
     for name in (sweep.CSV_NAME, sweep.PLOT_NAME, sweep.SUMMARY_NAME):
         assert (out / name).is_file() and (out / name).stat().st_size > 0
@@ -254,6 +256,7 @@ def test_the_command_exits_2_on_bad_input(models, tmp_path, capsys, monkeypatch,
         _args(models["R3xS3"], tmp_path / "out", joint_starts=-2),
         _args(models["R3"], tmp_path / "out"),
         _args(models["R3xS3"], tmp_path / "out", seed=-1),
+        _args(models["R3xS3"], tmp_path / "out", ik_centering=-0.5),
     ):
         assert run_sweep_robot(args) == 2
         assert "snmode sweep:" in capsys.readouterr().err
