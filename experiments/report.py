@@ -218,6 +218,49 @@ def summary_table(summary: dict) -> list[str]:
     return out
 
 
+def manytasks_section() -> list[str]:
+    """RoboTasks9 and k manipulators (``experiments/manytasks.py``): the per-k rows beside the
+    paper's, the linear fit of time against dimension, the single-task rows."""
+    out = ["## RoboTasks9 and k manipulators (figure manytasks)", ""]
+    p = RESULTS / "manytasks.json"
+    if not p.is_file():
+        return out + ["_Missing: run `python experiments/manytasks.py multi` and `fit`._", ""]
+    data = json.loads(p.read_text())
+    out += [
+        "| k | dim | RMSE (m, rad) | RMSE (cm, rad) | paper loss | time (s) | paper time (s) "
+        "| peak MiB |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in data.get("per_k", []):
+        out.append(
+            f"| {r['k']} | {r['dimension']} | {_cell(r['rmse'])} | {_cell(r['rmse_paper_units'])} "
+            f"| {_cell(r['paper_loss'])} | {_cell(r['time_s'])} | {_cell(r['paper_time_s'] or '—')} "
+            f"| {_cell(r['peak_rss_mib'])} |"
+        )
+    fit = data.get("fit") or {}
+    if fit:
+        out += [
+            "",
+            f"Linear fit of time against dimension over {fit.get('n')} k: slope "
+            f"{_cell(fit.get('slope'))} s/dim, intercept {_cell(fit.get('intercept'))} s, "
+            f"R^2 {_cell(fit.get('r2'))} (paper, from its k = 2 and 9 endpoints: "
+            f"{_cell(data.get('paper', {}).get('time_slope_from_endpoints_s_per_dim'))} s/dim).",
+        ]
+    single = data.get("single") or []
+    if single:
+        out += ["", "| task alone | seed | RMSE (m, rad) | RMSE (cm, rad) | time (s) | peak MiB |"]
+        out += ["|---|---|---|---|---|---|"]
+        for r in single:
+            out.append(
+                f"| {r['task']} | {r['seed']} | {r['rmse']} | {r['rmse_paper_units']} "
+                f"| {r['time_s']} | {r['peak_rss_mib']} |"
+            )
+    out += ["", "![manytasks](manytasks.png)", ""]
+    prov = [f"Command: `{data.get('command')}` (rows: `{data.get('source')}`)."]
+    prov += [f"{k.capitalize()}: {data[k]}." for k in ("commit", "machine", "date") if k in data]
+    return out + [" ".join(prov), ""]
+
+
 def main() -> int:
     sys.path.insert(0, str(ROOT))
     lines = [
@@ -239,6 +282,7 @@ def main() -> int:
         "equilibrium",
         "python experiments/equilibrium.py",
     )
+    lines += manytasks_section()
     (RESULTS / "README.md").write_text("\n".join(lines))
     print(f"wrote {RESULTS / 'README.md'}")
     return 0
