@@ -232,9 +232,10 @@ def manytasks_section() -> list[str]:
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in data.get("per_k", []):
+        paper_time = _cell(r["paper_time_s"]) if r["paper_time_s"] is not None else "—"
         out.append(
             f"| {r['k']} | {r['dimension']} | {_cell(r['rmse'])} | {_cell(r['rmse_paper_units'])} "
-            f"| {_cell(r['paper_loss'])} | {_cell(r['time_s'])} | {_cell(r['paper_time_s'] or '—')} "
+            f"| {_cell(r['paper_loss'])} | {_cell(r['time_s'])} | {paper_time} "
             f"| {_cell(r['peak_rss_mib'])} |"
         )
     fit = data.get("fit") or {}
