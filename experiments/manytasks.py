@@ -660,7 +660,8 @@ def plot_fit(summary: dict, rows: list[dict], out: Path, command: str) -> Path:
     ax2.plot(paper_k, [PAPER_LOSS[k] for k in paper_k], "s--", color="tab:red",
              label="paper's loss")  # fmt: skip
     ax2.set_xlabel("k (manipulators)")
-    ax2.set_ylabel("RMSE")
+    ax2.set_ylabel("RMSE (log scale)")
+    ax2.set_yscale("log")  # cm and m differ by 100
     ax2.set_title("reproduction RMSE against k", fontsize=9)
     ax2.legend(fontsize=7)
     peak = [p["peak_rss_mib"] for p in per_k]
