@@ -26,6 +26,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from snmode_drake.fileio import write_atomic
+
 #: camera for recordings and screenshots (m, world frame): in front of the shelf's opening (-y),
 #: to the robot's right, looking at the middle of robot, table and shelf
 CAMERA_POSITION = (0.8, -1.2, 0.7)
@@ -241,7 +243,7 @@ def record_html(model, out, *, duration: float = 6.0, scene: str = "shelving", *
     finally:
         del meshcat
     data = html.encode("utf-8")
-    _write_atomic(Path(out), data)
+    write_atomic(out, data)
     return {"result": result, "bytes": len(data)}
 
 
@@ -294,14 +296,3 @@ def _check_out(path, suffix: str, option: str) -> None:
         raise ValueError(f"{option} {p}: expected a {suffix} file")
     if not p.parent.is_dir():
         raise ValueError(f"{option} {p}: folder {p.parent} does not exist")
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

@@ -65,14 +65,12 @@ start positions coloured by outcome, `summarize` and `format_summary` make the t
 from __future__ import annotations
 
 import contextlib
-import csv
 import io
 import json
 import math
 import multiprocessing
 import os
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -88,6 +86,7 @@ from diagrams.rollout import (
     RolloutRunner,
     angle_to,
 )
+from snmode_drake.fileio import write_atomic, write_csv_atomic
 
 KINDS = ("joint", "pose")
 #: seconds simulated per rollout by default (the embedded shelving model converged within 11 s
@@ -662,25 +661,7 @@ def _cell(v):
 def write_csv(rows: Sequence[dict], path) -> Path:
     """Write one line per rollout (`csv_row`) to ``path``, atomically (a temporary file in the
     same folder, then renamed)."""
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow(csv_row(row))
-    return _write_atomic(Path(path), buf.getvalue().encode("utf-8"))
-
-
-def _write_atomic(path: Path, data: bytes) -> Path:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_csv_atomic(path, (csv_row(r) for r in rows), CSV_COLUMNS, lineterminator="\n")
 
 
 #: outcome -> (colour, marker) of the start-position views
@@ -764,7 +745,7 @@ def plot_sweep(rows: Sequence[dict], path, *, goal=None, nominal=None, title: st
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100)
     plt.close(fig)
-    return _write_atomic(path, buf.getvalue())
+    return write_atomic(path, buf.getvalue())
 
 
 # --- the command --------------------------------------------------------------------------------
@@ -864,7 +845,7 @@ def run_sweep_robot(args) -> int:
             "plot": str(plot_path),
         }
         text = json.dumps(report, indent=1, default=_json_default)
-        _write_atomic(out_dir / SUMMARY_NAME, text.encode("utf-8"))
+        write_atomic(out_dir / SUMMARY_NAME, text)
     except OSError as e:
         return fail(f"--out-dir {out_dir}: {e}")
     if as_json:

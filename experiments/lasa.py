@@ -22,9 +22,8 @@ import argparse
 import csv
 import datetime
 import json
-import os
 import sys
-import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,24 +74,21 @@ def split_name(dataset: str) -> tuple[str, str]:
 
 
 def read_rows(path: Path) -> list[dict]:
+    path = Path(path)
     if not path.is_file():
         return []
     with path.open(newline="") as fh:
         return list(csv.DictReader(fh))
 
 
-def write_rows(path: Path, rows: list[dict]) -> None:
+def write_rows(path: Path, rows: list[dict], fields: Sequence[str] = FIELDS, **options) -> None:
+    """Write ``rows`` to ``path`` (its folder created) atomically, one line per row;
+    ``options`` go to `csv.DictWriter` (``extrasaction="ignore"`` drops keys not in ``fields``)."""
+    from snmode_drake.fileio import write_csv_atomic
+
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=FIELDS)
-            w.writeheader()
-            w.writerows(rows)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_csv_atomic(path, rows, fields, **options)
 
 
 def key(row: dict) -> tuple:
@@ -135,7 +131,7 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         "stage_times_s": json.dumps({k: round(v, 2) for k, v in result.stage_times.items()}),
         "nonfinite_steps": result.nonfinite_steps,
         "diverged": result.diverged or "",
-        "model": _relative(models / name),
+        "model": repo_relative(models / name),
         "commit": git_commit() or "",
         "machine": machine(),
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
@@ -143,9 +139,10 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
     }
 
 
-def _relative(p: Path) -> str:
+def repo_relative(p: Path) -> str:
+    """``p`` relative to the repository (POSIX), else as given."""
     try:
-        return p.resolve().relative_to(ROOT).as_posix()
+        return Path(p).resolve().relative_to(ROOT).as_posix()
     except ValueError:
         return str(p)
 

@@ -75,10 +75,8 @@ is reported naming the problem, with exit status 2; 130 after Ctrl-C (the rows s
 from __future__ import annotations
 
 import argparse
-import csv
 import datetime
 import json
-import os
 import re
 import shlex
 import subprocess
@@ -89,6 +87,11 @@ from collections import defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run as a script, the repository is not on the path
+    sys.path.insert(0, str(ROOT))
+
+from experiments.lasa import read_rows, repo_relative, write_rows  # noqa: E402
+
 RESULTS = ROOT / "results"
 DEFAULT_ROOT = ROOT.parent / "shared" / "data" / "robottasks9"
 SCRIPT = "experiments/manytasks.py"
@@ -133,49 +136,13 @@ class UsageError(ValueError):
     """Bad input: reported with exit status 2."""
 
 
-# --- CSV rows -----------------------------------------------------------------------------------
-def read_rows(path: Path) -> list[dict]:
-    if not Path(path).is_file():
-        return []
-    with Path(path).open(newline="") as fh:
-        return list(csv.DictReader(fh))
-
-
-def write_rows(path: Path, rows: list[dict], fields: list[str]) -> None:
-    """Write ``rows`` to ``path`` through a temporary file and `os.replace` (atomic)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
-            w.writeheader()
-            w.writerows(rows)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
+# --- CSV rows and files: experiments/lasa.py's (atomic writes through snmode_drake.fileio) ---
 def _write_text(path: Path, text: str) -> None:
+    from snmode_drake.fileio import write_atomic
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _relative(p: Path) -> str:
-    try:
-        return Path(p).resolve().relative_to(ROOT).as_posix()
-    except ValueError:
-        return str(p)
+    write_atomic(path, text)
 
 
 def _now() -> str:
@@ -356,7 +323,7 @@ def train_job(
     if isinstance(config, TrainConfig):
         cfg, cfg_name = config, "given"
     elif config:
-        cfg, cfg_name = load_config(config, ds.manifold), _relative(Path(config))
+        cfg, cfg_name = load_config(config, ds.manifold), repo_relative(Path(config))
     else:
         cfg, cfg_name = default_config(ds.manifold), "default"
     trainer = Trainer(ds, cfg, seed=seed, max_time=max_time, progress=progress)
@@ -390,7 +357,7 @@ def train_job(
         "stride": cfg.stride,
         "config": cfg_name,
         "max_time": "" if max_time is None else max_time,
-        "model": _relative(path),
+        "model": repo_relative(path),
         "commit": git_commit() or "",
         "machine": machine(),
         "date": _now(),
@@ -479,7 +446,7 @@ def run_jobs(args, jobs: list[dict], out: Path, fields: list[str], key_names: li
     for i, job in enumerate(jobs):
         label = f"[{i + 1}/{len(jobs)}] {job['dataset']} seed {job['seed']}"
         if key(job) in done and not args.force:
-            print(f"{label}: in {_relative(out)}, skipped (--force retrains)", flush=True)
+            print(f"{label}: in {repo_relative(out)}, skipped (--force retrains)", flush=True)
             continue
         print(label, flush=True)
         spec = {
@@ -501,12 +468,12 @@ def run_jobs(args, jobs: list[dict], out: Path, fields: list[str], key_names: li
             print(f"{label}: failed: {e}", file=sys.stderr)
             return 1
         if args.config:
-            metrics["config"] = _relative(Path(args.config))
+            metrics["config"] = repo_relative(Path(args.config))
         if float(metrics.pop("_check", 0.0)) > 1e-6 * max(float(metrics["rmse"]), 1e-12):
             print("    warning: the parts do not recombine into the trainer's RMSE", flush=True)
         row = {**job, **metrics}
         rows = [r for r in rows if key(r) != key(job)] + [row]
-        write_rows(out, rows, fields)
+        write_rows(out, rows, fields, extrasaction="ignore")
         print(
             f"    RMSE {float(row['rmse']):.4g} (m, rad); {float(row['rmse_paper_units']):.4g} "
             f"with cm: position {float(row['rmse_position_cm']):.4g} cm, orientation "
@@ -514,7 +481,7 @@ def run_jobs(args, jobs: list[dict], out: Path, fields: list[str], key_names: li
             f"peak RSS {float(row['peak_rss_mib']):.0f} MiB",
             flush=True,
         )
-    print(f"{_relative(out)}: {len(rows)} rows")
+    print(f"{repo_relative(out)}: {len(rows)} rows")
     return 0
 
 
@@ -692,7 +659,7 @@ def cmd_fit(args) -> int:
 
     summary = {
         "command": args.command,
-        "source": _relative(src),
+        "source": repo_relative(src),
         "commit": git_commit() or "",
         "machine": machine(),
         "date": _now(),
@@ -726,7 +693,7 @@ def cmd_fit(args) -> int:
             f"{p['k']:>2} {p['dimension']:>4} {p['time_s']:>9.1f} {p['time_fit_s']:>9.1f} "
             f"{rm:>9} {paper:>6} {peak:>7}"
         )
-    print(f"wrote {_relative(out_json)}, {_relative(out_png)}")
+    print(f"wrote {repo_relative(out_json)}, {repo_relative(out_png)}")
     return 0
 
 
@@ -1112,7 +1079,7 @@ def cmd_profile(args) -> int:
     profiles = data.setdefault("profiles", {})
     key = str(args.k)
     if key in profiles and not args.force:
-        print(f"k = {args.k}: in {_relative(out)}, skipped (--force profiles again)\n")
+        print(f"k = {args.k}: in {repo_relative(out)}, skipped (--force profiles again)\n")
         print_profile(profiles[key])
         return 0
     from snmode_drake.evaluate import load_dataset
@@ -1133,7 +1100,7 @@ def cmd_profile(args) -> int:
         "solver": cfg.solver,
         "method": cfg.method,
         "stride": cfg.stride,
-        "config": _relative(Path(args.config)) if args.config else "default",
+        "config": repo_relative(Path(args.config)) if args.config else "default",
         "seed": args.seed,
         "stages": {},
     }
@@ -1165,7 +1132,7 @@ def cmd_profile(args) -> int:
     _write_text(out, json.dumps(data, indent=2) + "\n")
     print()
     print_profile(entry)
-    print(f"\nwrote {_relative(out)}")
+    print(f"\nwrote {repo_relative(out)}")
     return 0
 
 

@@ -58,11 +58,9 @@ import argparse
 import dataclasses
 import json
 import math
-import os
 import re
 import shlex
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,6 +68,7 @@ from typing import TYPE_CHECKING, Any
 
 import optuna
 
+from snmode_drake.fileio import write_atomic
 from training.config import STAGES, ConfigError, TrainConfig, config_from_dict, dump_config
 
 if TYPE_CHECKING:
@@ -388,19 +387,8 @@ def write_best(study: optuna.Study, job: TuneJob, *, this_run: int, interrupted:
         "command": job.command,
         "config": str(job.out),
     }
-    _write_atomic(job.sidecar, json.dumps(record, indent=2) + "\n")
+    write_atomic(job.sidecar, json.dumps(record, indent=2) + "\n")
     return best
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 class _Progress:

@@ -1,0 +1,50 @@
+"""Atomic file writes: the data goes to a temporary file in the target's folder, which then
+replaces the target (`os.replace`), so a reader sees the old file or the new one, never half of
+one, and a failed write leaves nothing behind. The file gets the permissions the umask gives
+(`tempfile.mkstemp` makes 0600; results and reports are no secret)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+
+def umask() -> int:
+    """The process's umask (read without changing it for good)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_atomic(path: str | os.PathLike, data: bytes | str) -> Path:
+    """Write ``data`` (text is UTF-8 encoded) to ``path`` atomically; the folder must exist.
+    Returns the path."""
+    path = Path(path)
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(raw)
+        os.chmod(tmp, 0o666 & ~umask())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_csv_atomic(
+    path: str | os.PathLike, rows: Iterable[dict], fields: Sequence[str], **writer_options
+) -> Path:
+    """Write ``rows`` (dicts) as a CSV with the header ``fields`` to ``path`` atomically;
+    ``writer_options`` go to `csv.DictWriter` (e.g. ``extrasaction="ignore"``,
+    ``lineterminator="\\n"``). Returns the path."""
+    buf = io.StringIO(newline="")
+    writer = csv.DictWriter(buf, fieldnames=list(fields), **writer_options)
+    writer.writeheader()
+    writer.writerows(rows)
+    return write_atomic(path, buf.getvalue())

@@ -1,0 +1,39 @@
+"""Atomic writes (snmode_drake.fileio): whole or untouched, umask permissions, CSV options."""
+
+import os
+import stat
+
+import pytest
+
+from snmode_drake.fileio import umask, write_atomic, write_csv_atomic
+
+
+def test_write_replaces_the_file_whole_with_umask_permissions(tmp_path):
+    p = tmp_path / "a.txt"
+    p.write_text("old")
+    assert write_atomic(p, "new é") == p
+    assert p.read_bytes() == "new é".encode()
+    assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~umask()
+    write_atomic(p, b"\x00\x01")
+    assert p.read_bytes() == b"\x00\x01"
+    assert os.listdir(tmp_path) == ["a.txt"]  # no temporary left
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
+    p = tmp_path / "a.txt"
+    p.write_text("old")
+    with pytest.raises(TypeError):
+        write_atomic(p, 3.5)
+    assert p.read_text() == "old" and os.listdir(tmp_path) == ["a.txt"]
+    with pytest.raises(FileNotFoundError):
+        write_atomic(tmp_path / "missing" / "b.txt", "x")
+
+
+def test_csv_rows_with_writer_options(tmp_path):
+    p = tmp_path / "rows.csv"
+    rows = [{"a": 1, "b": 2, "extra": 9}, {"a": 3, "b": 4}]
+    with pytest.raises(ValueError):
+        write_csv_atomic(p, rows, ["a", "b"])
+    assert not p.exists() and os.listdir(tmp_path) == []
+    write_csv_atomic(p, rows, ["a", "b"], extrasaction="ignore", lineterminator="\n")
+    assert p.read_text() == "a,b\n1,2\n3,4\n"
