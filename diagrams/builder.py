@@ -143,8 +143,9 @@ class DiffIKLimits:
         centering_gain: 1/s, pull of the arm's null-space motion towards ``nominal`` (the ready
             pose when None). Default 0: the pull towards the ready pose drove the arm into a
             joint limit from starts far from it (robot sweeps of the embedded shelving model,
-            100 starts each: 99/100 converged at 0.5 on sweep seeds 0 and 1, 100/100 at 0;
-            then 100/100 at 0 on seed 2, not used to choose).
+            100 starts each, ``snmode sweep MODEL --level robot --seed S --ik-centering G``:
+            99/100 converged at 0.5 on seeds 0 and 1, 100/100 at 0; then 100/100 at 0 on
+            seed 2, not used to choose).
     """
 
     joint_margin: float = 0.02

@@ -51,10 +51,12 @@ relative (a solver can show increases of the order of its step error; an increas
 exceeds ``INCREASE_RTOL V + INCREASE_ATOL``). Since the exact flow of ``f`` never raises ``V``,
 the adaptive step control rejects and halves a step that raises it by more than that (not for
 ``ts``; a step at the smallest size is accepted and counted as forced), so increases left in the
-report come from forced steps (measured on the embedded shelving model, 10,000 starts: before
-this rule 8.3 % of the starts rose, the worst by 0.9 and the bound was exceeded by e^5.5; after
-it the worst rise is 2e-8 and the excess e^0.22, at the same cost: the step's evaluation at the
-new point is the next step's first). The Exp solver is second order whatever the stepper
+report come from forced steps (measured on the embedded shelving model, 10,000 starts,
+``snmode sweep snmode_drake/models/shelving.npz --starts 10000``: before this rule, at commit
+4b4783f with its model file, 8.3 % of the starts rose, the worst by 0.9 and the bound was
+exceeded by e^5.5; after it the worst rise is 2e-8 and the excess e^0.22, at the same cost for
+an accepted step: the step's evaluation at the new point is the next step's first; a rejected
+one costs that evaluation more). The Exp solver is second order whatever the stepper
 (`snmode_drake.solvers`): at the default step control its own excess over the bound is a few 1e-3
 on spheres and ~0.1 on SPD(2); ``solver="dc"`` keeps RK4's order (~1e-5) at about twice the cost.
 ``solver="ts"`` integrates a different ODE away from ``x_e`` (the projection onto the tangent

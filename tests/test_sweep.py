@@ -260,8 +260,9 @@ def test_a_step_that_raises_v_is_rejected_on_a_stiff_trained_model():
     """The embedded shelving model (eps = 1e-3: stiff layers) swept with the default step
     control: a step that raises V is an error of the step (the exact flow of f does not) and
     is rejected and halved, so V rises only on steps forced at the smallest step. Measured on
-    10,000 starts before this rule: 8.3 % of the starts with a rise, the worst 0.9, the bound
-    exceeded by e^5.5; after: rises of at most 2e-8, the bound by e^0.22."""
+    10,000 starts (``snmode sweep MODEL --starts 10000``) before this rule (commit 4b4783f):
+    8.3 % of the starts with a rise, the worst 0.9, the bound exceeded by e^5.5; after: rises
+    of at most 2e-8, the bound by e^0.22."""
     from pathlib import Path
 
     path = Path(__file__).parents[1] / "snmode_drake" / "models" / "shelving.npz"
