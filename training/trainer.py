@@ -92,9 +92,16 @@ class _Data:
         self.n_demos = self.demos.shape[0]
 
     def batch(self, gen: torch.Generator, size: int) -> torch.Tensor:
-        if size <= 0 or size >= self.n_demos:
-            return torch.arange(self.n_demos)
-        return torch.randperm(self.n_demos, generator=gen)[:size]
+        """Indices of ``size`` demos drawn at random (0 or at least all: every demo)."""
+        return draw_indices(gen, self.n_demos, size)
+
+
+def draw_indices(gen: torch.Generator, n: int, size: int) -> torch.Tensor:
+    """``size`` of ``range(n)`` drawn at random without repetition; all of them, in order, when
+    ``size`` is 0 or at least ``n``."""
+    if size <= 0 or size >= n:
+        return torch.arange(n)
+    return torch.randperm(n, generator=gen)[:size]
 
 
 class Trainer:
@@ -340,7 +347,8 @@ class Trainer:
                     loss = self.tangent_loss(idx)
                 elif name == "lyapunov":
                     # demos and solutions of g alike (batch 0: all of them)
-                    loss = self.lyapunov_loss(trajs[self._trajectory_batch(len(trajs), st)])
+                    sel = draw_indices(self.gen, len(trajs), 2 * st.batch)
+                    loss = self.lyapunov_loss(trajs[sel])
                 else:
                     frac = step / max(1, st.steps - 1)
                     shot = int(round(st.shot_min + (st.shot_max - st.shot_min) * frac))
@@ -396,14 +404,6 @@ class Trainer:
             rmse, _ = self.evaluate("f")
             if math.isfinite(rmse) and (self.best is None or rmse < self.best[0]):
                 self.best = (rmse, copy.deepcopy(self.model.state_dict()))
-
-    def _trajectory_batch(self, n: int, st) -> torch.Tensor:
-        """Indices of stage 2's trajectories for one step: all ``n`` when ``st.batch`` is 0,
-        else ``2 batch`` of them drawn at random (demos and solutions of ``g`` alike)."""
-        size = 2 * st.batch
-        if size <= 0 or size >= n:
-            return torch.arange(n)
-        return torch.randperm(n, generator=self.gen)[:size]
 
     @torch.no_grad()
     def _lyapunov_trajectories(self) -> torch.Tensor:
