@@ -141,6 +141,12 @@ class NumpyOps:
         return np.asarray(x)
 
     @staticmethod
+    def spd_exp(X, U):
+        """``exp_X(U)`` on SPD(n) (`spd_exp_forward`)."""
+        X, U = np.broadcast_arrays(X, U)
+        return spd_exp_forward(np, X, U)[0]
+
+    @staticmethod
     def sym_fn(M, kind: str):
         """``Q fn(L) Q^T`` for symmetric ``M = Q diag(L) Q^T``, ``fn`` named by ``kind``."""
         w, Q = np.linalg.eigh(M)
@@ -172,6 +178,7 @@ class TorchOps:
         self.ones_like = torch.ones_like
         self.diag_embed = torch.diag_embed
         self._sym_fn = None
+        self._spd_exp = None
 
     def asarray(self, x, like=None):
         if like is not None:
@@ -255,6 +262,14 @@ class TorchOps:
             self._sym_fn = _make_torch_sym_fn(self.torch)
         return self._sym_fn.apply(M, kind)
 
+    def spd_exp(self, X, U):
+        """``exp_X(U)`` on SPD(n) as one autograd node (`spd_exp_forward`, `spd_exp_backward`;
+        numpy arithmetic for CPU tensors); first derivatives only."""
+        if self._spd_exp is None:
+            self._spd_exp = _make_torch_spd_exp(self.torch)
+        X, U = self.torch.broadcast_tensors(X, U)
+        return self._spd_exp.apply(X, U)
+
 
 def _make_torch_sym_fn(torch):
     from torch.autograd.function import once_differentiable
@@ -277,6 +292,68 @@ def _make_torch_sym_fn(torch):
             return Q @ (gamma * inner) @ Q.transpose(-1, -2), None
 
     return SymFn
+
+
+def spd_exp_forward(xp, X, U):
+    """``(exp_X(U), cache)`` on SPD(n), ``xp`` numpy or torch itself: with ``X = L L^T`` and
+    ``W = L^-1 U L^-T = Q diag(w) Q^T``, ``exp_X(U) = X + L Q expm1(w) Q^T L^T`` (exactly ``X``
+    at ``U = 0``, no cancellation for small ``U``), symmetrised against rounding."""
+    L = xp.linalg.cholesky(X)
+    Li = xp.linalg.inv(L)
+    W = Li @ U @ xp.swapaxes(Li, -1, -2)
+    w, Q = xp.linalg.eigh(0.5 * (W + xp.swapaxes(W, -1, -2)))
+    LQ = L @ Q
+    E = (LQ * xp.expm1(w)[..., None, :]) @ xp.swapaxes(LQ, -1, -2)
+    out = X + 0.5 * (E + xp.swapaxes(E, -1, -2))
+    return out, (L, Li, w, Q, LQ)
+
+
+def spd_exp_backward(xp, cache, C):
+    """``(X_bar, U_bar)`` of `spd_exp_forward` for the cotangent ``C``, both symmetric.
+
+    With ``A = X^-1 U = P diag(w) P^-1``, ``P = L^-T Q``, ``exp_X(U) = X expm(A)`` and, for
+    symmetric ``dX, dU``, ``Gamma`` the divided differences of exp at ``w`` and
+    ``K = (LQ)^T C (LQ)``:
+        U_bar = L^-T Q (Gamma o K) Q^T L^-1,
+        X_bar = C L Q e^w Q^T L^-1 - L^-T Q ((Gamma o K) diag(w)) Q^T L^-1.
+    """
+    L, Li, w, Q, LQ = cache
+    C = 0.5 * (C + xp.swapaxes(C, -1, -2))
+    K = xp.swapaxes(LQ, -1, -2) @ C @ LQ
+    GK = _dd_exp(xp, w[..., :, None], w[..., None, :]) * K
+    LiQ = xp.swapaxes(Li, -1, -2) @ Q
+    LiQt = xp.swapaxes(LiQ, -1, -2)
+    Ub = LiQ @ GK @ LiQt
+    Xb = C @ (LQ * xp.exp(w)[..., None, :]) @ LiQt - LiQ @ (GK * w[..., None, :]) @ LiQt
+    return 0.5 * (Xb + xp.swapaxes(Xb, -1, -2)), 0.5 * (Ub + xp.swapaxes(Ub, -1, -2))
+
+
+def _make_torch_spd_exp(torch):
+    from torch.autograd.function import once_differentiable
+
+    class SPDExp(torch.autograd.Function):
+        @staticmethod
+        def forward(ctx, X, U):
+            cpu = X.device.type == "cpu"
+            if cpu:
+                out, cache = spd_exp_forward(np, X.detach().numpy(), U.detach().numpy())
+                out = torch.from_numpy(out)
+            else:
+                out, cache = spd_exp_forward(torch, X, U)
+            ctx.cache, ctx.cpu = cache, cpu
+            return out
+
+        @staticmethod
+        @once_differentiable
+        def backward(ctx, C):
+            if ctx.cpu:
+                Xb, Ub = spd_exp_backward(np, ctx.cache, C.detach().numpy())
+                Xb, Ub = torch.from_numpy(Xb), torch.from_numpy(Ub)
+            else:
+                Xb, Ub = spd_exp_backward(torch, ctx.cache, C)
+            return Xb, Ub
+
+    return SPDExp
 
 
 def _dd_exp(xp, a, b):

@@ -2,7 +2,7 @@
 
 ``stable_field_forward`` evaluates ``g``, ``V``, ``grad V`` and ``f`` of an sNMODE from its
 (folded) weights on a flat batch; ``stable_field_backward`` is its reverse mode, step by step,
-for products of ``R^n`` and ``S^n``. `snmode_drake.fused` wraps both as a torch autograd
+for products of ``R^n``, ``S^n`` and ``SPD(n)``. `snmode_drake.fused` wraps both as a torch autograd
 Function for training; `snmode_drake.runtime` evaluates deployed models with the forward alone,
 on numpy, for any manifold.
 
@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from snmode_drake.manifolds import Euclidean, Manifold, Product, Sphere
+from snmode_drake.backend import _SPECTRAL
+from snmode_drake.manifolds import SPD, Euclidean, Manifold, Product, Sphere
 
 _TAU2 = {"float64": 1e-300, "float32": 1e-37}
 _FLOOR = {"float64": 1e-12, "float32": 1e-6}
@@ -33,7 +34,8 @@ def _dt(x) -> str:
 
 
 def component_kinds(m: Manifold) -> list[tuple[str, slice]] | None:
-    """``[("R" | "S", slice), ...]`` for products of Euclidean spaces and spheres, else None."""
+    """``[("R" | "S" | "P", slice), ...]`` for products of Euclidean spaces, spheres and SPD
+    spaces (``"P"``, flat ``n * n`` entries), else None."""
     comps = m.components if isinstance(m, Product) else (m,)
     slices = m.slices if isinstance(m, Product) else (slice(0, m.ambient_size),)
     kinds = []
@@ -42,9 +44,104 @@ def component_kinds(m: Manifold) -> list[tuple[str, slice]] | None:
             kinds.append(("S", s))
         elif isinstance(c, Euclidean):
             kinds.append(("R", s))
+        elif isinstance(c, SPD):
+            kinds.append(("P", s))
         else:
             return None
     return kinds
+
+
+# --- SPD(n) components ---------------------------------------------------------------------------
+# Points X = L L^T (Cholesky), tangent vectors symmetric, <A, B>_X = tr(X^-1 A X^-1 B); the maps
+# as `SPD` computes them. Gradients in x are returned symmetrised: every SPD point the solvers
+# produce is symmetrised (`SPD.exp` ends in sym), so only the symmetric part reaches a parameter.
+def _mat(a, s):
+    """The ``(N, n, n)`` matrices of the flat columns ``s`` of ``a``."""
+    n = int(round((s.stop - s.start) ** 0.5))
+    return a[:, s].reshape(a.shape[0], n, n)
+
+
+def _flat(xp, M):
+    return M.reshape(M.shape[0], M.shape[1] * M.shape[2])
+
+
+def _sym(xp, M):
+    return 0.5 * (M + xp.mT(M))
+
+
+def _spd_geometry(xp, kinds, x):
+    """Per component: None, or ``(X, L, L^-1, X^-1)`` for an SPD component."""
+    out = []
+    for kind, s in kinds:
+        if kind == "P":
+            X = _mat(x, s)
+            L = xp.cholesky(X)
+            Li = xp.solve(L, xp.eye(X.shape[-1], X) + xp.zeros_like(X))
+            out.append((X, L, Li, xp.mT(Li) @ Li))
+        else:
+            out.append(None)
+    return out
+
+
+def _rgrad(xp, kinds, geo, x, q):
+    """The Riemannian gradient of a function of ``x`` with Euclidean gradient ``q``."""
+    if geo is None or all(p is None for p in geo):
+        return _proj(xp, kinds, x, q)
+    parts = []
+    for (kind, s), p in zip(kinds, geo, strict=True):
+        if kind == "P":
+            X = p[0]
+            parts.append(_flat(xp, _sym(xp, X @ _sym(xp, _mat(q, s)) @ X)))
+        else:
+            parts.append(_proj(xp, [(kind, slice(0, s.stop - s.start))], x[:, s], q[:, s]))
+    return parts[0] if len(parts) == 1 else xp.concat(parts, axis=-1)
+
+
+def _rgrad_vjp(xp, kinds, geo, x, q, cot):
+    """``(q_bar, x_bar)`` of `_rgrad` for the cotangent ``cot``."""
+    if geo is None or all(p is None for p in geo):
+        return _proj_vjp(xp, kinds, x, q, cot)
+    qb, xb = [], []
+    for (kind, s), p in zip(kinds, geo, strict=True):
+        if kind == "P":
+            X = p[0]
+            C, Q = _sym(xp, _mat(cot, s)), _sym(xp, _mat(q, s))
+            qb.append(_flat(xp, _sym(xp, X @ C @ X)))
+            xb.append(_flat(xp, _sym(xp, C @ X @ Q + Q @ X @ C)))
+        else:
+            a, b = _proj_vjp(xp, [(kind, slice(0, s.stop - s.start))], x[:, s], q[:, s], cot[:, s])
+            qb.append(a)
+            xb.append(b)
+    if len(qb) == 1:
+        return qb[0], xb[0]
+    return xp.concat(qb, axis=-1), xp.concat(xb, axis=-1)
+
+
+def _dual(xp, kinds, geo, v):
+    """The covector ``<v, .>_x`` as an ambient array: ``v`` itself for R and S (dot products),
+    ``X^-1 V X^-1`` for SPD."""
+    if geo is None or all(p is None for p in geo):
+        return v
+    parts = []
+    for (kind, s), p in zip(kinds, geo, strict=True):
+        parts.append(_flat(xp, p[3] @ _mat(v, s) @ p[3]) if kind == "P" else v[:, s])
+    return parts[0] if len(parts) == 1 else xp.concat(parts, axis=-1)
+
+
+def _inner_x_vjp(xp, kinds, geo, G, DG, g, w_gg, w_GG):
+    """Gradient in ``x`` of ``w_gg <G, g>_x + w_GG <G, G>_x`` at fixed ``G, g`` (weights per
+    row), given the dual ``DG`` of ``G`` (`_dual`): zero on R and S; on SPD
+    ``d tr(X^-1 A X^-1 B) = -sym2(X^-1 A X^-1 B X^-1)``."""
+    parts = []
+    for (kind, s), p in zip(kinds, geo, strict=True):
+        if kind == "P":
+            Gm, gm, Xi = _mat(G, s), _mat(g, s), p[3]
+            M = w_gg[:, None, None] * (_mat(DG, s) @ gm @ Xi)
+            M = M + w_GG[:, None, None] * (_mat(DG, s) @ Gm @ Xi)
+            parts.append(_flat(xp, -(M + xp.mT(M))))
+        else:
+            parts.append(xp.zeros_like(G[:, s]))
+    return parts[0] if len(parts) == 1 else xp.concat(parts, axis=-1)
 
 
 # --- per-component pieces (forward and vector-Jacobian products in x) --------------------------
@@ -54,6 +151,8 @@ def _proj(xp, kinds, x, v):
         if kind == "S":
             xs, vs = x[:, s], v[:, s]
             parts.append(vs - xp.sum(xs * vs, axis=-1, keepdims=True) * xs)
+        elif kind == "P":
+            parts.append(_flat(xp, _sym(xp, _mat(v, s))))
         else:
             parts.append(v[:, s])
     return parts[0] if len(parts) == 1 else xp.concat(parts, axis=-1)
@@ -68,6 +167,9 @@ def _proj_vjp(xp, kinds, x, v, cot):
             xc = xp.sum(xs * cs, axis=-1, keepdims=True)
             vb.append(cs - xc * xs)
             xb.append(-(xp.sum(xs * vs, axis=-1, keepdims=True) * cs + xc * vs))
+        elif kind == "P":
+            vb.append(_flat(xp, _sym(xp, _mat(cot, s))))
+            xb.append(xp.zeros_like(cot[:, s]))
         else:
             vb.append(cot[:, s])
             xb.append(xp.zeros_like(cot[:, s]))
@@ -76,14 +178,25 @@ def _proj_vjp(xp, kinds, x, v, cot):
     return xp.concat(vb, axis=-1), xp.concat(xb, axis=-1)
 
 
-def _log_sqdist(xp, kinds, x, y):
+def _log_sqdist(xp, kinds, x, y, geo=None):
     """``log_x(y)``, ``d(x, y)^2`` and what the backward needs, exactly as the manifolds
-    compute them (`Sphere._log_parts`)."""
+    compute them (`Sphere._log_parts`, `SPD.log_sqdist`)."""
     logs, d2, cache = [], None, []
-    for kind, s in kinds:
+    for i, (kind, s) in enumerate(kinds):
         xs, ys = x[:, s], y[s]
         d = ys - xs
-        if kind == "S":
+        if kind == "P":
+            # log_X(Y) = L logm(L^-1 Y L^-T) L^T; the whitened Y - X has eigenvalues mu,
+            # logm(...) = U log1p(mu) U^T (exactly 0 at Y = X)
+            _, L, Li, _ = geo[i]
+            D = _mat(d, slice(0, s.stop - s.start))
+            mu, U = xp.eigh(_sym(xp, Li @ D @ xp.mT(Li)))
+            lg = xp.log1p(mu)
+            G0 = (U * lg[:, None, :]) @ xp.mT(U)
+            logs.append(_flat(xp, _sym(xp, L @ G0 @ xp.mT(L))))
+            t2c = xp.sum(lg * lg, axis=-1)
+            cache.append((mu, U, G0))
+        elif kind == "S":
             tau2, floor = _TAU2[_dt(x)], _FLOOR[_dt(x)]
             xd = xp.sum(xs * d, axis=-1, keepdims=True)
             v = d - xd * xs
@@ -105,12 +218,29 @@ def _log_sqdist(xp, kinds, x, y):
     return log, d2, cache
 
 
-def _log_sqdist_vjp(xp, kinds, x, cache, log_bar, d2_bar):
+def _log_sqdist_vjp(xp, kinds, x, cache, log_bar, d2_bar, geo=None):
     """``x_bar`` of ``(log_x(y), d(x, y)^2)`` for cotangents ``log_bar`` and ``d2_bar``."""
     xb = []
-    for (kind, s), cc in zip(kinds, cache, strict=True):
+    for i, ((kind, s), cc) in enumerate(zip(kinds, cache, strict=True)):
         lb = log_bar[:, s]
-        if kind == "S":
+        if kind == "P":
+            # With Z = L^-1 Y L^-T = U diag(lam) U^T, lam = 1 + mu, log_X(Y) = X logm(X^-1 Y) and
+            # X^-1 Y = P diag(lam) P^-1, P = L^-T U. For a symmetric dX, with Gamma the divided
+            # differences of log at lam and E = U^T L^-1 dX L^-T U:
+            #   d log = dX logm(X^-1 Y) - L U (Gamma o (E diag(lam))) U^T L^T,
+            # and grad_X d^2 = -2 X^-1 log_X(Y) X^-1 = -2 L^-T logm(Z) L^-1.
+            mu, U, G0 = cc
+            _, L, Li, _ = geo[i]
+            C = _sym(xp, _mat(lb, slice(0, s.stop - s.start)))
+            LU = L @ U
+            K = xp.mT(LU) @ C @ LU
+            gamma = _SPECTRAL["log1p"][1](xp, mu[:, :, None], mu[:, None, :])
+            H = (gamma * K) * (1 + mu)[:, None, :]
+            LiU = xp.mT(Li) @ U
+            M = C @ L @ G0 @ Li - LiU @ H @ xp.mT(LiU)
+            M = _sym(xp, M) - (2 * d2_bar)[:, None, None] * (xp.mT(Li) @ G0 @ Li)
+            xb.append(_flat(xp, M))
+        elif kind == "S":
             d, xd, v, r, c, theta, rdiv, ratio, t2pos = cc
             xs = x[:, s]
             ratio_b = xp.sum(lb * v, axis=-1, keepdims=True)
@@ -145,7 +275,8 @@ def _off_cut_locus(xp, kinds, x, x_e):
 
 
 class _Generic:
-    """The manifold's own maps on flat arrays, for manifolds without a fast path (SPD)."""
+    """The manifold's own maps on flat arrays, for manifolds without a fast path (none of the
+    built-in ones: `component_kinds` covers R^n, S^n, SPD(n) and their products)."""
 
     def __init__(self, m: Manifold, x, x_e):
         self.m, self.X, self.Xe = m, m.from_flat(x), m.from_flat(x_e)
@@ -174,8 +305,11 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
     kinds, alpha, eps, dr, mk, width, tiny = info
     N, m = x.shape
     geo = None if kinds is not None else _Generic(manifold, x, x_e)
+    sp = None
     if geo is None:
         keep = _off_cut_locus(xp, kinds, x, x_e)
+        if any(kind == "P" for kind, _ in kinds):
+            sp = _spd_geometry(xp, kinds, x)
     else:
         cut = manifold.near_cut(geo.Xe, geo.X, float(np.finfo(_dt(x)).eps) ** 0.5)
         keep = None if cut is None else xp.cast(~cut, x)
@@ -222,16 +356,18 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
     s = zcl * zcl / (2 * dr) + xp.relu(zc - dr)
     ds = zcl / dr
     if geo is None:
-        log_e, d2, lcache = _log_sqdist(xp, kinds, x, x_e)
+        log_e, d2, lcache = _log_sqdist(xp, kinds, x, x_e, sp)
     else:
         (log_e, d2), lcache = geo.log_sqdist(), None
     V = s + eps * d2
     q = ds[:, None] * e
-    G = (_proj(xp, kinds, x, q) if geo is None else geo.rgrad(q)) - (2 * eps) * log_e
+    G = (_rgrad(xp, kinds, sp, x, q) if geo is None else geo.rgrad(q)) - (2 * eps) * log_e
     # stability projection
+    DG = None
     if geo is None:
-        sg = xp.sum(G * g, axis=-1) + alpha * V
-        n = xp.sum(G * G, axis=-1) + tiny
+        DG = _dual(xp, kinds, sp, G)
+        sg = xp.sum(DG * g, axis=-1) + alpha * V
+        n = xp.sum(DG * G, axis=-1) + tiny
     else:
         sg = geo.inner(G, g) + alpha * V
         n = geo.inner(G, G) + tiny
@@ -274,6 +410,8 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
         n=n,
         k=k,
         lcache=lcache,
+        sp=sp,
+        DG=DG,
     )
     return f, cache
 
@@ -291,16 +429,21 @@ def stable_field_backward(xp, info, c, fb):
     if c["keep"] is not None:
         fb = fb * c["keep"][:, None]
     # projection f = g - k G, k = relu(<G, g> + alpha V) / (<G, G> + tiny)
+    sp, DG = c["sp"], c["DG"]
     p = xp.sum(fb * G, axis=-1)
     on = xp.cast(c["sg"] > 0, x)
     a_ = p * on / n
     b_ = p * c["rr"] / (n * n)
-    g_b = fb - a_[:, None] * G
-    G_b = (2 * b_)[:, None] * G - k[:, None] * fb - a_[:, None] * g
+    # <., .>_x: dot products on R and S; on SPD also a function of x (_dual, _inner_x_vjp)
+    Dg = _dual(xp, kinds, sp, g)
+    g_b = fb - a_[:, None] * DG
+    G_b = (2 * b_)[:, None] * DG - k[:, None] * fb - a_[:, None] * Dg
     V_b = -alpha * a_
-    # G = proj_x(q) - 2 eps log_x(x_e);  V = s + eps d2
-    q_b, x_b = _proj_vjp(xp, kinds, x, c["q"], G_b)
-    x_b = x_b + _log_sqdist_vjp(xp, kinds, x, c["lcache"], -2 * eps * G_b, eps * V_b)
+    # G = rgrad_x(q) - 2 eps log_x(x_e);  V = s + eps d2
+    q_b, x_b = _rgrad_vjp(xp, kinds, sp, x, c["q"], G_b)
+    if sp is not None:
+        x_b = x_b + _inner_x_vjp(xp, kinds, sp, G, DG, g, -a_, b_)
+    x_b = x_b + _log_sqdist_vjp(xp, kinds, x, c["lcache"], -2 * eps * G_b, eps * V_b, sp)
     e_b = c["ds"][:, None] * q_b
     ds_b = xp.sum(q_b * c["e"], axis=-1)
     zc = c["zc"]

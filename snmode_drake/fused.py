@@ -11,8 +11,9 @@ The arithmetic is written once against the array namespace of `snmode_drake.back
 on numpy for CPU tensors: on arrays of a few hundred numbers numpy's per-operation cost is a
 fraction of torch's, and that cost is all there is. Other devices run it in torch.
 
-Supported: products of ``R^n`` and ``S^n`` (metrics induced by the ambient space: inner
-products are dot products); `SNMODE.f` falls back to the reference path elsewhere (SPD).
+Supported: products of ``R^n``, ``S^n`` and ``SPD(n)`` (affine-invariant metric, written with
+Cholesky factors and eigendecompositions of the whitened matrices, `snmode_drake.field`);
+`SNMODE.f` falls back to `SNMODE.evaluate` (autograd) on any other manifold.
 ``h(x_e)`` and ``C(F(x_e))`` are recomputed at every call as an extra row of the batch, which
 also makes ``f(x_e) = 0`` exact. First derivatives only (``once_differentiable``).
 """

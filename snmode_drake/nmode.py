@@ -298,9 +298,9 @@ class SNMODE(nn.Module):
         """The stable field (paper eq. stable-nmode): ``g`` corrected along ``grad V``; 0 on the
         cut locus of ``x_e`` where ``grad V`` is undefined, and 0 at ``x_e``.
 
-        On products of ``R^n`` and ``S^n`` this runs as one autograd node with a hand-written
-        backward (`snmode_drake.fused`); elsewhere through `evaluate`. Both use the arithmetic
-        of the numpy runtime; `f_reference` is an independent plain-torch formulation."""
+        On products of ``R^n``, ``S^n`` and ``SPD(n)`` this runs as one autograd node with a
+        hand-written backward (`snmode_drake.fused`); elsewhere through `evaluate`. Both use the
+        arithmetic of the numpy runtime; `f_reference` is an independent plain-torch formulation."""
         if self._kinds is None:
             return self.evaluate(x, consts)["f"]
         self.manifold.check_shape(x, "x")
@@ -309,7 +309,7 @@ class SNMODE(nn.Module):
         xf = x.reshape(-1, m)
         packed, layout = consts["packed"]
         info = (*self._field_info(), layout, len(consts["U"]))
-        out = StableField.apply(info, xf, self.x_e, packed)
+        out = StableField.apply(info, xf, self.manifold.to_flat(self.x_e), packed)
         return out.reshape(x.shape)
 
     def _field_info(self) -> tuple:

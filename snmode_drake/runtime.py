@@ -301,7 +301,12 @@ class _SinglePoint:
 
     @staticmethod
     def supports(model: Model) -> bool:
-        return model._info[0] is not None and model.config["icnn_depth"] == 2
+        kinds = model._info[0]
+        return (
+            kinds is not None
+            and all(kind in "RS" for kind, _ in kinds)
+            and model.config["icnn_depth"] == 2
+        )
 
     def _h(self, t):
         a = t[: self.h1]

@@ -58,11 +58,9 @@ class SPD(Manifold):
         return _sym(ops, ops.solve(L, ops.mT(A)))
 
     def exp(self, x: Array, u: Array) -> Array:
-        ops = get_ops(x, u)
-        L = ops.cholesky(x)
-        # S + L expm1(L^-1 U L^-T) L^T: exactly S at U = 0, no cancellation for small U.
-        E = ops.sym_fn(self._whiten(ops, L, u), "expm1")
-        return _sym(ops, x + L @ E @ ops.mT(L))
+        # S + L expm1(L^-1 U L^-T) L^T: exactly S at U = 0, no cancellation for small U; under
+        # torch one autograd node with a closed-form backward (`backend.spd_exp_backward`).
+        return get_ops(x, u).spd_exp(x, u)
 
     def log(self, x: Array, y: Array) -> Array:
         ops = get_ops(x, y)

@@ -168,3 +168,56 @@ def test_check_point_names_the_problem():
         SPD(2).check_point(np.diag([1.0, -1.0]))
     with pytest.raises(ValueError, match=r"x \(component S3\): not a point of S3"):
         get_manifold("R3xS3").check_point(np.array([0, 0, 0, 2.0, 0, 0, 0]))
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_spd_exp_backward_matches_autograd_of_its_formula(n):
+    # SPD.exp is one autograd node with a closed-form backward (backend.spd_exp_backward):
+    # compare with autograd through the plain formula X + L expm1(L^-1 U L^-T) L^T, on
+    # symmetric cotangents (points and tangent vectors are symmetric), also at U = 0, X = I,
+    # where the eigenvalues repeat, and with one base point broadcast over the batch.
+    from snmode_drake.backend import get_ops, spd_exp_backward, spd_exp_forward
+
+    m = get_manifold(f"SPD{n}")
+
+    def formula(X, U):
+        L = torch.linalg.cholesky(X)
+        W = torch.linalg.solve_triangular(L, U, upper=False)
+        W = torch.linalg.solve_triangular(L, W.transpose(-1, -2), upper=False)
+        # expm1 of the whitened U through the spectral function with a finite backward at
+        # repeated eigenvalues (torch.linalg.eigh's own backward is NaN there)
+        E = get_ops(W).sym_fn(0.5 * (W + W.transpose(-1, -2)), "expm1")
+        out = X + L @ E @ L.transpose(-1, -2)
+        return 0.5 * (out + out.transpose(-1, -2))
+
+    def sym(t):
+        return 0.5 * (t + t.transpose(-1, -2))
+
+    X = m.random_point(30, rng=1)
+    U = m.random_tangent(X, rng=2, scale=0.7)
+    cases = [
+        (X, U),
+        (np.broadcast_to(np.eye(n), (4, n, n)).copy(), np.zeros((4, n, n))),
+        (m.random_point(rng=5), U),
+    ]
+    gen = torch.Generator().manual_seed(3)
+    for Xn, Un in cases:
+        Xt = torch.tensor(Xn, requires_grad=True)
+        Ut = torch.tensor(Un, requires_grad=True)
+        out = m.exp(Xt, Ut)
+        C = sym(torch.randn(out.shape, dtype=torch.float64, generator=gen))
+        ref = formula(*torch.broadcast_tensors(Xt, Ut))
+        assert (out - ref).abs().max() <= 1e-12 * (1 + ref.abs().max())
+        got = torch.autograd.grad((out * C).sum(), [Xt, Ut])
+        want = torch.autograd.grad((ref * C).sum(), [Xt, Ut])
+        for a, b in zip(got, want, strict=True):
+            assert torch.isfinite(a).all()
+            assert (sym(a) - sym(b)).abs().max() <= 1e-10 * (1 + b.abs().max())
+    # the torch arithmetic (devices other than the CPU) agrees with the numpy one
+    Cn = np.random.default_rng(4).standard_normal(X.shape)
+    o_n, c_n = spd_exp_forward(np, X, U)
+    o_t, c_t = spd_exp_forward(torch, torch.tensor(X), torch.tensor(U))
+    assert np.abs(o_t.numpy() - o_n).max() < 1e-12 * (1 + np.abs(o_n).max())
+    grads_t = spd_exp_backward(torch, c_t, torch.tensor(Cn))
+    for a, b in zip(grads_t, spd_exp_backward(np, c_n, Cn), strict=True):
+        assert np.abs(a.numpy() - b).max() < 1e-10 * (1 + np.abs(b).max())

@@ -24,7 +24,9 @@ def points(m, xe, n=300):
     return torch.tensor(np.concatenate(list(g.values())))
 
 
-@pytest.mark.parametrize("spec", ["S3", "R3", "S2xR2", "R3xS3", "(R3xS3)^3"])
+@pytest.mark.parametrize(
+    "spec", ["S3", "R3", "S2xR2", "R3xS3", "(R3xS3)^3", "SPD2", "SPD3", "R2xSPD2"]
+)
 @pytest.mark.parametrize("name", list(CONFIGS))
 def test_fused_matches_reference_values_and_gradients(spec, name):
     m = get_manifold(spec)
@@ -45,6 +47,12 @@ def test_fused_matches_reference_values_and_gradients(spec, name):
     # differences are amplified accordingly: compare x-gradients 1e-4 away from x_e.
     far = m.dist(x.detach().numpy(), model.x_e.numpy()) > 1e-4
     a, b = g1[0][far], g2[0][far]
+    if "SPD" in spec:
+        # SPD points are symmetric matrices: the fused backward returns the symmetric part of
+        # the x-gradient (all that reaches a parameter through the solvers' symmetrised
+        # points), the reference's Cholesky reads the lower triangle only.
+        xs = x.detach()[far]
+        a, b = m.proj(xs, a), m.proj(xs, b)
     assert (a - b).abs().max() <= 1e-9 * (1 + b.abs().max())
     for a, b in zip(g1[1:], g2[1:], strict=True):
         if b is None:
@@ -61,9 +69,10 @@ def test_fused_is_exact_at_the_equilibrium_and_zero_on_the_cut_locus():
     assert torch.equal(model.f(cut), torch.zeros(7, dtype=torch.float64))
 
 
-def test_torch_backend_of_the_fused_code_matches_numpy():
+@pytest.mark.parametrize("spec", ["R3xS3", "R2xSPD2"])
+def test_torch_backend_of_the_fused_code_matches_numpy(spec):
     # Non-CPU tensors run the same code on torch ops: exercise that path on the CPU.
-    m = get_manifold("R3xS3")
+    m = get_manifold(spec)
     model = SNMODE(m, m.origin(), seed=6)
     c = model.constants()
     x = points(m, model.x_e.numpy(), 50)
@@ -85,16 +94,32 @@ def test_torch_backend_of_the_fused_code_matches_numpy():
     fb = np.random.default_rng(7).standard_normal(fn.shape)
     gt = fused.stable_field_backward(get_ops(x), info, cache_t, torch.tensor(fb))
     gn = fused.stable_field_backward(get_ops(fn), info, cache_n, fb)
-    flat_t = [gt[0], gt[1], gt[2], gt[3], *gt[4], gt[5], gt[6], *gt[7]]
-    flat_n = [gn[0], gn[1], gn[2], gn[3], *gn[4], gn[5], gn[6], *gn[7]]
-    for a, b in zip(flat_t, flat_n, strict=True):
-        assert np.abs(a.numpy() - b).max() < 1e-12 * (1 + np.abs(b).max())
+    # x-gradients 1e-4 away from x_e, as above (on SPD the two LAPACKs pick different
+    # eigenvectors of the near-zero whitened x_e - x, and the kink amplifies the rounding)
+    far = m.dist(x.numpy(), model.x_e.numpy()) > 1e-4
+    flat_t = [gt[0][far], gt[1], gt[2], gt[3], *gt[4], gt[5], gt[6], *gt[7]]
+    flat_n = [gn[0][far], gn[1], gn[2], gn[3], *gn[4], gn[5], gn[6], *gn[7]]
+    for i, (a, b) in enumerate(zip(flat_t, flat_n, strict=True)):
+        tol = 1e-10 if i == 0 else 1e-12  # x-gradients: as in the test above
+        assert np.abs(a.numpy() - b).max() < tol * (1 + np.abs(b).max())
 
 
-def test_spd_runs_the_generic_path_and_matches_the_reference():
+def test_spd_is_fused_and_exact_at_the_equilibrium():
     m = get_manifold("SPD2")
     model = SNMODE(m, m.random_point(rng=7, scale=0.5), seed=8)
-    assert model._kinds is None
+    assert model._kinds == [("P", slice(0, 4))]
+    assert torch.equal(model.f(model.x_e), torch.zeros(2, 2, dtype=torch.float64))
+    x = torch.tensor(m.random_point(20, rng=9))
+    f = model.f(x)
+    assert torch.equal(f, f.transpose(-1, -2))  # tangent vectors: symmetric matrices
+
+
+def test_manifolds_without_a_fast_path_run_the_generic_path():
+    # A manifold outside R^n, S^n, SPD(n) and their products (here SPD with its fast path
+    # switched off) runs `evaluate` on the manifold's own maps, differentiated by autograd.
+    m = get_manifold("SPD2")
+    model = SNMODE(m, m.random_point(rng=7, scale=0.5), seed=8)
+    model._kinds = None
     x = torch.tensor(m.random_point(200, rng=9)).requires_grad_(True)
     R = torch.randn(x.shape, dtype=torch.float64, generator=torch.Generator().manual_seed(3))
     grads = []
