@@ -343,20 +343,25 @@ class Trainer:
                     break
                 idx = d.batch(self.gen, st.batch)
                 shot = None
-                if name == "tangent":
-                    loss = self.tangent_loss(idx)
-                elif name == "lyapunov":
-                    # demos and solutions of g alike (batch 0: all of them)
-                    sel = draw_indices(self.gen, len(trajs), 2 * st.batch)
-                    loss = self.lyapunov_loss(trajs[sel])
-                else:
-                    frac = step / max(1, st.steps - 1)
-                    shot = int(round(st.shot_min + (st.shot_max - st.shot_min) * frac))
-                    phase = int(torch.randint(0, max(1, shot), (1,), generator=self.gen))
-                    loss = self.shooting_loss(
-                        "g" if name == "shoot_g" else "f", idx, shot, phase, delta
-                    )
-                value = float(loss.detach())
+                try:
+                    if name == "tangent":
+                        loss = self.tangent_loss(idx)
+                    elif name == "lyapunov":
+                        # demos and solutions of g alike (batch 0: all of them)
+                        sel = draw_indices(self.gen, len(trajs), 2 * st.batch)
+                        loss = self.lyapunov_loss(trajs[sel])
+                    else:
+                        frac = step / max(1, st.steps - 1)
+                        shot = int(round(st.shot_min + (st.shot_max - st.shot_min) * frac))
+                        phase = int(torch.randint(0, max(1, shot), (1,), generator=self.gen))
+                        loss = self.shooting_loss(
+                            "g" if name == "shoot_g" else "f", idx, shot, phase, delta
+                        )
+                    value = float(loss.detach())
+                except (np.linalg.LinAlgError, torch.linalg.LinAlgError):
+                    # a solution that left SPD in floating point (an overflowing exp) fails
+                    # its Cholesky factorisation: a non-finite step like any other
+                    value = math.nan
                 if not math.isfinite(value):
                     bad += 1
                     self.nonfinite += 1

@@ -144,3 +144,24 @@ def test_stage_2_fits_v_on_the_demos_and_on_solutions_of_g(s3_data, batch, monke
     else:
         assert all(len(s) == 2 for s in seen)
     assert any(not is_demo(t) for s in seen for t in s)  # solutions of g are used
+
+
+@pytest.mark.parametrize("error", [np.linalg.LinAlgError, torch.linalg.LinAlgError])
+def test_a_failed_factorisation_counts_as_a_non_finite_step(s3_data, error, monkeypatch):
+    """A solution that leaves SPD in floating point fails its Cholesky factorisation (numpy
+    in the fused path, torch elsewhere): the step is skipped like a non-finite loss, and
+    training goes on."""
+    cfg = tiny_config(steps=6)
+    tr = Trainer(s3_data, cfg, seed=0, progress=False)
+    calls = []
+    loss = tr.tangent_loss
+
+    def flaky(idx):
+        calls.append(1)
+        if len(calls) in (2, 3):
+            raise error("Matrix is not positive definite")
+        return loss(idx)
+
+    monkeypatch.setattr(tr, "tangent_loss", flaky)
+    result = tr.run()
+    assert result.nonfinite_steps == 2 and np.isfinite(result.rmse)
