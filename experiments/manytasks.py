@@ -96,10 +96,12 @@ RESULTS = ROOT / "results"
 DEFAULT_ROOT = ROOT.parent / "shared" / "data" / "robottasks9"
 SCRIPT = "experiments/manytasks.py"
 
-# The paper's numbers for jointly learning k manipulators: the loss per k and the training time
-# (the paper states the time only for k = 2 and k = 9).
+# The paper's numbers for jointly learning k manipulators (the table of its figure "manytasks"):
+# the loss (root mean squared distance) and the training time per k, on a 24-core CPU.
 PAPER_LOSS = {2: 0.05, 3: 0.12, 4: 0.19, 5: 0.21, 6: 0.31, 7: 0.29, 8: 0.26, 9: 0.26}
-PAPER_TIME_S = {2: 1429.0, 9: 2794.0}
+PAPER_TIME_S = {
+    2: 1429.0, 3: 1636.0, 4: 1840.0, 5: 1998.0, 6: 2213.0, 7: 2416.0, 8: 2612.0, 9: 2794.0
+}  # fmt: skip
 MAX_K = 9
 
 METRICS = [
@@ -579,15 +581,16 @@ def fit_summary(rows: list[dict]) -> dict:
                 "paper_time_s": PAPER_TIME_S.get(k),
             }
         )
-    (k0, t0), (k1, t1) = sorted(PAPER_TIME_S.items())
+    paper_fit = linear_fit([6 * k for k in PAPER_TIME_S], list(PAPER_TIME_S.values()))
     return {
         "fit": {"x": "dimension (6k)", "y": "time_s", **fit},
         "paper": {
             "loss": {str(k): v for k, v in PAPER_LOSS.items()},
             "time_s": {str(k): v for k, v in PAPER_TIME_S.items()},
-            "time_slope_from_endpoints_s_per_dim": (t1 - t0) / (6 * k1 - 6 * k0),
-            "note": "the paper gives the training time only for k = 2 and k = 9; its loss is "
-            "compared with rmse_paper_units (positions in cm)",
+            "fit": paper_fit,
+            "note": "the paper's loss is a root mean squared distance without units; it is "
+            "compared with rmse (positions in m, angles in rad); rmse_paper_units has the "
+            "positions in cm, as in the source files",
         },
         "per_k": per_k,
     }
@@ -615,7 +618,7 @@ def plot_fit(summary: dict, rows: list[dict], out: Path, command: str) -> Path:
     )
     pk = sorted(PAPER_TIME_S)
     ax1.plot([6 * k for k in pk], [PAPER_TIME_S[k] for k in pk], "s--", color="tab:red",
-             label="paper (k = 2 and 9 only)")  # fmt: skip
+             label="paper (24-core CPU)")  # fmt: skip
     ax1.set_xlabel("dimension 6k")
     ax1.set_ylabel("training time (s)")
     ax1.set_title("training time against dimension", fontsize=9)
@@ -681,17 +684,24 @@ def cmd_fit(args) -> int:
     f = summary["fit"]
     print(
         f"time = {f['slope']:.4g} s/dim x dimension + {f['intercept']:.4g} s "
-        f"(R^2 {f['r2']:.4f}, {f['n']} rows); paper's endpoints: "
-        f"{summary['paper']['time_slope_from_endpoints_s_per_dim']:.4g} s/dim"
+        f"(R^2 {f['r2']:.4f}, {f['n']} rows); the paper's: "
+        f"{summary['paper']['fit']['slope']:.4g} s/dim + {summary['paper']['fit']['intercept']:.4g}"
+        f" s (R^2 {summary['paper']['fit']['r2']:.4f})"
     )
-    print(f"{'k':>2} {'dim':>4} {'time s':>9} {'fit s':>9} {'RMSE cm':>9} {'paper':>6} {'MiB':>7}")
+    print(
+        f"{'k':>2} {'dim':>4} {'time s':>9} {'fit s':>9} {'paper s':>8} {'RMSE':>7} {'paper':>6}"
+        f" {'RMSE cm':>8} {'MiB':>7}"
+    )
+
+    def cell(v, fmt):
+        return "" if v is None else format(v, fmt)
+
     for p in summary["per_k"]:
-        paper = "" if p["paper_loss"] is None else f"{p['paper_loss']:.2f}"
-        peak = "" if p["peak_rss_mib"] is None else f"{p['peak_rss_mib']:.0f}"
-        rm = "" if p["rmse_paper_units"] is None else f"{p['rmse_paper_units']:.4g}"
         print(
             f"{p['k']:>2} {p['dimension']:>4} {p['time_s']:>9.1f} {p['time_fit_s']:>9.1f} "
-            f"{rm:>9} {paper:>6} {peak:>7}"
+            f"{cell(p['paper_time_s'], '.0f'):>8} {cell(p['rmse'], '.4g'):>7} "
+            f"{cell(p['paper_loss'], '.2f'):>6} {cell(p['rmse_paper_units'], '.4g'):>8} "
+            f"{cell(p['peak_rss_mib'], '.0f'):>7}"
         )
     print(f"wrote {repo_relative(out_json)}, {repo_relative(out_png)}")
     return 0

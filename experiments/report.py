@@ -239,13 +239,15 @@ def manytasks_section() -> list[str]:
             f"| {_cell(r['peak_rss_mib'])} |"
         )
     fit = data.get("fit") or {}
+    pfit = data.get("paper", {}).get("fit") or {}
     if fit:
         out += [
             "",
             f"Linear fit of time against dimension over {fit.get('n')} k: slope "
             f"{_cell(fit.get('slope'))} s/dim, intercept {_cell(fit.get('intercept'))} s, "
-            f"R^2 {_cell(fit.get('r2'))} (paper, from its k = 2 and 9 endpoints: "
-            f"{_cell(data.get('paper', {}).get('time_slope_from_endpoints_s_per_dim'))} s/dim).",
+            f"R^2 {_cell(fit.get('r2'))}; the paper's eight times: slope "
+            f"{_cell(pfit.get('slope'))} s/dim, intercept {_cell(pfit.get('intercept'))} s, "
+            f"R^2 {_cell(pfit.get('r2'))}.",
         ]
     single = data.get("single") or []
     if single:

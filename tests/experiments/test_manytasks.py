@@ -131,7 +131,7 @@ def test_fit_on_a_synthetic_csv(tmp_path):
     assert sorted(per_k) == [2, 3, 5, 7, 9]
     assert per_k[2]["paper_loss"] == 0.05 and per_k[9]["paper_loss"] == 0.26
     assert per_k[2]["paper_time_s"] == 1429 and per_k[9]["paper_time_s"] == 2794
-    assert per_k[5]["paper_time_s"] is None
+    assert per_k[5]["paper_time_s"] == 1998
     assert data["paper"]["loss"]["6"] == 0.31
     assert data["command"].startswith("python experiments/manytasks.py fit")
     assert png.is_file() and png.stat().st_size > 1000
