@@ -672,8 +672,19 @@ def cmd_fit(args) -> int:
     if single is not None and single.is_file():
         summary["single"] = [
             {
-                c: r.get(c)
-                for c in ("task", "seed", "rmse", "rmse_paper_units", "time_s", "peak_rss_mib")
+                "task": r.get("task"),
+                "seed": r.get("seed"),
+                **{
+                    c: _f(r.get(c))
+                    for c in (
+                        "rmse",
+                        "rmse_paper_units",
+                        "rmse_position_cm",
+                        "rmse_orientation_rad",
+                        "time_s",
+                        "peak_rss_mib",
+                    )
+                },
             }
             for r in read_rows(single)
         ]

@@ -251,12 +251,18 @@ def manytasks_section() -> list[str]:
         ]
     single = data.get("single") or []
     if single:
-        out += ["", "| task alone | seed | RMSE (m, rad) | RMSE (cm, rad) | time (s) | peak MiB |"]
-        out += ["|---|---|---|---|---|---|"]
+        out += [
+            "",
+            "| task alone | seed | RMSE (m, rad) | RMSE (cm, rad) | position (cm) "
+            "| orientation (rad) | time (s) | peak MiB |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for r in single:
             out.append(
-                f"| {r['task']} | {r['seed']} | {r['rmse']} | {r['rmse_paper_units']} "
-                f"| {r['time_s']} | {r['peak_rss_mib']} |"
+                f"| {r['task']} | {r['seed']} | {_cell(r['rmse'])} "
+                f"| {_cell(r['rmse_paper_units'])} "
+                f"| {_cell(r.get('rmse_position_cm'))} | {_cell(r.get('rmse_orientation_rad'))} "
+                f"| {_cell(r['time_s'])} | {_cell(r['peak_rss_mib'])} |"
             )
     out += ["", "![manytasks](manytasks.png)", ""]
     prov = [f"Command: `{data.get('command')}` (rows: `{data.get('source')}`)."]
