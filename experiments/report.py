@@ -137,21 +137,25 @@ def strategies_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     if not rows:
         return out + ["_Missing: run `python experiments/lasa.py strategies`._", ""]
     fams = {_fam(r) for r in rows}
-    if not any(r["strategy"] == "three-stage" for r in rows):
-        # The three-stage runs of this experiment are the comparison's Exp runs: same data,
-        # config and seed, and training is deterministic given the seed (times differ by load).
-        reuse = [
-            r
-            for r in comparison
-            if r["solver"] == "exp" and _fam(r) in fams and r["strategy"] == "three-stage"
+    # Three-stage runs missing here are the comparison's Exp runs where it has them: same data,
+    # config and seed, and training is deterministic given the seed (times differ by load).
+    have = {(r["dataset"], r["seed"]) for r in rows if r["strategy"] == "three-stage"}
+    reuse = [
+        r
+        for r in comparison
+        if r["solver"] == "exp"
+        and _fam(r) in fams
+        and r["strategy"] == "three-stage"
+        and (r["dataset"], r["seed"]) not in have
+    ]
+    rows = rows + reuse
+    if reuse:
+        out += [
+            f"Three-stage rows of seed {', '.join(sorted({r['seed'] for r in reuse}))}: the Exp "
+            "rows of the solver comparison (same data, config and seed; training is "
+            "deterministic given the seed).",
+            "",
         ]
-        rows = rows + reuse
-        if reuse:
-            out += [
-                "Three-stage rows: the Exp rows of the solver comparison (same data, config and "
-                "seed; training is deterministic given the seed).",
-                "",
-            ]
     out += ["| strategy | runs | median time (s) | median RMSE | paper time (s) | paper RMSE |"]
     out.append("|---|---|---|---|---|---|")
     med = {}
@@ -170,6 +174,25 @@ def strategies_section(rows: list[dict], comparison: list[dict]) -> list[str]:
             f"Speed-up of three-stage over direct (ratio of median times): "
             f"{med['direct'][0] / med['three-stage'][0]:.2f}x (paper: 1.99x at 0.11 vs 0.14).",
         ]
+        per_seed = []
+        for seed in sorted({r["seed"] for r in rows}, key=int):
+            t = {}
+            for strategy in ("three-stage", "direct"):
+                rs = [r for r in rows if r["strategy"] == strategy and r["seed"] == seed]
+                if rs:
+                    t[strategy] = (
+                        statistics.median(float(r["time_s"]) for r in rs),
+                        statistics.median(float(r["rmse"]) for r in rs),
+                        len(rs),
+                    )
+            if len(t) == 2:
+                (a, va, na), (b, vb, nb) = t["three-stage"], t["direct"]
+                per_seed.append(
+                    f"seed {seed}: {b / a:.2f}x ({a:.0f} s at {va:.3g} vs {b:.0f} s at {vb:.3g}; "
+                    f"{na} + {nb} runs)"
+                )
+        if per_seed:
+            out += ["", "Per seed (medians over its shapes): " + "; ".join(per_seed) + "."]
     return out + ["", _provenance(rows), ""]
 
 
