@@ -147,6 +147,12 @@ class NumpyOps:
         return spd_exp_forward(np, X, U)[0]
 
     @staticmethod
+    def spd_dexpinv(X, V, W, psi):
+        """``(d exp_X)_V^-1 [W]`` on SPD(n) (`spd_dexpinv_forward`)."""
+        X, V, W = np.broadcast_arrays(X, V, W)
+        return spd_dexpinv_forward(np, X, V, W, psi)[0]
+
+    @staticmethod
     def sym_fn(M, kind: str):
         """``Q fn(L) Q^T`` for symmetric ``M = Q diag(L) Q^T``, ``fn`` named by ``kind``."""
         w, Q = np.linalg.eigh(M)
@@ -179,6 +185,7 @@ class TorchOps:
         self.diag_embed = torch.diag_embed
         self._sym_fn = None
         self._spd_exp = None
+        self._spd_dexpinv = None
 
     def asarray(self, x, like=None):
         if like is not None:
@@ -270,6 +277,14 @@ class TorchOps:
         X, U = self.torch.broadcast_tensors(X, U)
         return self._spd_exp.apply(X, U)
 
+    def spd_dexpinv(self, X, V, W, psi):
+        """``(d exp_X)_V^-1 [W]`` on SPD(n) as one autograd node (`spd_dexpinv_forward`,
+        `spd_dexpinv_backward`; numpy arithmetic for CPU tensors); first derivatives only."""
+        if self._spd_dexpinv is None:
+            self._spd_dexpinv = _make_torch_spd_dexpinv(self.torch)
+        X, V, W = self.torch.broadcast_tensors(X, V, W)
+        return self._spd_dexpinv.apply(X, V, W, psi)
+
 
 def _make_torch_sym_fn(torch):
     from torch.autograd.function import once_differentiable
@@ -326,6 +341,109 @@ def spd_exp_backward(xp, cache, C):
     Ub = LiQ @ GK @ LiQt
     Xb = C @ (LQ * xp.exp(w)[..., None, :]) @ LiQt - LiQ @ (GK * w[..., None, :]) @ LiQt
     return 0.5 * (Xb + xp.swapaxes(Xb, -1, -2)), 0.5 * (Ub + xp.swapaxes(Ub, -1, -2))
+
+
+def _spectral(xp, w, Q, fn):
+    """``Q diag(fn(w)) Q^T``."""
+    return (Q * fn(w)[..., None, :]) @ xp.swapaxes(Q, -1, -2)
+
+
+def _dk_backward(xp, w, Q, G, kind):
+    """Daleckii-Krein: the cotangent of ``M`` for the cotangent ``G`` of ``fn(M)``, ``M =
+    Q diag(w) Q^T``, with the cancellation-free divided differences of `_SPECTRAL`."""
+    Qt = xp.swapaxes(Q, -1, -2)
+    gamma = _SPECTRAL[kind][1](xp, w[..., :, None], w[..., None, :])
+    return Q @ (gamma * (Qt @ (0.5 * (G + xp.swapaxes(G, -1, -2))) @ Q)) @ Qt
+
+
+def spd_dexpinv_forward(xp, X, V, W, psi):
+    """``(d exp_X)_V^-1 [W]`` on SPD(n) and its cache, ``xp`` numpy or torch itself (the
+    arithmetic of `SPD.dexpinv`): with ``R = X^1/2``, ``Z = R^-1 V R^-1``, ``E = R^-1 W R^-1``,
+    ``R e^(-Z/2) psi(ad_Z)[E] e^(-Z/2) R`` (Horner in ``ad_Z^2`` on the Taylor coefficients
+    ``psi`` of ``(d/2) / sinh(d/2)``): a polynomial in ``Z``, smooth at repeated eigenvalues."""
+
+    def sym(a):
+        return 0.5 * (a + xp.swapaxes(a, -1, -2))
+
+    lam, Qx = xp.linalg.eigh(sym(X))
+    R = _spectral(xp, lam, Qx, xp.sqrt)
+    Ri = _spectral(xp, lam, Qx, lambda t: 1 / xp.sqrt(t))
+    Z = sym(Ri @ V @ Ri)
+    E = sym(Ri @ W @ Ri)
+    Ps, As = [psi[-1] * E], []
+    for c in psi[-2::-1]:
+        A = Z @ Ps[-1] - Ps[-1] @ Z
+        As.append(A)
+        Ps.append(c * E + (Z @ A - A @ Z))
+    mu, Qz = xp.linalg.eigh(-0.5 * Z)
+    H = _spectral(xp, mu, Qz, xp.exp)
+    P = Ps[-1]
+    M = H @ P @ H
+    out = sym(R @ M @ R)
+    return out, (lam, Qx, R, Ri, V, W, Z, Ps, As, mu, Qz, H, M, psi)
+
+
+def spd_dexpinv_backward(xp, cache, C):
+    """``(X_bar, V_bar, W_bar)`` of `spd_dexpinv_forward` for the cotangent ``C`` (reverse mode
+    step by step; the square roots and e^(-Z/2) by Daleckii-Krein), all symmetric."""
+    lam, Qx, R, Ri, V, W, Z, Ps, As, mu, Qz, H, M, psi = cache
+
+    def sym(a):
+        return 0.5 * (a + xp.swapaxes(a, -1, -2))
+
+    C = sym(C)
+    # out = R M R, M = H P H
+    R_b = C @ R @ M + M @ R @ C
+    M_b = R @ C @ R
+    P = Ps[-1]
+    H_b = M_b @ H @ P + P @ H @ M_b
+    P_b = H @ M_b @ H
+    Z_b = -0.5 * _dk_backward(xp, mu, Qz, H_b, "exp")
+    # Horner: P_{i+1} = c E + Z A_i - A_i Z, A_i = Z P_i - P_i Z, P_0 = psi[-1] E
+    E_b = 0.0 * P_b
+    coefs = list(psi[-2::-1])
+    for i in range(len(As) - 1, -1, -1):
+        A, Pp = As[i], Ps[i]
+        E_b = E_b + coefs[i] * P_b
+        A_b = Z @ P_b - P_b @ Z
+        Z_b = Z_b + P_b @ xp.swapaxes(A, -1, -2) - xp.swapaxes(A, -1, -2) @ P_b
+        P_b = Z @ A_b - A_b @ Z
+        Z_b = Z_b + A_b @ xp.swapaxes(Pp, -1, -2) - xp.swapaxes(Pp, -1, -2) @ A_b
+    E_b = E_b + psi[-1] * P_b
+    Z_b, E_b = sym(Z_b), sym(E_b)
+    # Z = Ri V Ri, E = Ri W Ri
+    V_b = Ri @ Z_b @ Ri
+    W_b = Ri @ E_b @ Ri
+    Ri_b = Z_b @ Ri @ V + V @ Ri @ Z_b + E_b @ Ri @ W + W @ Ri @ E_b
+    X_b = _dk_backward(xp, lam, Qx, R_b, "sqrt") + _dk_backward(xp, lam, Qx, Ri_b, "invsqrt")
+    return sym(X_b), sym(V_b), sym(W_b)
+
+
+def _make_torch_spd_dexpinv(torch):
+    from torch.autograd.function import once_differentiable
+
+    class SPDDexpinv(torch.autograd.Function):
+        @staticmethod
+        def forward(ctx, X, V, W, psi):
+            cpu = X.device.type == "cpu"
+            if cpu:
+                args = (X.detach().numpy(), V.detach().numpy(), W.detach().numpy())
+                out, cache = spd_dexpinv_forward(np, *args, psi)
+                out = torch.from_numpy(out)
+            else:
+                out, cache = spd_dexpinv_forward(torch, X, V, W, psi)
+            ctx.cache, ctx.cpu = cache, cpu
+            return out
+
+        @staticmethod
+        @once_differentiable
+        def backward(ctx, C):
+            if ctx.cpu:
+                grads = spd_dexpinv_backward(np, ctx.cache, C.detach().numpy())
+                return (*(torch.from_numpy(g) for g in grads), None)
+            return (*spd_dexpinv_backward(torch, ctx.cache, C), None)
+
+    return SPDDexpinv
 
 
 def _make_torch_spd_exp(torch):

@@ -104,21 +104,13 @@ class SPD(Manifold):
         return self.dexpinv(x, self.log(x, y), w)
 
     def dexpinv(self, x: Array, v: Array, w: Array) -> Array:
-        # With Z = L^-1 v L^-T and E = L^-1 w L^-T, in the eigenbasis of Z
+        # With Z = R^-1 v R^-1 and E = R^-1 w R^-1 (R = x^1/2), in the eigenbasis of Z
         # dlogm(e^Z)[E]_ij = E_ij (mu_i - mu_j) / (e^mu_i - e^mu_j)
         #                  = e^(-(mu_i + mu_j)/2) psi(mu_i - mu_j) E_ij,  psi(d) = (d/2)/sinh(d/2),
         # i.e. e^(-Z/2) psi(ad_Z)[E] e^(-Z/2): a polynomial in Z (Horner in ad_Z^2) and one
         # matrix exponential, smooth and differentiable at repeated eigenvalues (chart centre).
-        ops = get_ops(x, v, w)
-        L = ops.cholesky(x)
-        Z = self._whiten(ops, L, v)
-        E = self._whiten(ops, L, w)
-        P = _PSI[-1] * E
-        for c in _PSI[-2::-1]:
-            A = Z @ P - P @ Z
-            P = c * E + (Z @ A - A @ Z)
-        H = ops.sym_fn(-0.5 * Z, "exp")
-        return _sym(ops, L @ H @ P @ H @ ops.mT(L))
+        # Under torch one autograd node with a hand-written backward (`backend`).
+        return get_ops(x, v, w).spd_dexpinv(x, v, w, _PSI)
 
     def origin(self, like=None) -> Array:
         return _like(np.eye(self.n), like)
