@@ -132,6 +132,36 @@ def all30_section(rows: list[dict]) -> list[str]:
     return out + [_provenance(rows), ""]
 
 
+def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
+    """Solver-comparison jobs retrained with a config found by ``snmode tune`` (``--config`` in
+    the row's command), beside the default config's row and the paper's best."""
+    if not rows:
+        return []
+    out = ["## Tuned configs (`snmode tune`) on the solver comparison", ""]
+    out += [
+        "| dataset | solver | tuned RMSE | default RMSE | paper best | met | time (s) | config |"
+    ]
+    out.append("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        base = [
+            float(c["rmse"])
+            for c in comparison
+            if (c["dataset"], c["solver"], c["seed"]) == (r["dataset"], r["solver"], r["seed"])
+        ]
+        paper = PAPER_BEST.get(_shape(r)) if _fam(r).startswith("rlasa2") else None
+        rmse = float(r["rmse"])
+        met = "—" if paper is None else ("yes" if rmse <= paper else "no")
+        words = r["command"].split()
+        config = words[words.index("--config") + 1] if "--config" in words else "—"
+        out.append(
+            f"| {r['dataset']} | {r['solver']} | {rmse:.4g} | "
+            f"{f'{statistics.median(base):.4g}' if base else '—'} | "
+            f"{paper if paper is not None else '—'} | {met} | {float(r['time_s']):.0f} | "
+            f"`{config}` |"
+        )
+    return out + ["", _provenance(rows), ""]
+
+
 def strategies_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     out = ["## Training strategies (three-stage vs direct, Exp)", ""]
     if not rows:
@@ -304,6 +334,7 @@ def main() -> int:
         "",
     ]
     lines += comparison_section(_rows("comparison"))
+    lines += tuned_section(_rows("tuned"), _rows("comparison"))
     lines += all30_section(_rows("all30"))
     lines += strategies_section(_rows("strategies"), _rows("comparison"))
     lines += json_section(

@@ -53,3 +53,10 @@ def test_one_job_resumes_and_reports(tmp_path):
     assert again.returncode == 0 and "[1/1]" not in again.stdout  # skipped: already done
     text = "\n".join(report.comparison_section(rows))
     assert "### rlasa-s3" in text and "| WShape |" in text
+    # a row retrained with a tuned config sits beside the default config's row
+    tuned = [dict(rows[0], rmse="0.01", command=rows[0]["command"] + " --out results/tuned.csv")]
+    text = "\n".join(report.tuned_section(tuned, rows))
+    line = next(ln for ln in text.splitlines() if ln.startswith("| rlasa-s3:WShape |"))
+    assert f"| {float(rows[0]['rmse']):.4g} |" in line and "| 0.01 |" in line
+    assert f"`{cfg}`" in line
+    assert report.tuned_section([], rows) == []
