@@ -112,7 +112,9 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         raise KeyboardInterrupt
     models = Path(args.models) if args.models else RESULTS / "models"
     models.mkdir(parents=True, exist_ok=True)
-    name = f"{dataset.replace(':', '-')}-{solver}-{strategy}-s{seed}.npz"
+    # a job with --config gets its own file: the same job with the default config keeps its own
+    tag = f"-{Path(args.config).stem}" if args.config else ""
+    name = f"{dataset.replace(':', '-')}-{solver}-{strategy}-s{seed}{tag}.npz"
     command = " ".join(["python", Path(sys.argv[0]).as_posix(), *sys.argv[1:]])
     prov_args = argparse.Namespace(seed=seed, max_time=args.max_time)
     save_result(models / name, prov_args, ds, cfg, result, command)

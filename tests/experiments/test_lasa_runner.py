@@ -49,6 +49,8 @@ def test_one_job_resumes_and_reports(tmp_path):
     rows = read_rows(out)
     assert len(rows) == 1 and rows[0]["dataset"] == "rlasa-s3:WShape"
     assert float(rows[0]["rmse"]) > 0 and Path(rows[0]["model"]).is_file()
+    # a job with --config has its own model file, apart from the default config's
+    assert Path(rows[0]["model"]).name == "rlasa-s3-WShape-exp-three-stage-s0-tiny.npz"
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and "[1/1]" not in again.stdout  # skipped: already done
     text = "\n".join(report.comparison_section(rows))
