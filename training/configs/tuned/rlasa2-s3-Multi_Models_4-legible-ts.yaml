@@ -1,7 +1,8 @@
-# Best of 37 trials of
+# Best of 59 trials of
 #   snmode tune --dataset rlasa2-s3:Multi_Models_4:legible --solver ts --trials 12 --timeout 900 --out FILE
-#   (then the same with --trials 25, resuming the study), 2026-12-16; record in
-#   results/tune/rlasa2-s3-Multi_Models_4-legible-ts.tune.json. RMSE 0.1102 (the default config: 0.149).
+#   (then the same with --trials 25, and --trials 30 --timeout 540, resuming the study),
+#   2026-12-16; record in results/tune/rlasa2-s3-Multi_Models_4-legible-ts.tune.json.
+#   RMSE 0.0848 (the default config: 0.149).
 model:
   hidden: 64
   depth: 2
@@ -23,8 +24,8 @@ lyapunov_projection: 1.0
 lyapunov_alive: 1.0
 dtype: float64
 tangent:
-  steps: 227
-  lr: 0.011823425062380754
+  steps: 251
+  lr: 0.01636253628652311
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
@@ -34,19 +35,19 @@ tangent:
   time_share: 0.1
   eval_every: 50
 shoot_g:
-  steps: 259
-  lr: 0.012443379335015619
+  steps: 279
+  lr: 0.0037010255764848817
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
-  shot_min: 4
-  shot_max: 66
-  lambda_ms: 0.15995998489283383
+  shot_min: 6
+  shot_max: 61
+  lambda_ms: 0.1641390823577662
   time_share: 0.3
   eval_every: 50
 lyapunov:
-  steps: 312
-  lr: 0.005738325829197753
+  steps: 298
+  lr: 0.014324015491894857
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
@@ -56,13 +57,13 @@ lyapunov:
   time_share: 0.15
   eval_every: 50
 shoot_f:
-  steps: 235
-  lr: 0.003241567450805055
+  steps: 215
+  lr: 0.001879106960464918
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
-  shot_min: 12
-  shot_max: 91
-  lambda_ms: 8.321816020157126
+  shot_min: 14
+  shot_max: 96
+  lambda_ms: 8.9198811562335
   time_share: 0.45
   eval_every: 50

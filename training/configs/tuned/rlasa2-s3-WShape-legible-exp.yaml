@@ -1,7 +1,8 @@
-# Best of 32 trials of
+# Best of 50 trials of
 #   snmode tune --dataset rlasa2-s3:WShape:legible --solver exp --trials 12 --timeout 900 --out FILE
-#   (then the same with --trials 20 --timeout 840, resuming the study), 2026-12-16; record in
-#   results/tune/rlasa2-s3-WShape-legible-exp.tune.json. RMSE 0.0670 (the default config: 0.0795).
+#   (then the same with --trials 20 --timeout 840 and --trials 30 --timeout 540, resuming the
+#   study), 2026-12-16; record in results/tune/rlasa2-s3-WShape-legible-exp.tune.json.
+#   RMSE 0.0564 (the default config: 0.0795).
 model:
   hidden: 64
   depth: 2
@@ -23,8 +24,8 @@ lyapunov_projection: 1.0
 lyapunov_alive: 1.0
 dtype: float64
 tangent:
-  steps: 598
-  lr: 0.020545067149110446
+  steps: 601
+  lr: 0.061690065916539395
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
@@ -34,19 +35,19 @@ tangent:
   time_share: 0.1
   eval_every: 50
 shoot_g:
-  steps: 229
-  lr: 0.004180630337121718
+  steps: 285
+  lr: 0.00451105148176139
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
-  shot_min: 8
-  shot_max: 60
-  lambda_ms: 0.21392790809717432
+  shot_min: 11
+  shot_max: 53
+  lambda_ms: 0.184994980751611
   time_share: 0.3
   eval_every: 50
 lyapunov:
-  steps: 198
-  lr: 0.011042916810428675
+  steps: 341
+  lr: 0.006253884756150433
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
@@ -56,13 +57,13 @@ lyapunov:
   time_share: 0.15
   eval_every: 50
 shoot_f:
-  steps: 443
-  lr: 0.0015419963469471651
+  steps: 587
+  lr: 0.0011842701902524174
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
-  shot_min: 11
-  shot_max: 62
-  lambda_ms: 0.3235518059926474
+  shot_min: 7
+  shot_max: 57
+  lambda_ms: 0.2245970813408307
   time_share: 0.45
   eval_every: 50
