@@ -19,9 +19,7 @@ import time
 
 import torch
 
-from snmode_drake.backend import get_ops
 from snmode_drake.manifolds import SPD
-from snmode_drake.manifolds.spd import _PSI, _sym
 from snmode_drake.nmode import SNMODE
 from snmode_drake.solvers import odeint
 
@@ -29,22 +27,8 @@ from snmode_drake.solvers import odeint
 class PlainSPD(SPD):
     """SPD(n) with ``exp`` and ``dexpinv`` composed of ordinary torch operations."""
 
-    def exp(self, x, u):
-        ops = get_ops(x, u)
-        L = ops.cholesky(x)
-        E = ops.sym_fn(self._whiten(ops, L, u), "expm1")
-        return _sym(ops, x + L @ E @ ops.mT(L))
-
-    def dexpinv(self, x, v, w):
-        ops = get_ops(x, v, w)
-        L = ops.cholesky(x)
-        Z, E = self._whiten(ops, L, v), self._whiten(ops, L, w)
-        P = _PSI[-1] * E
-        for c in _PSI[-2::-1]:
-            A = Z @ P - P @ Z
-            P = c * E + (Z @ A - A @ Z)
-        H = ops.sym_fn(-0.5 * Z, "exp")
-        return _sym(ops, L @ H @ P @ H @ ops.mT(L))
+    exp = SPD.exp_reference
+    dexpinv = SPD.dexpinv_reference
 
 
 def main() -> None:

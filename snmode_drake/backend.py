@@ -273,7 +273,9 @@ class TorchOps:
         """``exp_X(U)`` on SPD(n) as one autograd node (`spd_exp_forward`, `spd_exp_backward`;
         numpy arithmetic for CPU tensors); first derivatives only."""
         if self._spd_exp is None:
-            self._spd_exp = _make_torch_spd_exp(self.torch)
+            self._spd_exp = _make_torch_node(
+                self.torch, "SPDExp", spd_exp_forward, spd_exp_backward, 2
+            )
         X, U = self.torch.broadcast_tensors(X, U)
         return self._spd_exp.apply(X, U)
 
@@ -281,7 +283,9 @@ class TorchOps:
         """``(d exp_X)_V^-1 [W]`` on SPD(n) as one autograd node (`spd_dexpinv_forward`,
         `spd_dexpinv_backward`; numpy arithmetic for CPU tensors); first derivatives only."""
         if self._spd_dexpinv is None:
-            self._spd_dexpinv = _make_torch_spd_dexpinv(self.torch)
+            self._spd_dexpinv = _make_torch_node(
+                self.torch, "SPDDexpinv", spd_dexpinv_forward, spd_dexpinv_backward, 3
+            )
         X, V, W = self.torch.broadcast_tensors(X, V, W)
         return self._spd_dexpinv.apply(X, V, W, psi)
 
@@ -309,6 +313,16 @@ def _make_torch_sym_fn(torch):
     return SymFn
 
 
+def _msym(xp, a):
+    """``(a + a^T) / 2`` with ``xp`` numpy or torch itself."""
+    return 0.5 * (a + xp.swapaxes(a, -1, -2))
+
+
+def _spectral(xp, w, Q, fn):
+    """``Q diag(fn(w)) Q^T``."""
+    return (Q * fn(w)[..., None, :]) @ xp.swapaxes(Q, -1, -2)
+
+
 def spd_exp_forward(xp, X, U):
     """``(exp_X(U), cache)`` on SPD(n), ``xp`` numpy or torch itself: with ``X = L L^T`` and
     ``W = L^-1 U L^-T = Q diag(w) Q^T``, ``exp_X(U) = X + L Q expm1(w) Q^T L^T`` (exactly ``X``
@@ -316,10 +330,9 @@ def spd_exp_forward(xp, X, U):
     L = xp.linalg.cholesky(X)
     Li = xp.linalg.inv(L)
     W = Li @ U @ xp.swapaxes(Li, -1, -2)
-    w, Q = xp.linalg.eigh(0.5 * (W + xp.swapaxes(W, -1, -2)))
+    w, Q = xp.linalg.eigh(_msym(xp, W))
     LQ = L @ Q
-    E = (LQ * xp.expm1(w)[..., None, :]) @ xp.swapaxes(LQ, -1, -2)
-    out = X + 0.5 * (E + xp.swapaxes(E, -1, -2))
+    out = X + _msym(xp, _spectral(xp, w, LQ, xp.expm1))
     return out, (L, Li, w, Q, LQ)
 
 
@@ -333,19 +346,14 @@ def spd_exp_backward(xp, cache, C):
         X_bar = C L Q e^w Q^T L^-1 - L^-T Q ((Gamma o K) diag(w)) Q^T L^-1.
     """
     L, Li, w, Q, LQ = cache
-    C = 0.5 * (C + xp.swapaxes(C, -1, -2))
+    C = _msym(xp, C)
     K = xp.swapaxes(LQ, -1, -2) @ C @ LQ
     GK = _dd_exp(xp, w[..., :, None], w[..., None, :]) * K
     LiQ = xp.swapaxes(Li, -1, -2) @ Q
     LiQt = xp.swapaxes(LiQ, -1, -2)
     Ub = LiQ @ GK @ LiQt
     Xb = C @ (LQ * xp.exp(w)[..., None, :]) @ LiQt - LiQ @ (GK * w[..., None, :]) @ LiQt
-    return 0.5 * (Xb + xp.swapaxes(Xb, -1, -2)), 0.5 * (Ub + xp.swapaxes(Ub, -1, -2))
-
-
-def _spectral(xp, w, Q, fn):
-    """``Q diag(fn(w)) Q^T``."""
-    return (Q * fn(w)[..., None, :]) @ xp.swapaxes(Q, -1, -2)
+    return _msym(xp, Xb), _msym(xp, Ub)
 
 
 def _dk_backward(xp, w, Q, G, kind):
@@ -353,7 +361,7 @@ def _dk_backward(xp, w, Q, G, kind):
     Q diag(w) Q^T``, with the cancellation-free divided differences of `_SPECTRAL`."""
     Qt = xp.swapaxes(Q, -1, -2)
     gamma = _SPECTRAL[kind][1](xp, w[..., :, None], w[..., None, :])
-    return Q @ (gamma * (Qt @ (0.5 * (G + xp.swapaxes(G, -1, -2))) @ Q)) @ Qt
+    return Q @ (gamma * (Qt @ _msym(xp, G) @ Q)) @ Qt
 
 
 def spd_dexpinv_forward(xp, X, V, W, psi):
@@ -363,7 +371,7 @@ def spd_dexpinv_forward(xp, X, V, W, psi):
     ``psi`` of ``(d/2) / sinh(d/2)``): a polynomial in ``Z``, smooth at repeated eigenvalues."""
 
     def sym(a):
-        return 0.5 * (a + xp.swapaxes(a, -1, -2))
+        return _msym(xp, a)
 
     lam, Qx = xp.linalg.eigh(sym(X))
     R = _spectral(xp, lam, Qx, xp.sqrt)
@@ -389,7 +397,7 @@ def spd_dexpinv_backward(xp, cache, C):
     lam, Qx, R, Ri, V, W, Z, Ps, As, mu, Qz, H, M, psi = cache
 
     def sym(a):
-        return 0.5 * (a + xp.swapaxes(a, -1, -2))
+        return _msym(xp, a)
 
     C = sym(C)
     # out = R M R, M = H P H
@@ -419,59 +427,35 @@ def spd_dexpinv_backward(xp, cache, C):
     return sym(X_b), sym(V_b), sym(W_b)
 
 
-def _make_torch_spd_dexpinv(torch):
+def _make_torch_node(torch, name, forward, backward, n_arrays):
+    """A torch autograd Function computing ``forward(xp, *arrays, *static) -> (out, cache)``
+    with the backward ``backward(xp, cache, C) -> grads of the arrays``: numpy arithmetic for
+    CPU tensors (on small matrices its per-operation cost is a fraction of torch's), torch
+    elsewhere; ``static`` arguments get no gradient. First derivatives only."""
     from torch.autograd.function import once_differentiable
 
-    class SPDDexpinv(torch.autograd.Function):
-        @staticmethod
-        def forward(ctx, X, V, W, psi):
-            cpu = X.device.type == "cpu"
-            if cpu:
-                args = (X.detach().numpy(), V.detach().numpy(), W.detach().numpy())
-                out, cache = spd_dexpinv_forward(np, *args, psi)
-                out = torch.from_numpy(out)
-            else:
-                out, cache = spd_dexpinv_forward(torch, X, V, W, psi)
-            ctx.cache, ctx.cpu = cache, cpu
-            return out
+    def node_forward(ctx, *args):
+        arrays, static = args[:n_arrays], args[n_arrays:]
+        ctx.cpu, ctx.n_static = arrays[0].device.type == "cpu", len(static)
+        if ctx.cpu:
+            out, ctx.cache = forward(np, *(a.detach().numpy() for a in arrays), *static)
+            return torch.from_numpy(out)
+        out, ctx.cache = forward(torch, *arrays, *static)
+        return out
 
-        @staticmethod
-        @once_differentiable
-        def backward(ctx, C):
-            if ctx.cpu:
-                grads = spd_dexpinv_backward(np, ctx.cache, C.detach().numpy())
-                return (*(torch.from_numpy(g) for g in grads), None)
-            return (*spd_dexpinv_backward(torch, ctx.cache, C), None)
+    @once_differentiable
+    def node_backward(ctx, C):
+        if ctx.cpu:
+            grads = tuple(torch.from_numpy(g) for g in backward(np, ctx.cache, C.detach().numpy()))
+        else:
+            grads = tuple(backward(torch, ctx.cache, C))
+        return (*grads, *(None,) * ctx.n_static)
 
-    return SPDDexpinv
-
-
-def _make_torch_spd_exp(torch):
-    from torch.autograd.function import once_differentiable
-
-    class SPDExp(torch.autograd.Function):
-        @staticmethod
-        def forward(ctx, X, U):
-            cpu = X.device.type == "cpu"
-            if cpu:
-                out, cache = spd_exp_forward(np, X.detach().numpy(), U.detach().numpy())
-                out = torch.from_numpy(out)
-            else:
-                out, cache = spd_exp_forward(torch, X, U)
-            ctx.cache, ctx.cpu = cache, cpu
-            return out
-
-        @staticmethod
-        @once_differentiable
-        def backward(ctx, C):
-            if ctx.cpu:
-                Xb, Ub = spd_exp_backward(np, ctx.cache, C.detach().numpy())
-                Xb, Ub = torch.from_numpy(Xb), torch.from_numpy(Ub)
-            else:
-                Xb, Ub = spd_exp_backward(torch, ctx.cache, C)
-            return Xb, Ub
-
-    return SPDExp
+    return type(
+        name,
+        (torch.autograd.Function,),
+        {"forward": staticmethod(node_forward), "backward": staticmethod(node_backward)},
+    )
 
 
 def _dd_exp(xp, a, b):

@@ -20,6 +20,7 @@ import numpy as np
 
 from snmode_drake.backend import _SPECTRAL
 from snmode_drake.manifolds import SPD, Euclidean, Manifold, Product, Sphere
+from snmode_drake.manifolds.spd import _sym
 
 _TAU2 = {"float64": 1e-300, "float32": 1e-37}
 _FLOOR = {"float64": 1e-12, "float32": 1e-6}
@@ -55,18 +56,19 @@ def component_kinds(m: Manifold) -> list[tuple[str, slice]] | None:
 # Points X = L L^T (Cholesky), tangent vectors symmetric, <A, B>_X = tr(X^-1 A X^-1 B); the maps
 # as `SPD` computes them. Gradients in x are returned symmetrised: every SPD point the solvers
 # produce is symmetrised (`SPD.exp` ends in sym), so only the symmetric part reaches a parameter.
+def _square(a):
+    """``(N, n * n) -> (N, n, n)``."""
+    n = int(round(a.shape[1] ** 0.5))
+    return a.reshape(a.shape[0], n, n)
+
+
 def _mat(a, s):
     """The ``(N, n, n)`` matrices of the flat columns ``s`` of ``a``."""
-    n = int(round((s.stop - s.start) ** 0.5))
-    return a[:, s].reshape(a.shape[0], n, n)
+    return _square(a[:, s])
 
 
 def _flat(xp, M):
     return M.reshape(M.shape[0], M.shape[1] * M.shape[2])
-
-
-def _sym(xp, M):
-    return 0.5 * (M + xp.mT(M))
 
 
 def _spd_geometry(xp, kinds, x):
@@ -84,8 +86,9 @@ def _spd_geometry(xp, kinds, x):
 
 
 def _rgrad(xp, kinds, geo, x, q):
-    """The Riemannian gradient of a function of ``x`` with Euclidean gradient ``q``."""
-    if geo is None or all(p is None for p in geo):
+    """The Riemannian gradient of a function of ``x`` with Euclidean gradient ``q`` (``geo``:
+    `_spd_geometry`, None without SPD components)."""
+    if geo is None:
         return _proj(xp, kinds, x, q)
     parts = []
     for (kind, s), p in zip(kinds, geo, strict=True):
@@ -93,13 +96,13 @@ def _rgrad(xp, kinds, geo, x, q):
             X = p[0]
             parts.append(_flat(xp, _sym(xp, X @ _sym(xp, _mat(q, s)) @ X)))
         else:
-            parts.append(_proj(xp, [(kind, slice(0, s.stop - s.start))], x[:, s], q[:, s]))
+            parts.append(_proj1(xp, kind, x[:, s], q[:, s]))
     return parts[0] if len(parts) == 1 else xp.concat(parts, axis=-1)
 
 
 def _rgrad_vjp(xp, kinds, geo, x, q, cot):
     """``(q_bar, x_bar)`` of `_rgrad` for the cotangent ``cot``."""
-    if geo is None or all(p is None for p in geo):
+    if geo is None:
         return _proj_vjp(xp, kinds, x, q, cot)
     qb, xb = [], []
     for (kind, s), p in zip(kinds, geo, strict=True):
@@ -109,7 +112,7 @@ def _rgrad_vjp(xp, kinds, geo, x, q, cot):
             qb.append(_flat(xp, _sym(xp, X @ C @ X)))
             xb.append(_flat(xp, _sym(xp, C @ X @ Q + Q @ X @ C)))
         else:
-            a, b = _proj_vjp(xp, [(kind, slice(0, s.stop - s.start))], x[:, s], q[:, s], cot[:, s])
+            a, b = _proj_vjp1(xp, kind, x[:, s], q[:, s], cot[:, s])
             qb.append(a)
             xb.append(b)
     if len(qb) == 1:
@@ -120,7 +123,7 @@ def _rgrad_vjp(xp, kinds, geo, x, q, cot):
 def _dual(xp, kinds, geo, v):
     """The covector ``<v, .>_x`` as an ambient array: ``v`` itself for R and S (dot products),
     ``X^-1 V X^-1`` for SPD."""
-    if geo is None or all(p is None for p in geo):
+    if geo is None:
         return v
     parts = []
     for (kind, s), p in zip(kinds, geo, strict=True):
@@ -145,37 +148,36 @@ def _inner_x_vjp(xp, kinds, geo, G, DG, g, w_gg, w_GG):
 
 
 # --- per-component pieces (forward and vector-Jacobian products in x) --------------------------
+def _proj1(xp, kind, xs, vs):
+    """``proj_x(v)`` on one component (its columns ``xs``, ``vs``)."""
+    if kind == "S":
+        return vs - xp.sum(xs * vs, axis=-1, keepdims=True) * xs
+    if kind == "P":
+        return _flat(xp, _sym(xp, _square(vs)))
+    return vs
+
+
+def _proj_vjp1(xp, kind, xs, vs, cs):
+    """``(v_bar, x_bar)`` of `_proj1` for the cotangent ``cs``."""
+    if kind == "S":
+        xc = xp.sum(xs * cs, axis=-1, keepdims=True)
+        return cs - xc * xs, -(xp.sum(xs * vs, axis=-1, keepdims=True) * cs + xc * vs)
+    if kind == "P":
+        return _flat(xp, _sym(xp, _square(cs))), xp.zeros_like(cs)
+    return cs, xp.zeros_like(cs)
+
+
 def _proj(xp, kinds, x, v):
-    parts = []
-    for kind, s in kinds:
-        if kind == "S":
-            xs, vs = x[:, s], v[:, s]
-            parts.append(vs - xp.sum(xs * vs, axis=-1, keepdims=True) * xs)
-        elif kind == "P":
-            parts.append(_flat(xp, _sym(xp, _mat(v, s))))
-        else:
-            parts.append(v[:, s])
+    parts = [_proj1(xp, kind, x[:, s], v[:, s]) for kind, s in kinds]
     return parts[0] if len(parts) == 1 else xp.concat(parts, axis=-1)
 
 
 def _proj_vjp(xp, kinds, x, v, cot):
     """``(v_bar, x_bar)`` of ``proj_x(v)`` for the cotangent ``cot``."""
-    vb, xb = [], []
-    for kind, s in kinds:
-        if kind == "S":
-            xs, vs, cs = x[:, s], v[:, s], cot[:, s]
-            xc = xp.sum(xs * cs, axis=-1, keepdims=True)
-            vb.append(cs - xc * xs)
-            xb.append(-(xp.sum(xs * vs, axis=-1, keepdims=True) * cs + xc * vs))
-        elif kind == "P":
-            vb.append(_flat(xp, _sym(xp, _mat(cot, s))))
-            xb.append(xp.zeros_like(cot[:, s]))
-        else:
-            vb.append(cot[:, s])
-            xb.append(xp.zeros_like(cot[:, s]))
+    vb, xb = zip(*(_proj_vjp1(xp, k, x[:, s], v[:, s], cot[:, s]) for k, s in kinds), strict=True)
     if len(vb) == 1:
         return vb[0], xb[0]
-    return xp.concat(vb, axis=-1), xp.concat(xb, axis=-1)
+    return xp.concat(list(vb), axis=-1), xp.concat(list(xb), axis=-1)
 
 
 def _log_sqdist(xp, kinds, x, y, geo=None):
@@ -189,8 +191,7 @@ def _log_sqdist(xp, kinds, x, y, geo=None):
             # log_X(Y) = L logm(L^-1 Y L^-T) L^T; the whitened Y - X has eigenvalues mu,
             # logm(...) = U log1p(mu) U^T (exactly 0 at Y = X)
             _, L, Li, _ = geo[i]
-            D = _mat(d, slice(0, s.stop - s.start))
-            mu, U = xp.eigh(_sym(xp, Li @ D @ xp.mT(Li)))
+            mu, U = xp.eigh(_sym(xp, Li @ _square(d) @ xp.mT(Li)))
             lg = xp.log1p(mu)
             G0 = (U * lg[:, None, :]) @ xp.mT(U)
             logs.append(_flat(xp, _sym(xp, L @ G0 @ xp.mT(L))))
@@ -231,7 +232,7 @@ def _log_sqdist_vjp(xp, kinds, x, cache, log_bar, d2_bar, geo=None):
             # and grad_X d^2 = -2 X^-1 log_X(Y) X^-1 = -2 L^-T logm(Z) L^-1.
             mu, U, G0 = cc
             _, L, Li, _ = geo[i]
-            C = _sym(xp, _mat(lb, slice(0, s.stop - s.start)))
+            C = _sym(xp, _square(lb))
             LU = L @ U
             K = xp.mT(LU) @ C @ LU
             gamma = _SPECTRAL["log1p"][1](xp, mu[:, :, None], mu[:, None, :])

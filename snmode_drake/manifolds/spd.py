@@ -112,6 +112,28 @@ class SPD(Manifold):
         # Under torch one autograd node with a hand-written backward (`backend`).
         return get_ops(x, v, w).spd_dexpinv(x, v, w, _PSI)
 
+    # --- the same two maps in ordinary array operations (autograd through every step): the
+    # references the one-node versions are tested and benchmarked against
+    def exp_reference(self, x: Array, u: Array) -> Array:
+        """`exp` composed of Cholesky whitening and the spectral ``expm1``."""
+        ops = get_ops(x, u)
+        L = ops.cholesky(x)
+        E = ops.sym_fn(self._whiten(ops, L, u), "expm1")
+        return _sym(ops, x + L @ E @ ops.mT(L))
+
+    def dexpinv_reference(self, x: Array, v: Array, w: Array) -> Array:
+        """`dexpinv` composed of Cholesky whitening, Horner in ``ad_Z^2`` and the spectral
+        ``exp``."""
+        ops = get_ops(x, v, w)
+        L = ops.cholesky(x)
+        Z, E = self._whiten(ops, L, v), self._whiten(ops, L, w)
+        P = _PSI[-1] * E
+        for c in _PSI[-2::-1]:
+            A = Z @ P - P @ Z
+            P = c * E + (Z @ A - A @ Z)
+        H = ops.sym_fn(-0.5 * Z, "exp")
+        return _sym(ops, L @ H @ P @ H @ ops.mT(L))
+
     def origin(self, like=None) -> Array:
         return _like(np.eye(self.n), like)
 

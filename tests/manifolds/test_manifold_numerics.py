@@ -226,10 +226,10 @@ def test_spd_exp_backward_matches_autograd_of_its_formula(n):
 @pytest.mark.parametrize("n", [2, 3])
 def test_spd_dexpinv_backward_matches_autograd_of_its_polynomial(n):
     # SPD.dexpinv (the DC solver's chart push-forward) is one autograd node with a hand-written
-    # backward: compare with autograd through the same polynomial written in plain torch
-    # (Cholesky whitening, Horner in ad_Z^2, e^(-Z/2) by the spectral function), also at the
-    # chart centre (V = 0, X = I: every eigenvalue repeated).
-    from snmode_drake.backend import get_ops, spd_dexpinv_backward, spd_dexpinv_forward
+    # backward: compare with autograd through the same polynomial in ordinary torch operations
+    # (SPD.dexpinv_reference: Cholesky whitening, Horner in ad_Z^2, e^(-Z/2) by the spectral
+    # function), also at the chart centre (V = 0, X = I: every eigenvalue repeated).
+    from snmode_drake.backend import spd_dexpinv_backward, spd_dexpinv_forward
     from snmode_drake.manifolds.spd import _PSI
 
     m = get_manifold(f"SPD{n}")
@@ -237,24 +237,13 @@ def test_spd_dexpinv_backward_matches_autograd_of_its_polynomial(n):
     def sym(t):
         return 0.5 * (t + t.transpose(-1, -2))
 
-    def polynomial(X, V, W):
-        ops = get_ops(X)
-        L = torch.linalg.cholesky(X)
-        Z, E = m._whiten(ops, L, V), m._whiten(ops, L, W)
-        P = _PSI[-1] * E
-        for c in _PSI[-2::-1]:
-            A = Z @ P - P @ Z
-            P = c * E + (Z @ A - A @ Z)
-        H = ops.sym_fn(-0.5 * Z, "exp")
-        return sym(L @ H @ P @ H @ L.transpose(-1, -2))
-
     X = m.random_point(30, rng=1)
     V = m.random_tangent(X, rng=2, scale=0.5)
     W = m.random_tangent(X, rng=3)
     gen = torch.Generator().manual_seed(4)
     for Xn, Vn in [(X, V), (np.broadcast_to(np.eye(n), X.shape).copy(), np.zeros_like(V))]:
         args = [torch.tensor(a, requires_grad=True) for a in (Xn, Vn, W)]
-        out, ref = m.dexpinv(*args), polynomial(*args)
+        out, ref = m.dexpinv(*args), m.dexpinv_reference(*args)
         assert (out - ref).abs().max() <= 1e-12 * (1 + ref.abs().max())
         C = sym(torch.randn(out.shape, dtype=torch.float64, generator=gen))
         got = torch.autograd.grad((out * C).sum(), args)
