@@ -682,6 +682,11 @@ def _region_text(m, box: float, spd_radius: float) -> str:
             parts.append(f"{c.name}: geodesic ball of radius {spd_radius:g} around x_e")
         else:  # pragma: no cover
             parts.append(f"{c.name}: random")
+    # a power such as (R3xS3)^9: its factor's text once
+    for period in range(1, len(parts)):
+        reps, rest = divmod(len(parts), period)
+        if not rest and parts == parts[:period] * reps:
+            return f"each of {reps} factors: " + ", ".join(parts[:period])
     return ", ".join(parts)
 
 
@@ -1013,7 +1018,8 @@ def run_sweep_field(args) -> int:
             model,
             starts=starts,
             seed=seed,
-            progress=not getattr(args, "json", False),
+            # the bar is on stderr: with --json (stdout) it shows where a person watches
+            progress=not getattr(args, "json", False) or sys.stderr.isatty(),
             **options,
         )
     except ValueError as e:

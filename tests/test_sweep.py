@@ -109,6 +109,17 @@ def test_region_is_the_documented_one(reports):
     assert "box x_e +- 1" in r.settings["region"] and "uniform on S3" in r.settings["region"]
 
 
+def test_region_of_a_power_names_its_factor_once():
+    from snmode_drake.manifolds import get_manifold
+    from snmode_drake.sweep import _region_text
+
+    text = _region_text(get_manifold("(R3xS3)^9"), 1.0, 2.0)
+    assert text == "each of 9 factors: R3: box x_e +- 1, uniform on S3"
+    # not a power: every component, in order
+    mixed = _region_text(get_manifold("R3xS3xR3"), 0.5, 2.0)
+    assert mixed == "R3: box x_e +- 0.5, uniform on S3, R3: box x_e +- 0.5"
+
+
 def test_report_is_json_ready_and_reproducible(files, reports):
     r = reports["SPD2"]
     d = json.loads(json.dumps(r.to_dict(per_start=True), allow_nan=False))
