@@ -5,6 +5,7 @@ learned jointly on (R^3 x S^3)^k.
     python experiments/manytasks.py multi   [--ks 2,3,5,7,9] [--seeds 0] [--max-time S]
     python experiments/manytasks.py fit     # manytasks-multi.csv -> manytasks.json, .png
     python experiments/manytasks.py profile --k 9 [--steps 20] [--steps-lyapunov 100]
+    python experiments/manytasks.py stability --model MODEL.npz [--starts 1000] [--max-steps N]
 
 ``single`` trains each RoboTasks9 task alone (``robottasks9:<task>``), ``multi`` the first k tasks
 of the data folder's task order jointly (``multi:<k>``; ``k = 1`` is the first task alone, on
@@ -67,6 +68,15 @@ sampled) is printed and stored under ``profiles/<k>`` in ``results/manytasks-pro
 already there is skipped unless ``--force``. The backward of plain torch operations (stage 2
 evaluates ``V`` and ``grad V`` with ordinary torch operations) runs inside the autograd engine and
 is counted in ``other``.
+
+``stability`` checks trained models as the issue asks of a 9-task one: `snmode_drake.verify.verify`
+(``snmode verify``: the certificate on ``--points`` sampled points and the demos) and
+`snmode_drake.sweep.field_sweep` (``snmode sweep``, level (a): the field alone from ``--starts``
+sampled starts, error-controlled RK4 on the Exp solver, at most ``--max-steps`` step attempts per
+start). Each model's two reports go under ``models/<file name>`` in
+``results/manytasks-stability.json``, with the model's training config and provenance; the basin
+picture of each to ``results/manytasks-stability-<file stem>.png``. A model already there is
+skipped unless ``--force``. Exit status 0 when every model passed both, 1 otherwise.
 
 Bad input (an unknown task, a k outside 1..9, a missing data folder or task file, a bad config)
 is reported naming the problem, with exit status 2; 130 after Ctrl-C (the rows so far are kept).
@@ -336,7 +346,9 @@ def train_job(
     parts = error_parts(result.model, ds, cfg)
     models = Path(models) if models else RESULTS / "models"
     models.mkdir(parents=True, exist_ok=True)
-    path = models / f"manytasks-{dataset.replace(':', '-')}-s{seed}.npz"
+    # a job with a config file writes its own model file, not the default config's
+    tag = f"-{Path(config).stem}" if config and not isinstance(config, TrainConfig) else ""
+    path = models / f"manytasks-{dataset.replace(':', '-')}-s{seed}{tag}.npz"
     prov = argparse.Namespace(seed=seed, max_time=max_time)
     save_result(path, prov, ds, cfg, result, command)
     peak, source = peak_rss()
@@ -1158,6 +1170,84 @@ def cmd_profile(args) -> int:
 
 
 # --- command line ------------------------------------------------------------------------------
+# --- stability: verify and the field sweep --------------------------------------------------
+def cmd_stability(args) -> int:
+    from snmode_drake.runtime import load_model
+    from snmode_drake.sweep import field_sweep, plot_basin
+    from snmode_drake.verify import verify
+    from training.commands import git_commit, machine
+
+    for name in ("starts", "max_steps", "points"):
+        v = getattr(args, name)
+        if v < 1:
+            raise UsageError(f"--{name.replace('_', '-')}: must be >= 1, got {v}")
+    paths = [Path(m) for m in args.model]
+    for path in paths:
+        if not path.is_file():
+            raise UsageError(f"--model {path}: file not found")
+    models = []
+    for path in paths:
+        try:
+            models.append(load_model(path))
+        except (ValueError, OSError) as e:
+            raise UsageError(f"--model {path}: {e}") from None
+    out = Path(args.out) if args.out else RESULTS / "manytasks-stability.json"
+    data = json.loads(out.read_text()) if out.is_file() else {}
+    data.setdefault("models", {})
+    passed = True
+    for path, model in zip(paths, models, strict=True):
+        key = path.name
+        if key in data["models"] and not args.force:
+            old = data["models"][key]
+            print(
+                f"{key}: already in {out} (verify passed: {old['verify']['passed']}, sweep "
+                f"passed: {old['sweep']['passed']}); skipped, --force to run again"
+            )
+            passed &= bool(old["verify"]["passed"] and old["sweep"]["passed"])
+            continue
+        print(
+            f"{key}: verify on {args.points} points, then the field sweep from {args.starts} "
+            "starts",
+            flush=True,
+        )
+        ver = verify(model, points=args.points, seed=args.seed, progress=True)
+        rep = field_sweep(
+            model, starts=args.starts, seed=args.seed, max_steps=args.max_steps, progress=True
+        )
+        png = out.with_name(f"{out.stem}-{path.stem}.png")
+        plot_basin(rep, png, title=f"{key}: field sweep from {args.starts} starts")
+        summ = rep.summary()
+        entry = {
+            "model": repo_relative(path.resolve()),
+            "model_config": model.config,
+            "provenance": model.provenance,
+            "alpha": model.alpha,
+            "eps": model.eps,
+            "verify": {k: v for k, v in ver.items() if not k.startswith("worst")},
+            "sweep": rep.to_dict(),
+            "figure": png.name,
+            "command": args.command,
+            "commit": git_commit() or "",
+            "machine": machine(),
+            "date": _now(),
+        }
+        # after every model, merged into the file as it is now (another run may have added one)
+        data = json.loads(out.read_text()) if out.is_file() else {}
+        data.setdefault("models", {})[key] = entry
+        _write_text(out, json.dumps(data, indent=1) + "\n")
+        passed &= bool(ver["passed"] and rep.passed)
+        t = summ["time to converge"]
+        print(
+            f"{key}: verify {'passed' if ver['passed'] else 'FAILED'}; sweep "
+            f"{summ['converged']}/{summ['starts'] - summ['on cut locus']} converged "
+            f"(ended: {summ['ended']}), time to converge median {t['median']} max {t['max']}, "
+            f"min rate / alpha {summ['rate']['min / alpha']}, bound excess max "
+            f"{summ['bound excess']['max']}; {rep.elapsed_s:.0f} s; {out}, {png}",
+            flush=True,
+        )
+    return 0 if passed else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog=SCRIPT, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -1229,6 +1319,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--root", default=str(DEFAULT_ROOT), help="RoboTasks9 folder")
     p.add_argument("--force", action="store_true", help="profile again a k already stored")
     p.add_argument("--out", default=None, help="JSON (default results/manytasks-profile.json)")
+    p = sub.add_parser(
+        "stability",
+        help="snmode verify and snmode sweep (field) on trained models",
+        description="For each --model: the certificate (snmode verify) and the field sweep "
+        "(snmode sweep, level field); both reports and the model's config under models/<file> "
+        "in results/manytasks-stability.json, the basin picture beside it. A model already "
+        "there is skipped unless --force. Exit status 0 when every model passed both.",
+    )
+    p.add_argument("--model", action="append", required=True, help="model file (repeatable)")
+    p.add_argument("--starts", type=int, default=1000, help="sweep starts (default 1000)")
+    p.add_argument(
+        "--max-steps", type=int, default=10_000, help="step attempts per start (default 10000)"
+    )
+    p.add_argument("--points", type=int, default=100_000, help="verify points (default 100000)")
+    p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
+    p.add_argument("--force", action="store_true", help="check again a model already stored")
+    p.add_argument("--out", default=None, help="JSON (default results/manytasks-stability.json)")
     return ap
 
 
@@ -1241,6 +1348,7 @@ def main(argv: list[str] | None = None) -> int:
         "multi": cmd_multi,
         "fit": cmd_fit,
         "profile": cmd_profile,
+        "stability": cmd_stability,
     }[args.experiment]
     try:
         return handler(args)

@@ -323,6 +323,83 @@ def manytasks_section() -> list[str]:
     return out + [" ".join(prov), ""]
 
 
+def stability_section(path: Path | None = None) -> list[str]:
+    """`snmode verify` and `snmode sweep` (level field) on the multi-manipulator models
+    (``python experiments/manytasks.py stability``, ``results/manytasks-stability.json``)."""
+    command = "python experiments/manytasks.py stability --model MODEL"
+    out = ["### Stability of the k-manipulator models (verify and the field sweep)", ""]
+    p = path or RESULTS / "manytasks-stability.json"
+    if not p.is_file():
+        return out + [f"_Missing: run `{command}`._", ""]
+    models = json.loads(p.read_text()).get("models", {})
+    out += [
+        "| model | eps | rehu d | training RMSE | verify | starts | converged | ended "
+        "| time to converge median / max | min rate / alpha | bound excess max | sweep (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    figures, prov = [], []
+    for name, r in models.items():
+        sw, cfg = r["sweep"], r.get("model_config") or {}
+        summ, st = sw["summary"], sw["settings"]
+        n_off = summ["starts"] - summ["on cut locus"]
+        ended = ", ".join(f"{k} {v}" for k, v in summ["ended"].items() if v)
+        tc = summ["time to converge"]
+        out.append(
+            f"| {name} | {_cell(cfg.get('eps'))} | {_cell(cfg.get('rehu_d'))} "
+            f"| {_cell(r.get('provenance', {}).get('rmse'))} "
+            f"| {'passed' if r['verify']['passed'] else 'failed'} ({r['verify']['points']} pts) "
+            f"| {summ['starts']} (max {st['max_steps']} steps) | {summ['converged']} / {n_off} "
+            f"| {ended} | {_cell(tc['median'])} / {_cell(tc['max'])} "
+            f"| {_cell(summ['rate']['min / alpha'])} | {_cell(summ['bound excess']['max'])} "
+            f"| {_cell(sw['elapsed_s'])} |"
+        )
+        figures.append(f"![{name}]({r['figure']})")
+        prov.append(
+            f"{name}: `{r['command']}`, commit {r['commit']}, {r['machine']}, {r['date']}; "
+            f"trained by `{r.get('provenance', {}).get('command')}`."
+        )
+    out += [""] + figures + [""] + prov + [""]
+    return out + stable_config_rows(_rows("manytasks-stable"))
+
+
+def stable_config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]:
+    """The k-manipulator rows trained with a config of their own (``manytasks multi --config
+    ... --out results/manytasks-stable.csv``) beside the default config's (``default_json``,
+    ``results/manytasks.json``) and the paper's."""
+    if not rows:
+        return []
+    from experiments.manytasks import PAPER_LOSS, linear_fit
+
+    p = default_json or RESULTS / "manytasks.json"
+    default = {r["k"]: r for r in json.loads(p.read_text()).get("per_k", [])} if p.is_file() else {}
+    configs = sorted({r["config"] for r in rows})
+    out = [
+        f"Trained with {', '.join(f'`{c}`' for c in configs)}, beside the default config:",
+        "",
+        "| k | RMSE (m, rad) | default config | paper loss | time (s) | default config (s) "
+        "| peak MiB |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in sorted(rows, key=lambda r: (int(r["k"]), int(r["seed"]))):
+        k = int(r["k"])
+        d = default.get(k, {})
+        out.append(
+            f"| {k} | {_cell(float(r['rmse']))} | {_cell(d.get('rmse', '—'))} "
+            f"| {_cell(PAPER_LOSS.get(k, '—'))} | {_cell(float(r['time_s']))} "
+            f"| {_cell(d.get('time_s', '—'))} | {_cell(float(r['peak_rss_mib']))} |"
+        )
+    ks = {int(r["k"]) for r in rows}
+    if len(ks) >= 2:
+        f = linear_fit([6 * int(r["k"]) for r in rows], [float(r["time_s"]) for r in rows])
+        out += [
+            "",
+            f"Linear fit of time against dimension over {f['n']} rows: slope "
+            f"{_cell(f['slope'])} s/dim, intercept {_cell(f['intercept'])} s, "
+            f"R^2 {_cell(f['r2'])}.",
+        ]
+    return out + ["", _provenance(rows), ""]
+
+
 def main() -> int:
     sys.path.insert(0, str(ROOT))
     lines = [
@@ -346,6 +423,7 @@ def main() -> int:
         "python experiments/equilibrium.py",
     )
     lines += manytasks_section()
+    lines += stability_section()
     (RESULTS / "README.md").write_text("\n".join(lines))
     print(f"wrote {RESULTS / 'README.md'}")
     return 0

@@ -32,6 +32,12 @@ the ReHU term of ``V`` switches on (``C(F(x)) ~ C(F(x_e))``): there ``V ~ eps d^
 turns over a distance ``~ eps * rehu_d``, and trajectories slide along the layer. An explicit
 step must resolve it (measured on default-size R3xS3 models, eps = 1e-3: steps of 2e-5 to 3e-4 s);
 larger fixed steps chatter across it, raise ``V`` and stall. Such starts end as "step budget".
+The remedy is at training time: a larger ``eps`` and ReHU width. Measured on the 9-task RoboTasks
+model on (R3xS3)^9 (``python experiments/manytasks.py stability``): with the defaults eps = 1e-3,
+rehu_d = 0.1, none of 100 starts converged in 10,000 step attempts each; they had reached t = 0.3
+to 120 s (median 43 s) of the 275 s horizon. Trained with eps = 0.5, rehu_d = 1
+(``training/configs/manytasks-stable.yaml``), it converged from all 10,000 of 10,000 starts, each in
+at most 5,159 steps (1,325 s on one core).
 
 Stopping and convergence (``tol``, default `TOL` = 1e-3 in the manifold distance: rad on S^3,
 data units on R^n, affine-invariant on SPD, ``sqrt(dp^2 + dtheta^2)`` on products):
@@ -206,6 +212,12 @@ class SweepReport:
             },
             "ended": {k: int(np.sum(self.status == k)) for k in STATUS},
             "initial distance max": stat(self.initial_distance[off], np.max),
+            # how far in time the starts got: below the duration for those out of steps
+            "final time": {
+                "min": stat(self.final_time[off], np.min),
+                "median": stat(self.final_time[off], np.median),
+                "max": stat(self.final_time[off], np.max),
+            },
             "final distance max": stat(self.final_distance[off], np.max),
         }
 
@@ -934,6 +946,10 @@ def format_report(r: SweepReport) -> str:
             f"{s['steps']['rejected for a rise of V']})",
         ),
         ("final distance  max", g(s["final distance max"], ".3g")),
+        (
+            "final time  min / median / max",
+            " / ".join(g(s["final time"][k], ".4g") for k in ("min", "median", "max")),
+        ),
     ]
     lines = [
         f"model {r.model}: {r.manifold}, variant {r.variant}, alpha = {r.alpha:g}, eps = {r.eps:g}",

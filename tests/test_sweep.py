@@ -247,6 +247,10 @@ def test_step_budget_ends_a_start_as_not_converged(files):
     r = field_sweep(load_model(files["S3"]), starts=10, max_steps=5)
     assert not r.passed and np.all(r.status == "step budget")
     assert np.all(r.steps + r.rejected == 5) and r.summary()["ended"]["step budget"] == 10
+    # the summary says how far in time they got: short of the horizon
+    ft = r.summary()["final time"]
+    assert 0 < ft["min"] <= ft["median"] <= ft["max"] < r.settings["duration"]
+    assert ft["max"] == pytest.approx(float(np.max(r.final_time)))
 
 
 @pytest.mark.slow

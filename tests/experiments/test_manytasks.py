@@ -258,6 +258,9 @@ def test_multi_row_has_k_and_dimension(tmp_path, tiny_yaml, capsys):
     assert (row["k"], row["dimension"], row["dataset"]) == ("2", "12", "multi:2")
     assert row["tasks"] == "openbox,bottle2shelf"
     assert float(row["rmse_paper_units"]) > float(row["rmse"]) > 0
+    # a job with a config file names its model file after the config, beside the default's
+    assert Path(row["model"]).name == "manytasks-multi-2-s0-tiny.npz"
+    assert Path(row["model"]).is_file()
 
 
 @needs_robottasks
@@ -280,3 +283,64 @@ def test_profile_buckets_and_resume(tmp_path, tiny_yaml, capsys):
     assert entry["stages"]["shoot_f"]["buckets"]["solver"]["cprofile_s"] > 0
     assert mt.main(argv) == 0
     assert "skipped" in capsys.readouterr().out
+
+
+def _untrained_model(path: Path) -> Path:
+    from snmode_drake.nmode import SNMODE, SNMODEConfig
+
+    # untrained, alpha and eps large: no stiff layer at the edge of V's ReHU zone, a fast sweep
+    cfg = SNMODEConfig(alpha=1.0, eps=1.0, hidden=16, feature_hidden=16, icnn_hidden=16)
+    SNMODE("R3xS3", [0.1, 0.0, 0.2, 0.5, 0.5, 0.5, 0.5], cfg, seed=0).save(path)
+    return path
+
+
+def test_stability_checks_each_model_once_and_the_report_shows_it(tmp_path, capsys):
+    from experiments import report
+
+    model = _untrained_model(tmp_path / "tiny-model.npz")
+    out = tmp_path / "stability.json"
+    argv = ["stability", "--model", str(model), "--starts", "20", "--points", "500"]
+    argv += ["--max-steps", "3000", "--out", str(out)]
+    assert mt.main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "tiny-model.npz: verify passed; sweep 20/20 converged" in printed
+    entry = json.loads(out.read_text())["models"]["tiny-model.npz"]
+    assert entry["verify"]["passed"] and entry["verify"]["points"] >= 500
+    assert entry["sweep"]["passed"] and entry["sweep"]["summary"]["converged"] == 20
+    assert entry["sweep"]["settings"]["max_steps"] == 3000
+    assert entry["model_config"]["eps"] == 1.0 and entry["command"].startswith("python experim")
+    assert (tmp_path / entry["figure"]).is_file() and entry["figure"] == "stability-tiny-model.png"
+    # a model already there is skipped (its stored verdict counts), --force checks it again
+    assert mt.main(argv) == 0
+    assert "already in" in capsys.readouterr().out
+    text = "\n".join(report.stability_section(out))
+    assert "| tiny-model.npz | 1 | 0.1 |" in text and "| passed (" in text and "20 / 20" in text
+    assert "![tiny-model.npz](stability-tiny-model.png)" in text
+
+
+def test_stability_bad_input_is_named(tmp_path, capsys):
+    missing = tmp_path / "nope.npz"
+    assert mt.main(["stability", "--model", str(missing), "--out", str(tmp_path / "s.json")]) == 2
+    assert "nope.npz: file not found" in capsys.readouterr().err
+    model = _untrained_model(tmp_path / "m.npz")
+    assert mt.main(["stability", "--model", str(model), "--starts", "0"]) == 2
+    assert "--starts: must be >= 1" in capsys.readouterr().err
+    assert not (tmp_path / "s.json").exists()
+
+
+def test_rows_of_another_config_stand_beside_the_default_ones(tmp_path):
+    from experiments import report
+
+    default = tmp_path / "manytasks.json"
+    default.write_text(json.dumps({"per_k": [{"k": 9, "rmse": 0.2424, "time_s": 215.3}]}))
+    row = {"k": "9", "seed": "0", "rmse": "0.256", "time_s": "233.8", "peak_rss_mib": "436.6"}
+    row |= {"config": "training/configs/x.yaml", "commit": "abc", "machine": "vm", "date": "d"}
+    row |= {"command": "python experiments/manytasks.py multi --ks 9"}
+    text = "\n".join(report.stable_config_rows([row], default))
+    assert "Trained with `training/configs/x.yaml`" in text
+    assert "| 9 | 0.256 | 0.2424 | 0.26 | 233.8 | 215.3 | 436.6 |" in text
+    assert report.stable_config_rows([], default) == []
+    # two k: a linear fit of time against dimension (6k), like the default rows'
+    two = [row, row | {"k": "2", "time_s": "107.8"}]
+    text = "\n".join(report.stable_config_rows(two, default))
+    assert "over 2 rows: slope 3 s/dim, intercept 71.8 s, R^2 1." in text
