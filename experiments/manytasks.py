@@ -1192,6 +1192,8 @@ def cmd_stability(args) -> int:
         except (ValueError, OSError) as e:
             raise UsageError(f"--model {path}: {e}") from None
     out = Path(args.out) if args.out else RESULTS / "manytasks-stability.json"
+    if not out.parent.is_dir():
+        raise UsageError(f"--out {out}: folder {out.parent} not found")
     data = json.loads(out.read_text()) if out.is_file() else {}
     data.setdefault("models", {})
     passed = True

@@ -359,7 +359,11 @@ def stability_section(path: Path | None = None) -> list[str]:
             f"trained by `{r.get('provenance', {}).get('command')}`."
         )
     out += [""] + figures + [""] + prov + [""]
-    return out + stable_config_rows(_rows("manytasks-stable"))
+    return (
+        out
+        + stable_config_rows(_rows("manytasks-stable"))
+        + stable_config_rows(_rows("manytasks-tuned"))
+    )
 
 
 def stable_config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]:

@@ -325,6 +325,9 @@ def test_stability_bad_input_is_named(tmp_path, capsys):
     model = _untrained_model(tmp_path / "m.npz")
     assert mt.main(["stability", "--model", str(model), "--starts", "0"]) == 2
     assert "--starts: must be >= 1" in capsys.readouterr().err
+    argv = ["stability", "--model", str(model), "--out", str(tmp_path / "no" / "s.json")]
+    assert mt.main(argv) == 2
+    assert "folder" in capsys.readouterr().err and not (tmp_path / "no").exists()
     assert not (tmp_path / "s.json").exists()
 
 
