@@ -43,6 +43,7 @@ RESULTS = ROOT / "results"
 def run(args) -> dict:
     import torch
 
+    from experiments.lasa import repo_relative
     from snmode_drake.evaluate import load_dataset
     from snmode_drake.runtime import load_model
     from snmode_drake.solvers import odeint
@@ -132,7 +133,7 @@ def run(args) -> dict:
                     "adaptive_final_time": sweep.final_time.tolist(),
                     "adaptive_converged": int(sweep.converged.sum()),
                     "adaptive_ended": sweep.status.tolist(),
-                    "model": _relative(path),
+                    "model": repo_relative(path),
                     "diverged": res.diverged,
                     "nonfinite_steps": res.nonfinite_steps,
                     "time_s": res.elapsed,
@@ -183,11 +184,6 @@ def run(args) -> dict:
     out["machine"] = machine()
     out["date"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     return out
-
-
-def _relative(path: Path) -> str:
-    path = Path(path).resolve()
-    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
 
 
 def figure(data: dict, out: Path) -> Path:

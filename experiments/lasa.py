@@ -112,9 +112,7 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         raise KeyboardInterrupt
     models = Path(args.models) if args.models else RESULTS / "models"
     models.mkdir(parents=True, exist_ok=True)
-    # a job with --config gets its own file: the same job with the default config keeps its own
-    tag = f"-{Path(args.config).stem}" if args.config else ""
-    name = f"{dataset.replace(':', '-')}-{solver}-{strategy}-s{seed}{tag}.npz"
+    name = f"{dataset.replace(':', '-')}-{solver}-{strategy}-s{seed}{config_tag(args.config)}.npz"
     command = " ".join(["python", Path(sys.argv[0]).as_posix(), *sys.argv[1:]])
     prov_args = argparse.Namespace(seed=seed, max_time=args.max_time)
     save_result(models / name, prov_args, ds, cfg, result, command)
@@ -139,6 +137,13 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "command": command,
     }
+
+
+def config_tag(config) -> str:
+    """The model-file suffix of a job trained with the YAML file ``config`` (``-<stem>``; ``""``
+    for the default config or a config object): such a job does not overwrite the default
+    config's model file."""
+    return f"-{Path(config).stem}" if isinstance(config, str | Path) and config else ""
 
 
 def repo_relative(p: Path) -> str:

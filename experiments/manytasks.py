@@ -100,7 +100,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run as a script, the repository is not on the path
     sys.path.insert(0, str(ROOT))
 
-from experiments.lasa import read_rows, repo_relative, write_rows  # noqa: E402
+from experiments.lasa import config_tag, read_rows, repo_relative, write_rows  # noqa: E402
 
 RESULTS = ROOT / "results"
 DEFAULT_ROOT = ROOT.parent / "shared" / "data" / "robottasks9"
@@ -346,9 +346,7 @@ def train_job(
     parts = error_parts(result.model, ds, cfg)
     models = Path(models) if models else RESULTS / "models"
     models.mkdir(parents=True, exist_ok=True)
-    # a job with a config file writes its own model file, not the default config's
-    tag = f"-{Path(config).stem}" if config and not isinstance(config, TrainConfig) else ""
-    path = models / f"manytasks-{dataset.replace(':', '-')}-s{seed}{tag}.npz"
+    path = models / f"manytasks-{dataset.replace(':', '-')}-s{seed}{config_tag(config)}.npz"
     prov = argparse.Namespace(seed=seed, max_time=max_time)
     save_result(path, prov, ds, cfg, result, command)
     peak, source = peak_rss()

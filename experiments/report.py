@@ -349,7 +349,7 @@ def stability_section(path: Path | None = None) -> list[str]:
             f"| {_cell(r.get('provenance', {}).get('rmse'))} "
             f"| {'passed' if r['verify']['passed'] else 'failed'} ({r['verify']['points']} pts) "
             f"| {summ['starts']} (max {st['max_steps']} steps) | {summ['converged']} / {n_off} "
-            f"| {ended} | {_cell(tc['median'])} / {_cell(tc['max'])} "
+            f"| {ended} | {_cell(tc['median'] or '—')} / {_cell(tc['max'] or '—')} "
             f"| {_cell(summ['rate']['min / alpha'])} | {_cell(summ['bound excess']['max'])} "
             f"| {_cell(sw['elapsed_s'])} |"
         )
@@ -358,18 +358,13 @@ def stability_section(path: Path | None = None) -> list[str]:
             f"{name}: `{r['command']}`, commit {r['commit']}, {r['machine']}, {r['date']}; "
             f"trained by `{r.get('provenance', {}).get('command')}`."
         )
-    out += [""] + figures + [""] + prov + [""]
-    return (
-        out
-        + stable_config_rows(_rows("manytasks-stable"))
-        + stable_config_rows(_rows("manytasks-tuned"))
-    )
+    return out + [""] + figures + [""] + prov + [""]
 
 
-def stable_config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]:
+def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]:
     """The k-manipulator rows trained with a config of their own (``manytasks multi --config
-    ... --out results/manytasks-stable.csv``) beside the default config's (``default_json``,
-    ``results/manytasks.json``) and the paper's."""
+    FILE --out results/manytasks-stable.csv`` or ``manytasks-tuned.csv``) beside the default
+    config's (``default_json``, ``results/manytasks.json``) and the paper's."""
     if not rows:
         return []
     from experiments.manytasks import PAPER_LOSS, linear_fit
@@ -378,7 +373,9 @@ def stable_config_rows(rows: list[dict], default_json: Path | None = None) -> li
     default = {r["k"]: r for r in json.loads(p.read_text()).get("per_k", [])} if p.is_file() else {}
     configs = sorted({r["config"] for r in rows})
     out = [
-        f"Trained with {', '.join(f'`{c}`' for c in configs)}, beside the default config:",
+        f"### k manipulators with {', '.join(f'`{c}`' for c in configs)}",
+        "",
+        "Beside the default config's rows:",
         "",
         "| k | RMSE (m, rad) | default config | paper loss | time (s) | default config (s) "
         "| peak MiB |",
@@ -427,6 +424,7 @@ def main() -> int:
         "python experiments/equilibrium.py",
     )
     lines += manytasks_section()
+    lines += config_rows(_rows("manytasks-stable")) + config_rows(_rows("manytasks-tuned"))
     lines += stability_section()
     (RESULTS / "README.md").write_text("\n".join(lines))
     print(f"wrote {RESULTS / 'README.md'}")

@@ -339,11 +339,11 @@ def test_rows_of_another_config_stand_beside_the_default_ones(tmp_path):
     row = {"k": "9", "seed": "0", "rmse": "0.256", "time_s": "233.8", "peak_rss_mib": "436.6"}
     row |= {"config": "training/configs/x.yaml", "commit": "abc", "machine": "vm", "date": "d"}
     row |= {"command": "python experiments/manytasks.py multi --ks 9"}
-    text = "\n".join(report.stable_config_rows([row], default))
-    assert "Trained with `training/configs/x.yaml`" in text
+    text = "\n".join(report.config_rows([row], default))
+    assert "### k manipulators with `training/configs/x.yaml`" in text
     assert "| 9 | 0.256 | 0.2424 | 0.26 | 233.8 | 215.3 | 436.6 |" in text
-    assert report.stable_config_rows([], default) == []
+    assert report.config_rows([], default) == []
     # two k: a linear fit of time against dimension (6k), like the default rows'
     two = [row, row | {"k": "2", "time_s": "107.8"}]
-    text = "\n".join(report.stable_config_rows(two, default))
+    text = "\n".join(report.config_rows(two, default))
     assert "over 2 rows: slope 3 s/dim, intercept 71.8 s, R^2 1." in text

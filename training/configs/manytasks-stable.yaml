@@ -10,10 +10,13 @@
 # (C(F(x)) ~ C(F(x_e))), where V ~ eps d^2 falls at exactly alpha and grad V turns over a
 # distance ~ eps * rehu_d: an explicit step must resolve that layer, and the 9-task model's
 # starts spent 50,000 step attempts for less than the ~200 s of model time the guarantee needs.
-# Measured 2026-12-16 on exploratory multi:9 models (2-core machine), each with
-# `snmode sweep MODEL --starts N --max-steps 3000` (the model time reached in 3,000 step attempts):
-# eps 0.05 / rehu_d 0.1: 17-26 s (N = 4, none converged); eps 0.05 / rehu_d 1.0: 18-176 s
-# (N = 8, 1 converged); eps 0.5 / rehu_d 1.0: 148-188 s (N = 8, 6 converged). That last model
+# Measured 2026-12-16 on multi:9 models (2-core machine), each trained with
+# `python experiments/manytasks.py multi --ks 9 --config FILE --out OUT.csv --models DIR` and
+# swept with `snmode sweep DIR/MODEL --starts N --max-steps 3000` (the model time reached in
+# 3,000 step attempts): eps 0.05 / rehu_d 0.1 (FILE = training/configs/manytasks-eps0.05.yaml):
+# 17-26 s (N = 4, none converged); eps 0.05 / rehu_d 1.0 (FILE: one line,
+# `model: {eps: 0.05, rehu_d: 1.0}`): 18-176 s (N = 8, 1 converged); eps 0.5 / rehu_d 1.0
+# (this file): 148-188 s (N = 8, 6 converged). That last model
 # (RMSE 0.256 against 0.242 with the defaults) converged from 1000 of 1000 starts with
 # `--starts 1000 --max-steps 10000` (139 s). The rows in results/ are from the commands above:
 # `stability --starts 10000`: verify passed, 10,000 of 10,000 starts converged (at most 5,159
