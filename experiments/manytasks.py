@@ -6,6 +6,7 @@ learned jointly on (R^3 x S^3)^k.
     python experiments/manytasks.py fit     # manytasks-multi.csv -> manytasks.json, .png
     python experiments/manytasks.py profile --k 9 [--steps 20] [--steps-lyapunov 100]
     python experiments/manytasks.py stability --model MODEL.npz [--starts 1000] [--max-steps N]
+    python experiments/manytasks.py floor   [--ks 2,...,9] [--growth 1,2,5] [--stride 10]
 
 ``single`` trains each RoboTasks9 task alone (``robottasks9:<task>``), ``multi`` the first k tasks
 of the data folder's task order jointly (``multi:<k>``; ``k = 1`` is the first task alone, on
@@ -77,6 +78,15 @@ start). Each model's two reports go under ``models/<file name>`` in
 ``results/manytasks-stability.json``, with the model's training config and provenance; the basin
 picture of each to ``results/manytasks-stability-<file stem>.png``. A model already there is
 skipped unless ``--force``. Exit status 0 when every model passed both, 1 otherwise.
+
+``floor`` computes, from the demonstrations alone, `snmode_drake.metrics.separation_floor` of
+``multi:<k>``: the least RMSE (the paper's loss, on the trainer's strided grid) of any field whose
+solutions separate by at most ``growth`` times their starts' distance (``growth = 1``: a field
+that does not separate its solutions), for each ``--growth``, and by bisection the least growth
+at which the floor comes down to the paper's loss for that k. Demos of one task start within a
+centimetre of each other and end up several apart; the floor says how much a field must pull
+them apart to reach a given loss. Written to ``results/manytasks-floor.json`` (recomputed every
+time; seconds).
 
 Bad input (an unknown task, a k outside 1..9, a missing data folder or task file, a bad config)
 is reported naming the problem, with exit status 2; 130 after Ctrl-C (the rows so far are kept).
@@ -1248,6 +1258,81 @@ def cmd_stability(args) -> int:
     return 0 if passed else 1
 
 
+# --- floor -------------------------------------------------------------------------------------
+def least_growth(
+    ds, target: float, stride: int, hi: float = 64.0, rel: float = 1e-3
+) -> float | None:
+    """The least ``growth`` at which `separation_floor` of ``ds`` is at most ``target``
+    (bisection to ``rel``; the floor does not increase with the growth); None above ``hi``."""
+    from snmode_drake.metrics import separation_floor
+
+    def floor(g):
+        return separation_floor(ds.manifold, ds.demos, ds.times, stride=stride, growth=g).rmse
+
+    if floor(0.0) <= target:
+        return 0.0
+    if floor(hi) > target:
+        return None
+    lo, up = 0.0, hi
+    while up - lo > rel * up:
+        mid = 0.5 * (lo + up)
+        lo, up = (lo, mid) if floor(mid) <= target else (mid, up)
+    return up
+
+
+def cmd_floor(args) -> int:
+    from snmode_drake.datasets import load
+    from snmode_drake.metrics import separation_floor
+    from training.commands import git_commit, machine
+
+    ks = parse_ks(args.ks)
+    growths = [float(g) for g in args.growth.split(",") if g.strip()]
+    if not growths or any(not (g >= 0 and g < float("inf")) for g in growths):
+        raise UsageError(f"--growth: comma-separated numbers >= 0, got {args.growth!r}")
+    if args.stride < 1:
+        raise UsageError(f"--stride: must be >= 1, got {args.stride}")
+    root = check_root(args.root)
+    out = Path(args.out) if args.out else RESULTS / "manytasks-floor.json"
+    if not out.parent.is_dir():
+        raise UsageError(f"--out {out}: folder {out.parent} not found")
+    floors = {}
+    for k in ks:
+        dataset, tasks = multi_spec(k, root)
+        check_files(root, tasks)
+        ds = load(dataset, root=root)
+        row = {"dataset": dataset, "tasks": ",".join(tasks), "floor": {}}
+        for g in growths:
+            f = separation_floor(ds.manifold, ds.demos, ds.times, stride=args.stride, growth=g)
+            row["floor"][f"{g:g}"] = round(f.rmse, 6)
+        paper = PAPER_LOSS.get(k)
+        row["paper_loss"] = paper
+        if paper is not None:
+            g = least_growth(ds, paper, args.stride)
+            row["least_growth_for_paper_loss"] = None if g is None else round(g, 3)
+        floors[str(k)] = row
+        cells = ", ".join(f"growth {g}: {v:.4g}" for g, v in row["floor"].items())
+        extra = ""
+        if paper is not None:
+            lg = row["least_growth_for_paper_loss"]
+            extra = (
+                f"; the floor is above the paper's {paper} up to growth 64"
+                if lg is None
+                else f"; the floor comes down to the paper's {paper} at growth {lg}"
+            )
+        print(f"k = {k} ({dataset}): floor {cells}{extra}", flush=True)
+    data = {
+        "command": args.command,
+        "stride": args.stride,
+        "floors": floors,
+        "commit": git_commit() or "",
+        "machine": machine(),
+        "date": _now(),
+    }
+    _write_text(out, json.dumps(data, indent=1) + "\n")
+    print(f"wrote {repo_relative(out)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog=SCRIPT, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -1336,6 +1421,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
     p.add_argument("--force", action="store_true", help="check again a model already stored")
     p.add_argument("--out", default=None, help="JSON (default results/manytasks-stability.json)")
+    p = sub.add_parser(
+        "floor",
+        help="the least loss a field that does not separate its solutions can reach",
+        description="separation_floor of multi:<k> for each --growth (the least RMSE of a field "
+        "whose solutions separate by at most that factor of their starts' distance) and the "
+        "least growth at which it reaches the paper's loss; results/manytasks-floor.json.",
+    )
+    p.add_argument("--ks", default="2,3,4,5,6,7,8,9", help="comma-separated k (default 2..9)")
+    p.add_argument("--growth", default="1,2,5", help="comma-separated factors (default 1,2,5)")
+    p.add_argument("--stride", type=int, default=10, help="every n-th sample (default 10)")
+    p.add_argument("--root", default=str(DEFAULT_ROOT), help="RoboTasks9 folder")
+    p.add_argument("--out", default=None, help="JSON (default results/manytasks-floor.json)")
     return ap
 
 
@@ -1349,6 +1446,7 @@ def main(argv: list[str] | None = None) -> int:
         "fit": cmd_fit,
         "profile": cmd_profile,
         "stability": cmd_stability,
+        "floor": cmd_floor,
     }[args.experiment]
     try:
         return handler(args)

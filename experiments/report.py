@@ -401,6 +401,46 @@ def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]
     return out + ["", _provenance(rows), ""]
 
 
+def floor_section(path: Path | None = None) -> list[str]:
+    """The separation floor of ``multi:<k>`` (``python experiments/manytasks.py floor``,
+    ``results/manytasks-floor.json``) beside the lowest RMSE of the k-manipulator CSVs and the
+    paper's loss."""
+    command = "python experiments/manytasks.py floor"
+    out = ["### How far the demos let a field get (the separation floor)", ""]
+    p = path or RESULTS / "manytasks-floor.json"
+    if not p.is_file():
+        return out + [f"_Missing: run `{command}`._", ""]
+    data = json.loads(p.read_text())
+    floors = data.get("floors", {})
+    growths = list(next(iter(floors.values()))["floor"]) if floors else []
+    ours: dict[int, float] = {}
+    for name in ("manytasks-multi", "manytasks-stable", "manytasks-tuned"):
+        for r in _rows(name):
+            k, v = int(r["k"]), float(r["rmse"])
+            ours[k] = min(v, ours.get(k, v))
+    out += [
+        "The least RMSE that any field whose solutions separate by at most `growth` times "
+        "their starts' distance can reach on the demos (`snmode_drake.metrics."
+        "separation_floor`: growth 1 is a field that does not separate its solutions), the "
+        "least growth at which that floor comes down to the paper's loss, and the lowest RMSE "
+        "of the rows above.",
+        "",
+        "| k | " + " | ".join(f"floor, growth {g}" for g in growths)
+        + " | growth the paper's loss needs | lowest RMSE here | paper loss |",
+        "|---|" + "---|" * (len(growths) + 3),
+    ]  # fmt: skip
+    for k, r in floors.items():
+        need = r.get("least_growth_for_paper_loss")
+        out.append(
+            f"| {k} | " + " | ".join(_cell(v) for v in r["floor"].values())
+            + f" | {'> 64' if need is None else _cell(need)} "
+            f"| {_cell(ours.get(int(k), '—'))} | {_cell(r.get('paper_loss') or '—')} |"
+        )  # fmt: skip
+    prov = [f"Command: `{data.get('command')}` (stride {data.get('stride')})."]
+    prov += [f"{k.capitalize()}: {data[k]}." for k in ("commit", "machine", "date") if k in data]
+    return out + ["", " ".join(prov), ""]
+
+
 def main() -> int:
     sys.path.insert(0, str(ROOT))
     lines = [
@@ -426,6 +466,7 @@ def main() -> int:
     lines += manytasks_section()
     lines += config_rows(_rows("manytasks-stable")) + config_rows(_rows("manytasks-tuned"))
     lines += stability_section()
+    lines += floor_section()
     (RESULTS / "README.md").write_text("\n".join(lines))
     print(f"wrote {RESULTS / 'README.md'}")
     return 0

@@ -77,3 +77,75 @@ def reproduction(
     err = np.asarray(m.dist(sol, d))
     per = np.sqrt(np.mean(err**2, axis=1))
     return Reproduction(t, sol, d, err, float(np.sqrt(np.mean(err**2))), per)
+
+
+@dataclass(frozen=True)
+class SeparationFloor:
+    """`separation_floor`'s answer: the least errors ``errors`` (``(n_demos, len(times))``)
+    that the demos allow a field whose solutions separate by at most ``growth`` times their
+    starts' distance, and their RMSE over all demos and per demo."""
+
+    growth: float
+    times: np.ndarray
+    errors: np.ndarray
+    rmse: float
+    rmse_per_demo: np.ndarray
+
+
+def separation_floor(
+    manifold: Manifold | str, demos, times, *, stride: int = 1, growth: float = 1.0
+) -> SeparationFloor:
+    """A lower bound on the paper's loss from the demonstrations alone.
+
+    For any field whose solutions ``s_i`` (started at the demos' first points ``x_i``) keep
+    ``d(s_i(t), s_j(t)) <= growth * d(x_i, x_j)`` at every time (``growth = 1``: the field does
+    not separate its solutions, as a contracting one; a larger ``growth``, a field that may), the
+    triangle inequality gives ``e_i(t) + e_j(t) >= D_ij(t) - growth d(x_i, x_j)`` for the errors
+    ``e_i(t) = d(s_i(t), demo_i(t))`` and the demos' distances ``D_ij(t)``. At each time of the
+    strided grid, the least ``sum_i e_i(t)^2`` under these constraints bounds the solutions'
+    squared errors from below; their mean is a floor of the RMSE of every such field. Demos
+    that start close together and move apart raise it: a field reaches them only by separating
+    its solutions as much.
+
+    The small QP ``min |e|^2, A e >= b`` is solved through its dual,
+    ``max_{lam >= 0} b.lam - |A^T lam|^2 / 4`` (L-BFGS-B), whose value at any ``lam >= 0`` is
+    below the QP's minimum: the floor stays a lower bound however the optimiser ends.
+    ``errors`` are the minimisers ``A^T lam / 2``."""
+    from scipy.optimize import minimize
+
+    if not (isinstance(growth, int | float) and np.isfinite(growth) and growth >= 0):
+        raise ValueError(f"growth: must be a finite number >= 0, got {growth!r}")
+    m = get_manifold(manifold)
+    demos = np.asarray(demos, dtype=np.float64)
+    idx = strided_indices(demos.shape[1], stride)
+    d = demos[:, idx]
+    n = d.shape[0]
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    starts = np.array([float(m.dist(d[i, 0], d[j, 0])) for i, j in pairs])
+    dists = np.stack([np.asarray(m.dist(d[i], d[j]), dtype=np.float64) for i, j in pairs])
+    need = np.maximum(dists - float(growth) * starts[:, None], 0.0)  # (pairs, times)
+    A = np.zeros((len(pairs), n))
+    for k, (i, j) in enumerate(pairs):
+        A[k, i] = A[k, j] = 1.0
+    errors = np.zeros((n, len(idx)))
+    values = np.zeros(len(idx))
+    lam = np.zeros(len(pairs))
+    for t in range(len(idx)):
+        b = need[:, t]
+        if not (b > 0).any():
+            continue
+
+        def neg_dual(v, b=b):
+            r = A.T @ v
+            return 0.25 * (r @ r) - b @ v, 0.5 * (A @ r) - b
+
+        res = minimize(
+            neg_dual, lam, jac=True, method="L-BFGS-B", bounds=[(0.0, None)] * len(pairs),
+            options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 2000},
+        )  # fmt: skip
+        lam = np.maximum(res.x, 0.0)
+        values[t] = max(-neg_dual(lam)[0], 0.0)
+        errors[:, t] = 0.5 * (A.T @ lam)
+    per = np.sqrt(np.mean(errors**2, axis=1))
+    rmse = float(np.sqrt(np.sum(values) / (n * len(idx))))
+    return SeparationFloor(float(growth), np.asarray(times, np.float64)[idx], errors, rmse, per)

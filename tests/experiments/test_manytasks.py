@@ -347,3 +347,32 @@ def test_rows_of_another_config_stand_beside_the_default_ones(tmp_path):
     two = [row, row | {"k": "2", "time_s": "107.8"}]
     text = "\n".join(report.config_rows(two, default))
     assert "over 2 rows: slope 3 s/dim, intercept 71.8 s, R^2 1." in text
+
+
+@needs_robottasks
+def test_floor_of_two_tasks_and_the_growth_the_paper_needs(tmp_path, capsys):
+    out = tmp_path / "floor.json"
+    argv = ["floor", "--ks", "2", "--growth", "1,5", "--root", str(ROBOTTASKS9)]
+    assert mt.main([*argv, "--out", str(out)]) == 0
+    row = json.loads(out.read_text())["floors"]["2"]
+    assert row["dataset"] == "multi:2" and row["tasks"] == "openbox,bottle2shelf"
+    # the demos of multi:2 start 0.036-0.105 apart, and every pair moves 0.15-0.41 apart
+    assert row["floor"]["1"] == pytest.approx(0.07304, abs=5e-5)
+    assert row["floor"]["5"] < row["floor"]["1"]
+    g = row["least_growth_for_paper_loss"]
+    assert 2.0 < g < 2.2  # a field must pull some pair of starts more than 2x apart
+    from snmode_drake.datasets import load
+    from snmode_drake.metrics import separation_floor
+
+    ds = load("multi:2", root=ROBOTTASKS9)
+
+    def floor(growth):
+        return separation_floor(ds.manifold, ds.demos, ds.times, stride=10, growth=growth).rmse
+
+    assert floor(g) <= 0.05 < floor(0.99 * g)
+    assert "growth 2.1" in capsys.readouterr().out
+
+
+def test_floor_bad_growth_exits_2(capsys):
+    assert mt.main(["floor", "--growth", "1,-2"]) == 2
+    assert "--growth" in capsys.readouterr().err
