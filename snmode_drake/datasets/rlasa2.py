@@ -47,7 +47,12 @@ affine-invariant distances 7-14 (eigenvalue ratios ~1e6), which the paper's smal
 make unlikely, so the SPD default (``"default"``) keeps gain 20 and the body frame and scales the
 whitened tangent down to ``SPD_DEFAULT_SCALE = 0.002`` (the literal scale / 5), which takes
 the 30 shapes to 1.39-3.09 (PShape to NShape; the literal spread 6.6-14.1 is wider than a factor
-2, so no single scale fits 1.5-3 exactly).
+2, so no single scale fits 1.5-3 exactly). ``"ambient"`` is the other literal reading: the
+chart coordinates at SDS-RM's S^3 scale (``v/100``) taken as an *ambient* tangent ``U`` at the goal
+``100 I``, whose affine-invariant norm is ``|U|_F / 100``, i.e. whitened scale
+``SPD_AMBIENT_SCALE = 1e-4``. It is the smallest scale the text admits and reaches 0.09-0.15 from
+the goal for the five shapes of the paper's table (the order of magnitude the paper's SPD errors,
+0.002-0.016 for sNMODE and SDS-RM, suggest); the curvature there is small.
 On ``S3`` the literal demos wind around the sphere (paths of 23-37 rad for the five shapes of
 the paper's table, about 20 times the original's) and are illegible in the axis-angle view,
 unlike the paper's figure of distorted but recognisable shapes. ``"legible"`` keeps gain 20 and
@@ -80,6 +85,8 @@ from snmode_drake.quaternion import quat_mul
 GAIN = 20.0
 SUBSTEPS = 1
 SPD_DEFAULT_SCALE = 0.002
+#: S3_SCALE read as an ambient tangent at the goal SPD_GOAL_SCALE * I: whitened S3_SCALE / 100
+SPD_AMBIENT_SCALE = S3_SCALE / SPD_GOAL_SCALE
 
 S3_LEGIBLE_SCALE = 0.001
 
@@ -90,6 +97,7 @@ PRESETS_S3: dict[str, dict[str, Any]] = {
 PRESETS_SPD: dict[str, dict[str, Any]] = {
     "default": {"gain": GAIN, "tangent_scale": SPD_DEFAULT_SCALE, "frame": "body"},
     "literal": {"gain": GAIN, "tangent_scale": 1.0 / SPD_GOAL_SCALE, "frame": "body"},
+    "ambient": {"gain": GAIN, "tangent_scale": SPD_AMBIENT_SCALE, "frame": "body"},
 }
 FRAMES_S3 = ("body", "world")
 FRAMES_SPD = ("body",)
@@ -291,7 +299,8 @@ def rlasa2_spd(
 ) -> Dataset:
     """Improved R-LASA shape ``shape`` on ``SPD2``: 4 demos x 1000 matrices, goal ``100 I``
     (module docstring). ``preset``: ``"default"`` (gain 20, whitened tangent scale
-    ``SPD_DEFAULT_SCALE``, body frame) or ``"literal"`` (gain 20, SDS-RM's scale 1/100);
+    ``SPD_DEFAULT_SCALE``, body frame), ``"literal"`` (gain 20, SDS-RM's scale 1/100) or
+    ``"ambient"`` (gain 20, whitened scale ``SPD_AMBIENT_SCALE = 1e-4``);
     ``gain``, ``tangent_scale``, ``frame`` (only ``"body"``: ``S' = gain S^1/2 W S^1/2``)
     override it; ``substeps``: RK4 steps per 0.003 s interval; ``root``: LASA ``.mat`` folder."""
     shape = canonical_shape(shape, "rlasa2-spd")

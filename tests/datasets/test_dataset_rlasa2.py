@@ -136,6 +136,20 @@ def test_legible_preset_by_name():
         load("rlasa2-s3:GShape:paper")
 
 
+def test_ambient_spd_preset():
+    """The chart coordinates at S^3's scale read as an ambient tangent at 100 I: whitened
+    scale 1e-4, a hundredth of the literal preset's; the five shapes of the paper's table stay
+    within 0.09-0.15 of the goal."""
+    ds = load("rlasa2-spd:CShape:ambient")
+    assert ds.name == "rlasa2-spd:CShape:ambient"
+    _check_valid(ds)
+    c = ds.meta["construction"]
+    assert (c["preset"], c["gain"], c["tangent_scale"]) == ("ambient", 20.0, 1e-4)
+    assert float(np.max(ds.goal_distances())) == pytest.approx(0.138137, abs=1e-6)
+    lit = rlasa2_spd("CShape", preset="literal").meta["construction"]["tangent_scale"]
+    assert c["tangent_scale"] == pytest.approx(lit / 100.0, rel=1e-12)
+
+
 @pytest.mark.slow
 def test_all_shapes_coverage():
     """All 30 shapes (about 2 minutes): S3 literal 2.53-3.11 rad, gain 1 0.40-0.74 rad, legible
