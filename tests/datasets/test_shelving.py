@@ -278,7 +278,10 @@ def test_generate_command(tmp_path, capsys, ds):
     assert main_generate(["--seed", "0", "--out", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
     again = type(ds).from_npz(out)
-    np.testing.assert_array_equal(again.demos, ds.demos)
+    # the same construction, to rounding: the embedded file was written on another machine,
+    # and regenerating it on an AMD EPYC changed 3.6 % of the entries by at most 1.3e-15 (the
+    # last bits of vectorised maths depend on the CPU's instruction set)
+    np.testing.assert_allclose(again.demos, ds.demos, rtol=0, atol=1e-12)
     assert [p.name for p in tmp_path.iterdir()] == ["s.npz"]
     assert main_generate(["--out", str(tmp_path / "missing" / "s.npz")]) == 2
     assert capsys.readouterr().err.startswith("snmode data: --out ")

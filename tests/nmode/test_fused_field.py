@@ -32,33 +32,71 @@ def test_fused_matches_reference_values_and_gradients(spec, name):
     m = get_manifold(spec)
     model = SNMODE(m, m.random_point(rng=0, scale=0.5), CONFIGS[name], seed=1)
     assert model._kinds is not None
-    x = points(m, model.x_e.numpy()).requires_grad_(True)
-    R = torch.randn(x.shape, dtype=torch.float64, generator=torch.Generator().manual_seed(2))
-    outs = {}
-    for path in ("fused", "reference"):
-        f = model.f(x) if path == "fused" else model.f_reference(x)
-        params = [x, *model.parameters()]
-        grads = torch.autograd.grad((f * R).sum(), params, allow_unused=True)
-        outs[path] = (f.detach(), grads)
+    x0 = points(m, model.x_e.numpy())
+    R = torch.randn(x0.shape, dtype=torch.float64, generator=torch.Generator().manual_seed(2))
+
+    def both(xin):
+        xin = xin.clone().requires_grad_(True)
+        out = {}
+        for path in ("fused", "reference"):
+            f = model.f(xin) if path == "fused" else model.f_reference(xin)
+            params = [xin, *model.parameters()]
+            grads = torch.autograd.grad((f * R).sum(), params, allow_unused=True)
+            out[path] = (f.detach(), grads)
+        return out
+
+    # Fixed tolerances, widened only where the computation itself is ill-conditioned: by how
+    # far either path moves when x moves by a relative 1e-15 (a rounding of its input), which
+    # is how far two correct formulations may differ there. Within 1e-10 of x_e the projection
+    # divides by |grad V|^2 ~ d^2 (and Manek-Kolter's field is discontinuous at x_e): there the
+    # reference moved by 1e-11 (SPD2, deep-mk, on an AMD EPYC), the fused path differed from it
+    # by 9.7e-12. Away from x_e and the cut locus the fixed tolerances alone must hold. The
+    # parameter gradients sum over all points, the ill-conditioned ones too (deep-mk, SPD2:
+    # 2.3e-10 against a fixed 2.1e-10 on that CPU).
+    P = torch.randn(x0.shape, dtype=x0.dtype, generator=torch.Generator().manual_seed(4))
+    xp = x0 + 1e-15 * x0.abs().max() * m.proj(x0, P)
+    outs, pert = both(x0), both(xp)
+
+    def moved(i):
+        """Four times how far item ``i`` (0: f, 1: x-gradient, 2...: parameter gradients) of
+        either path moved under the perturbation."""
+
+        def get(o, path):
+            f, g = o[path]
+            return f if i == 0 else g[i - 1]
+
+        a, b = get(pert, "fused"), get(outs, "fused")
+        c, d = get(pert, "reference"), get(outs, "reference")
+        if a is None or c is None:
+            return 0.0
+        return 4 * torch.maximum((a - b).abs(), (c - d).abs())
+
     f1, g1 = outs["fused"]
     f2, g2 = outs["reference"]
-    assert (f1 - f2).abs().max() <= 1e-12 * (1 + f2.abs().max())
+    xe = model.x_e.numpy()
+    singular = torch.as_tensor(m.dist(x0.numpy(), xe) < 1e-6)
+    cut = m.near_cut(np.broadcast_to(xe, x0.shape), x0.numpy(), 1e-6)
+    if cut is not None:
+        singular |= torch.as_tensor(cut)
+    err, fixed, mv = (f1 - f2).abs(), 1e-12 * (1 + f2.abs().max()), moved(0)
+    assert (err <= fixed + mv).all(), err.max()
+    assert (err.flatten(1).amax(1)[~singular] <= fixed).all()
     # d f / d x grows like 1/d(x, x_e) next to x_e (the projection's kink), where rounding
     # differences are amplified accordingly: compare x-gradients 1e-4 away from x_e.
-    far = m.dist(x.detach().numpy(), model.x_e.numpy()) > 1e-4
+    far = m.dist(x0.numpy(), model.x_e.numpy()) > 1e-4
     a, b = g1[0][far], g2[0][far]
     if "SPD" in spec:
         # SPD points are symmetric matrices: the fused backward returns the symmetric part of
         # the x-gradient (all that reaches a parameter through the solvers' symmetrised
         # points), the reference's Cholesky reads the lower triangle only.
-        xs = x.detach()[far]
+        xs = x0[far]
         a, b = m.proj(xs, a), m.proj(xs, b)
     assert (a - b).abs().max() <= 1e-9 * (1 + b.abs().max())
-    for a, b in zip(g1[1:], g2[1:], strict=True):
+    for i, (a, b) in enumerate(zip(g1[1:], g2[1:], strict=True)):
         if b is None:
             assert a is None or a.abs().max() == 0
             continue
-        assert (a - b).abs().max() <= 1e-10 * (1 + b.abs().max())
+        assert ((a - b).abs() <= 1e-10 * (1 + b.abs().max()) + moved(i + 2)).all()
 
 
 def test_fused_is_exact_at_the_equilibrium_and_zero_on_the_cut_locus():

@@ -131,14 +131,17 @@ def test_lie_derivative_identity(model, which):
         for t in (1e-3, 1e-4, 1e-5):
             fd = (model.V(m.exp(x, t * v)) - V0) / t
             errs.append(((fd - lie).abs() / (1 + lie.abs())).max().item())
-        # the symmetric quotient converges at O(t^2): a sharp check of the value itself
+        # the symmetric quotient converges at O(t^2): a sharp check of the value itself (at
+        # h = 1e-4). The order is read between 3e-3 and 3e-4, where truncation dominates: at
+        # 1e-4 V's rounding noise (~1e-13 at V ~ 2, over 2h) was 3e-10 of a 4.8e-10 error on
+        # one CPU (AMD EPYC, (R3xS3)^3); between 3e-3 and 3e-4 the ratio is 98-100 here
         central_errs = []
-        for h in (1e-3, 1e-4):
+        for h in (3e-3, 3e-4, 1e-4):
             central = (model.V(m.exp(x, h * v)) - model.V(m.exp(x, -h * v))) / (2 * h)
             central_errs.append(((central - lie).abs() / (1 + lie.abs())).max().item())
     assert errs[-1] < 1e-3, errs
     assert errs[0] / errs[1] > 5 and errs[1] / errs[2] > 5, errs  # O(t) convergence
-    assert central_errs[1] < 1e-5 and central_errs[0] / central_errs[1] > 30, central_errs
+    assert central_errs[2] < 1e-5 and central_errs[0] / central_errs[1] > 30, central_errs
 
 
 def test_training_through_the_solver_keeps_the_guarantee():
