@@ -121,6 +121,9 @@ def separation_floor(
     d = demos[:, idx]
     n = d.shape[0]
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    if not pairs:  # one demo: a field can follow it exactly, as far as this bound can tell
+        z = np.zeros((n, len(idx)))
+        return SeparationFloor(float(growth), np.asarray(times, np.float64)[idx], z, 0.0, z[:, 0])
     starts = np.array([float(m.dist(d[i, 0], d[j, 0])) for i, j in pairs])
     dists = np.stack([np.asarray(m.dist(d[i], d[j]), dtype=np.float64) for i, j in pairs])
     need = np.maximum(dists - float(growth) * starts[:, None], 0.0)  # (pairs, times)

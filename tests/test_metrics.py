@@ -58,3 +58,8 @@ def test_on_a_sphere_with_the_stride():
 def test_bad_growth_is_named():
     with pytest.raises(ValueError, match="growth"):
         separation_floor("R1", _demos(T, -T), T, growth=-1.0)
+
+
+def test_one_demo_has_no_floor():
+    f = separation_floor("R1", _demos(T), T)
+    assert f.rmse == 0.0 and f.errors.shape == (1, len(T))
