@@ -55,6 +55,14 @@ def _list(args: argparse.Namespace) -> int:
     for t in table:
         print(fmt.format(*t).rstrip())
     print(f"\n{len(rows)} datasets in {len(FAMILIES)} families: {', '.join(FAMILIES)}")
+    from snmode_drake.datasets.rlasa2 import PRESETS_S3, PRESETS_SPD
+
+    for fam, presets, default in (
+        ("rlasa2-s3", PRESETS_S3, "literal"),
+        ("rlasa2-spd", PRESETS_SPD, "default"),
+    ):
+        other = ", ".join(f"{fam}:<Shape>:{k}" for k in presets if k != default)
+        print(f"{fam} presets (the scale of the tangent): {default} without a suffix; {other}")
     if any(not r["available"] for r in rows):
         print(
             "RoboTasks9 names need the data folder: --root FOLDER or SNMODE_ROBOTTASKS9=FOLDER "

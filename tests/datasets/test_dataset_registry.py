@@ -75,6 +75,11 @@ def test_cli_data_list(capsys):
     assert lines[0].split() == ["name", "manifold", "demos", "samples", "available"]
     assert any(line.split()[:4] == ["rlasa-spd:Sharpc", "SPD2", "4", "1000"] for line in lines)
     assert "needs --root" in out and "SNMODE_ROBOTTASKS9" in out
+    # the presets are names too: each one listed loads
+    presets = [w.rstrip(",") for w in out.split() if w.startswith("rlasa2-") and "<Shape>:" in w]
+    assert len(presets) == 3
+    for name in presets:
+        assert load(name.replace("<Shape>", "CShape")).meta["construction"]["preset"] in name
     assert main(["data", "list", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert len(rows) == len(names())
