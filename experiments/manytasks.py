@@ -83,10 +83,10 @@ skipped unless ``--force``. Exit status 0 when every model passed both, 1 otherw
 ``multi:<k>``: the least RMSE (the paper's loss, on the trainer's strided grid) of any field whose
 solutions separate by at most ``growth`` times their starts' distance (``growth = 1``: a field
 that does not separate its solutions), for each ``--growth``, and by bisection the least growth
-at which the floor comes down to the paper's loss for that k. Demos of one task start within a
-centimetre of each other and end up several apart; the floor says how much a field must pull
-them apart to reach a given loss. Written to ``results/manytasks-floor.json`` (recomputed every
-time; seconds).
+at which the floor comes down to the paper's loss for that k. The demos of ``multi:2`` start
+0.036-0.105 apart (metres and radians) and every pair of them is 0.15-0.41 apart at its widest;
+the floor says how much a field must pull them apart to reach a given loss. Written to
+``results/manytasks-floor.json`` (recomputed every time; seconds).
 
 Bad input (an unknown task, a k outside 1..9, a missing data folder or task file, a bad config)
 is reported naming the problem, with exit status 2; 130 after Ctrl-C (the rows so far are kept).
@@ -1286,7 +1286,10 @@ def cmd_floor(args) -> int:
     from training.commands import git_commit, machine
 
     ks = parse_ks(args.ks)
-    growths = [float(g) for g in args.growth.split(",") if g.strip()]
+    try:
+        growths = [float(g) for g in args.growth.split(",") if g.strip()]
+    except ValueError:
+        growths = []
     if not growths or any(not (g >= 0 and g < float("inf")) for g in growths):
         raise UsageError(f"--growth: comma-separated numbers >= 0, got {args.growth!r}")
     if args.stride < 1:

@@ -32,20 +32,20 @@ PAPER_BEST = {
     "Multi_Models_3": 0.0018,
 }
 PAPER_MEDIAN_TIME = 135.0  # s per model, three-stage, 24-core CPU
-# What each family of the comparison is (`snmode_drake.datasets.rlasa2` has the construction).
-_ORIGINAL = "SDS-RM's original Riemannian LASA, regenerated exactly (within 0.78 of the goal)."
+# What each family of the comparison is (`snmode_drake.datasets.rlasa2` has the construction);
+# how far its demos reach is read from the rows (``mean_goal_distance``).
+_ORIGINAL = "SDS-RM's original Riemannian LASA, regenerated exactly from LASA."
 FAMILY_NOTES = {
     "rlasa-s3": _ORIGINAL,
     "rlasa-spd": _ORIGINAL,
-    "rlasa2-s3": "The paper's improved set read literally (tangent scale 1/100): 2.5-3.1 rad from "
-    "the goal, winding around S^3.",
-    "rlasa2-s3:legible": "The paper's improved set at a tenth of the literal tangent scale: "
-    "0.80-1.43 rad from the goal, the letters legible as in the paper's figure.",
-    "rlasa2-spd": "The paper's improved set at whitened tangent scale 0.002 (the literal one / 5): "
-    "1.4-3.1 from the goal.",
-    "rlasa2-spd:ambient": "The paper's improved set at whitened tangent scale 1e-4 (the chart "
+    "rlasa2-s3": "The paper's improved set read literally (tangent scale 1/100); its demos wind "
+    "around S^3.",
+    "rlasa2-s3:legible": "The paper's improved set at a tenth of the literal tangent scale, the "
+    "letters legible as in the paper's figure.",
+    "rlasa2-spd": "The paper's improved set at whitened tangent scale 0.002 (the literal one / 5).",
+    "rlasa2-spd:ambient": "The paper's improved set at whitened tangent scale 1e-4: the chart "
     "coordinates at S^3's scale read as an ambient tangent at 100 I, the smallest reading of "
-    "the text): the five shapes here 0.09-0.15 from the goal.",
+    "the text.",
 }
 PAPER_STRATEGIES = {"three-stage": (135.0, 0.11), "direct": (364.0, 0.14)}
 
@@ -92,8 +92,15 @@ def comparison_section(rows: list[dict]) -> list[str]:
         fr = [r for r in rows if _fam(r) == fam]
         shapes = list(dict.fromkeys(_shape(r) for r in fr))
         out += [f"### {fam}", ""]
-        if fam in FAMILY_NOTES:
-            out += [FAMILY_NOTES[fam], ""]
+        reach = [float(r["mean_goal_distance"]) for r in fr if r.get("mean_goal_distance")]
+        note = FAMILY_NOTES.get(fam, "")
+        if reach:
+            note += (
+                f" Mean distance of the demos to the goal: {min(reach):.3g}-{max(reach):.3g}"
+                " over these shapes."
+            )
+        if note:
+            out += [note.strip(), ""]
         head = "| shape | " + " | ".join(f"{s} RMSE (rel.)" for s in solvers)
         head += " | best | paper best | met | median time (s) |"
         out += [head, "|" + "---|" * (len(solvers) + 5)]

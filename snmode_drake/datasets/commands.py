@@ -55,12 +55,15 @@ def _list(args: argparse.Namespace) -> int:
     for t in table:
         print(fmt.format(*t).rstrip())
     print(f"\n{len(rows)} datasets in {len(FAMILIES)} families: {', '.join(FAMILIES)}")
-    from snmode_drake.datasets.rlasa2 import PRESETS_S3, PRESETS_SPD
+    import inspect
 
-    for fam, presets, default in (
-        ("rlasa2-s3", PRESETS_S3, "literal"),
-        ("rlasa2-spd", PRESETS_SPD, "default"),
+    from snmode_drake.datasets.rlasa2 import PRESETS_S3, PRESETS_SPD, rlasa2_s3, rlasa2_spd
+
+    for fam, presets, loader in (
+        ("rlasa2-s3", PRESETS_S3, rlasa2_s3),
+        ("rlasa2-spd", PRESETS_SPD, rlasa2_spd),
     ):
+        default = inspect.signature(loader).parameters["preset"].default
         other = ", ".join(f"{fam}:<Shape>:{k}" for k in presets if k != default)
         print(f"{fam} presets (the scale of the tangent): {default} without a suffix; {other}")
     if any(not r["available"] for r in rows):

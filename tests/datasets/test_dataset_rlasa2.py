@@ -139,7 +139,7 @@ def test_legible_preset_by_name():
 def test_ambient_spd_preset():
     """The chart coordinates at S^3's scale read as an ambient tangent at 100 I: whitened
     scale 1e-4, a hundredth of the literal preset's; the five shapes of the paper's table stay
-    within 0.09-0.15 of the goal."""
+    within 0.09-0.15 of the goal (all five: test_all_shapes_coverage)."""
     ds = load("rlasa2-spd:CShape:ambient")
     assert ds.name == "rlasa2-spd:CShape:ambient"
     _check_valid(ds)
@@ -154,7 +154,7 @@ def test_ambient_spd_preset():
 def test_all_shapes_coverage():
     """All 30 shapes (about 2 minutes): S3 literal 2.53-3.11 rad, gain 1 0.40-0.74 rad, legible
     0.80-1.43 rad; SPD
-    default 1.39-3.09, literal preset 6.6-14.1."""
+    default 1.39-3.09, literal preset 6.6-14.1; ambient 0.09-0.15 for the table's five."""
     for shape in SHAPES:
         d = np.max(load(f"rlasa2-s3:{shape}").goal_distances())
         assert 2.4 <= d <= 3.15, (shape, d)
@@ -170,3 +170,6 @@ def test_all_shapes_coverage():
         _check_valid(lit)
         d = np.max(lit.goal_distances())
         assert 6.5 <= d <= 14.2, (shape, d)
+    for shape in SPD_COVERAGE:  # the five shapes of the paper's table, ambient preset
+        d = np.max(load(f"rlasa2-spd:{shape}:ambient").goal_distances())
+        assert 0.09 <= d <= 0.15, (shape, d)

@@ -370,9 +370,17 @@ def test_floor_of_two_tasks_and_the_growth_the_paper_needs(tmp_path, capsys):
         return separation_floor(ds.manifold, ds.demos, ds.times, stride=10, growth=growth).rmse
 
     assert floor(g) <= 0.05 < floor(0.99 * g)
+    # the numbers the docstring of `floor` quotes
+    x, n = ds.demos[:, ::10], len(ds.demos)
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    starts = [float(ds.manifold.dist(x[i, 0], x[j, 0])) for i, j in pairs]
+    widest = [float(np.max(ds.manifold.dist(x[i], x[j]))) for i, j in pairs]
+    assert (round(min(starts), 3), round(max(starts), 3)) == (0.036, 0.105)
+    assert (round(min(widest), 2), round(max(widest), 2)) == (0.15, 0.41)
     assert "growth 2.1" in capsys.readouterr().out
 
 
-def test_floor_bad_growth_exits_2(capsys):
-    assert mt.main(["floor", "--growth", "1,-2"]) == 2
+@pytest.mark.parametrize("growth", ["1,-2", "one", ""])
+def test_floor_bad_growth_exits_2(growth, capsys):
+    assert mt.main(["floor", "--growth", growth]) == 2
     assert "--growth" in capsys.readouterr().err
