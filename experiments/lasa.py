@@ -5,6 +5,7 @@
     python experiments/lasa.py all30      [--families rlasa2-s3,rlasa2-spd] [--seeds 0]
     python experiments/lasa.py strategies [--seeds 0,1,2]      # three-stage vs direct, Exp, S^3
     python experiments/lasa.py grid       [--families ...]     # picture of all30's solutions
+    python experiments/lasa.py floor      [--families ...] [--growth 1,2] [--stride 10]
 
 A family may carry a dataset preset (``rlasa2-s3:legible`` -> ``rlasa2-s3:GShape:legible``).
 Each job trains one model with `training.trainer.Trainer` (the defaults of `training/config.py`
@@ -14,6 +15,15 @@ loss, also relative to the dataset's mean distance to the goal), training time p
 commit, machine, date and the command. A job whose row is already in the CSV is skipped, so a
 run split across days resumes where it stopped; ``--force`` retrains. The CSV is rewritten
 atomically after every job. ``experiments/report.py`` turns the CSVs into ``results/README.md``.
+
+``floor`` trains nothing: for the comparison's five shapes of each family it computes
+`snmode_drake.metrics.separation_floor` of the demonstrations for each ``--growth`` (the least
+RMSE of any field whose solutions separate by at most that factor of their starts' distance)
+and, for the paper's improved sets, the least growth at which the floor comes down to the
+paper's best RMSE for the shape (`snmode_drake.metrics.least_growth`). It tells whether a
+paper figure is within reach of the demos as we build them: a floor far above it means the
+paper's data cannot be ours. Written to ``results/lasa-floor.json`` (recomputed every time;
+a minute or two, most of it building the datasets).
 """
 
 from __future__ import annotations
@@ -186,14 +196,79 @@ DEFAULT_FAMILIES = {
     "all30": "rlasa2-s3:legible,rlasa2-spd",
     "strategies": "rlasa2-s3:legible",
     "grid": "rlasa2-s3:legible,rlasa2-spd",
+    "floor": "rlasa2-s3:legible,rlasa2-spd,rlasa2-spd:ambient,rlasa-s3,rlasa-spd",
 }
+
+
+def parse_growths(text: str) -> list[float]:
+    """``"1,2"`` -> ``[1.0, 2.0]``; ValueError naming ``--growth`` unless every entry is a
+    finite number >= 0."""
+    try:
+        growths = [float(g) for g in text.split(",") if g.strip()]
+    except ValueError:
+        growths = []
+    if not growths or any(not (0 <= g < float("inf")) for g in growths):
+        raise ValueError(f"--growth: comma-separated numbers >= 0, got {text!r}")
+    return growths
+
+
+def floor(args) -> int:
+    """The ``floor`` experiment (module docstring)."""
+    from experiments.report import PAPER_BEST
+    from snmode_drake.datasets import load
+    from snmode_drake.metrics import least_growth, separation_floor
+    from training.commands import git_commit, machine
+
+    out = Path(args.out) if args.out else RESULTS / "lasa-floor.json"
+    rows = []
+    for family in args.families.split(","):
+        for shape in SHAPES[_kind(family)]:
+            dataset = dataset_name(family, shape)
+            if args.only is not None and args.only not in dataset:
+                continue
+            try:
+                ds = load(dataset)
+            except ValueError as e:  # e.g. an unknown preset: nothing is written
+                print(f"lasa.py floor: {e}", file=sys.stderr)
+                return 2
+            row = {"dataset": dataset, "floor": {}}
+            for g in args.growth:
+                f = separation_floor(ds.manifold, ds.demos, ds.times, stride=args.stride, growth=g)
+                row["floor"][f"{g:g}"] = round(f.rmse, 6)
+            paper = PAPER_BEST.get(shape) if family.startswith("rlasa2") else None
+            row["paper_best"] = paper
+            cells = ", ".join(f"growth {g}: {v:.4g}" for g, v in row["floor"].items())
+            if paper is not None:
+                lg = least_growth(ds.manifold, ds.demos, ds.times, paper, stride=args.stride)
+                lg = None if lg is None else round(lg, 3)
+                row["least_growth_for_paper_best"] = lg
+                cells += (
+                    f"; above the paper's {paper} up to growth 64"
+                    if lg is None
+                    else f"; down to the paper's {paper} at growth {lg}"
+                )
+            rows.append(row)
+            print(f"{dataset}: floor {cells}", flush=True)
+    data = {
+        "command": " ".join(["python", "experiments/lasa.py", *(args.argv or sys.argv[1:])]),
+        "stride": args.stride,
+        "floors": rows,
+        "commit": git_commit() or "",
+        "machine": machine(),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+    }
+    from snmode_drake.fileio import write_atomic
+
+    write_atomic(out, json.dumps(data, indent=1) + "\n")
+    print(f"wrote {repo_relative(out)}")
+    return 0
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("experiment", choices=["comparison", "all30", "strategies", "grid"])
+    ap.add_argument("experiment", choices=["comparison", "all30", "strategies", "grid", "floor"])
     ap.add_argument("--families", default=None, help="comma-separated dataset families")
     ap.add_argument("--solvers", default="ts,exp,dc")
     ap.add_argument("--seeds", default=None, help="comma-separated seeds")
@@ -205,9 +280,18 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--force", action="store_true", help="retrain jobs already in the CSV")
     ap.add_argument("--progress", action="store_true", help="tqdm bars per stage")
-    ap.add_argument("--out", default=None, help="CSV (default results/<experiment>.csv)")
+    ap.add_argument(
+        "--growth", default="1,2", help="`floor`: comma-separated growth factors (default 1,2)"
+    )
+    ap.add_argument("--stride", type=int, default=10, help="`floor`: sample stride (default 10)")
+    ap.add_argument(
+        "--out",
+        default=None,
+        help="CSV (default results/<experiment>.csv; `floor`: JSON, results/lasa-floor.json)",
+    )
     ap.add_argument("--models", default=None, help="model folder (default results/models)")
     args = ap.parse_args(argv)
+    args.argv = argv
     args.families = args.families or DEFAULT_FAMILIES[args.experiment]
     args.seeds = args.seeds or ("0,1,2" if args.experiment == "strategies" else "0")
     if args.experiment == "grid":
@@ -216,6 +300,21 @@ def main(argv=None) -> int:
         for fam in args.families.split(","):
             print(f"wrote {all30_grid(fam)}")
         return 0
+    if args.experiment == "floor":
+        try:
+            args.growth = parse_growths(args.growth)
+        except ValueError as e:
+            ap.error(str(e))
+        if args.stride < 1:
+            ap.error(f"--stride: must be >= 1, got {args.stride}")
+        families = args.families.split(",")
+        known = ("rlasa-s3", "rlasa-spd", "rlasa2-s3", "rlasa2-spd")
+        unknown = [f for f in families if f.split(":")[0] not in known]
+        if unknown:
+            ap.error(f"--families: unknown family {unknown[0]!r}")
+        if args.out and not Path(args.out).parent.is_dir():
+            ap.error(f"--out {args.out}: folder {Path(args.out).parent} not found")
+        return floor(args)
     out = Path(args.out) if args.out else RESULTS / f"{args.experiment}.csv"
     rows = read_rows(out)
     done = {key(r) for r in rows}

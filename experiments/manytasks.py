@@ -1259,30 +1259,9 @@ def cmd_stability(args) -> int:
 
 
 # --- floor -------------------------------------------------------------------------------------
-def least_growth(
-    ds, target: float, stride: int, hi: float = 64.0, rel: float = 1e-3
-) -> float | None:
-    """The least ``growth`` at which `separation_floor` of ``ds`` is at most ``target``
-    (bisection to ``rel``; the floor does not increase with the growth); None above ``hi``."""
-    from snmode_drake.metrics import separation_floor
-
-    def floor(g):
-        return separation_floor(ds.manifold, ds.demos, ds.times, stride=stride, growth=g).rmse
-
-    if floor(0.0) <= target:
-        return 0.0
-    if floor(hi) > target:
-        return None
-    lo, up = 0.0, hi
-    while up - lo > rel * up:
-        mid = 0.5 * (lo + up)
-        lo, up = (lo, mid) if floor(mid) <= target else (mid, up)
-    return up
-
-
 def cmd_floor(args) -> int:
     from snmode_drake.datasets import load
-    from snmode_drake.metrics import separation_floor
+    from snmode_drake.metrics import least_growth, separation_floor
     from training.commands import git_commit, machine
 
     ks = parse_ks(args.ks)
@@ -1310,7 +1289,7 @@ def cmd_floor(args) -> int:
         paper = PAPER_LOSS.get(k)
         row["paper_loss"] = paper
         if paper is not None:
-            g = least_growth(ds, paper, args.stride)
+            g = least_growth(ds.manifold, ds.demos, ds.times, paper, stride=args.stride)
             row["least_growth_for_paper_loss"] = None if g is None else round(g, 3)
         floors[str(k)] = row
         cells = ", ".join(f"growth {g}: {v:.4g}" for g, v in row["floor"].items())

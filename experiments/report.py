@@ -425,6 +425,61 @@ def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]
     return out + ["", _provenance(rows), ""]
 
 
+def _floor_table(first: str, items, paper: str, ours: dict) -> list[str]:
+    """Rows ``(name, floor entry)`` of a floor JSON as a table: the floor per growth, the growth
+    the paper's figure needs (key ``least_growth_for_<paper>``), our lowest RMSE and the paper's
+    figure (key ``<paper>``)."""
+    items = list(items)
+    growths = list(items[0][1]["floor"]) if items else []
+    word = paper.replace("paper_", "")
+    out = [
+        f"| {first} | " + " | ".join(f"floor, growth {g}" for g in growths)
+        + f" | growth the paper's {word} needs | lowest RMSE here | paper {word} |",
+        "|---|" + "---|" * (len(growths) + 3),
+    ]  # fmt: skip
+    for name, r in items:
+        need = r.get(f"least_growth_for_{paper}", "—")
+        out.append(
+            f"| {name} | " + " | ".join(_cell(v) for v in r["floor"].values())
+            + f" | {'> 64' if need is None else _cell(need)} "
+            f"| {_cell(ours.get(name, '—'))} | {_cell(r.get(paper) or '—')} |"
+        )  # fmt: skip
+    return out
+
+
+def _floor_provenance(data: dict) -> str:
+    prov = [f"Command: `{data.get('command')}` (stride {data.get('stride')})."]
+    prov += [f"{k.capitalize()}: {data[k]}." for k in ("commit", "machine", "date") if k in data]
+    return " ".join(prov)
+
+
+def lasa_floor_section(path: Path | None = None) -> list[str]:
+    """The separation floor of the comparison's shapes (``python experiments/lasa.py floor``,
+    ``results/lasa-floor.json``) beside the lowest RMSE of the comparison and tuned rows and the
+    paper's best."""
+    command = "python experiments/lasa.py floor"
+    out = ["## How far the demos let a field get (the separation floor)", ""]
+    p = path or RESULTS / "lasa-floor.json"
+    if not p.is_file():
+        return out + [f"_Missing: run `{command}`._", ""]
+    data = json.loads(p.read_text())
+    ours: dict[str, float] = {}
+    for r in _rows("comparison") + _rows("tuned"):
+        v = float(r["rmse"])
+        ours[r["dataset"]] = min(v, ours.get(r["dataset"], v))
+    out += [
+        "The least RMSE that any field whose solutions separate by at most `growth` times "
+        "their starts' distance can reach on each shape's demos (`snmode_drake.metrics."
+        "separation_floor`), the least growth at which that floor comes down to the paper's "
+        "best for the shape (`least_growth`; paper figures apply to the improved sets only), "
+        "and the lowest RMSE of the comparison and tuned rows.",
+        "",
+    ]
+    items = [(r["dataset"], r) for r in data.get("floors", [])]
+    out += _floor_table("dataset", items, "paper_best", ours)
+    return out + ["", _floor_provenance(data), ""]
+
+
 def floor_section(path: Path | None = None) -> list[str]:
     """The separation floor of ``multi:<k>`` (``python experiments/manytasks.py floor``,
     ``results/manytasks-floor.json``) beside the lowest RMSE of the k-manipulator CSVs and the
@@ -435,13 +490,10 @@ def floor_section(path: Path | None = None) -> list[str]:
     if not p.is_file():
         return out + [f"_Missing: run `{command}`._", ""]
     data = json.loads(p.read_text())
-    floors = data.get("floors", {})
-    growths = list(next(iter(floors.values()))["floor"]) if floors else []
-    ours: dict[int, float] = {}
+    ours: dict[str, float] = {}
     for name in ("manytasks-multi", "manytasks-stable", "manytasks-tuned"):
         for r in _rows(name):
-            k, v = int(r["k"]), float(r["rmse"])
-            ours[k] = min(v, ours.get(k, v))
+            ours[r["k"]] = min(float(r["rmse"]), ours.get(r["k"], float(r["rmse"])))
     out += [
         "The least RMSE that any field whose solutions separate by at most `growth` times "
         "their starts' distance can reach on the demos (`snmode_drake.metrics."
@@ -449,20 +501,9 @@ def floor_section(path: Path | None = None) -> list[str]:
         "least growth at which that floor comes down to the paper's loss, and the lowest RMSE "
         "of the rows above.",
         "",
-        "| k | " + " | ".join(f"floor, growth {g}" for g in growths)
-        + " | growth the paper's loss needs | lowest RMSE here | paper loss |",
-        "|---|" + "---|" * (len(growths) + 3),
-    ]  # fmt: skip
-    for k, r in floors.items():
-        need = r.get("least_growth_for_paper_loss")
-        out.append(
-            f"| {k} | " + " | ".join(_cell(v) for v in r["floor"].values())
-            + f" | {'> 64' if need is None else _cell(need)} "
-            f"| {_cell(ours.get(int(k), '—'))} | {_cell(r.get('paper_loss') or '—')} |"
-        )  # fmt: skip
-    prov = [f"Command: `{data.get('command')}` (stride {data.get('stride')})."]
-    prov += [f"{k.capitalize()}: {data[k]}." for k in ("commit", "machine", "date") if k in data]
-    return out + ["", " ".join(prov), ""]
+    ]
+    out += _floor_table("k", data.get("floors", {}).items(), "paper_loss", ours)
+    return out + ["", _floor_provenance(data), ""]
 
 
 def main() -> int:
@@ -477,6 +518,7 @@ def main() -> int:
     ]
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))
+    lines += lasa_floor_section()
     lines += all30_section(_rows("all30"))
     lines += strategies_section(_rows("strategies"), _rows("comparison"))
     lines += json_section(

@@ -152,3 +152,34 @@ def separation_floor(
     per = np.sqrt(np.mean(errors**2, axis=1))
     rmse = float(np.sqrt(np.sum(values) / (n * len(idx))))
     return SeparationFloor(float(growth), np.asarray(times, np.float64)[idx], errors, rmse, per)
+
+
+def least_growth(
+    manifold: Manifold | str,
+    demos,
+    times,
+    target: float,
+    *,
+    stride: int = 1,
+    hi: float = 64.0,
+    rel: float = 1e-3,
+) -> float | None:
+    """The least ``growth`` at which `separation_floor` is at most ``target``: how far a field
+    must pull apart the solutions from the demos' starts to reach that loss at all. Bisection to
+    ``rel`` (the floor does not increase with the growth); 0 if the floor of ``growth = 0`` is
+    already at most ``target``, None if even ``hi`` is not enough."""
+    if not (isinstance(target, int | float) and np.isfinite(target) and target >= 0):
+        raise ValueError(f"target: must be a finite number >= 0, got {target!r}")
+
+    def floor(g):
+        return separation_floor(manifold, demos, times, stride=stride, growth=g).rmse
+
+    if floor(0.0) <= target:
+        return 0.0
+    if floor(hi) > target:
+        return None
+    lo, up = 0.0, float(hi)
+    while up - lo > rel * up:
+        mid = 0.5 * (lo + up)
+        lo, up = (lo, mid) if floor(mid) <= target else (mid, up)
+    return up

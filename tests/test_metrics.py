@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.metrics import separation_floor
+from snmode_drake.metrics import least_growth, separation_floor
 
 T = np.linspace(0.0, 1.0, 11)
 
@@ -63,3 +63,18 @@ def test_bad_growth_is_named():
 def test_one_demo_has_no_floor():
     f = separation_floor("R1", _demos(T), T)
     assert f.rmse == 0.0 and f.errors.shape == (1, len(T))
+
+
+def test_least_growth_brackets_the_target():
+    demos = _demos(0.1 + 1.1 * T, -0.1 - 1.1 * T)  # the floor of growth g is known in closed form
+
+    def floor(g):
+        return np.sqrt(np.mean(np.maximum(2.2 * T + 0.2 - 0.2 * g, 0.0) ** 2 / 4))
+
+    g = least_growth("R1", demos, T, 0.3)
+    assert floor(g) <= 0.3 < floor(g * (1 - 2e-3))
+    assert least_growth("R1", demos, T, 1.0) == 0.0  # the floor of growth 0 is already below 1
+    assert least_growth("R1", demos, T, 0.0, hi=5.0) is None  # the last pair needs growth 12
+    assert least_growth("R1", demos, T, 0.0) == pytest.approx(12.0, rel=1e-3)
+    with pytest.raises(ValueError, match="target"):
+        least_growth("R1", demos, T, -0.1)

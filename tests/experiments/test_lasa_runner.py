@@ -62,3 +62,60 @@ def test_one_job_resumes_and_reports(tmp_path):
     assert f"| {float(rows[0]['rmse']):.4g} |" in line and "| 0.01 |" in line
     assert f"`{cfg}`" in line
     assert report.tuned_section([], rows) == []
+
+
+def test_floor_of_a_shape_and_its_report(tmp_path, monkeypatch):
+    import json
+
+    from experiments import lasa
+    from snmode_drake.datasets import load
+    from snmode_drake.metrics import separation_floor
+
+    out = tmp_path / "floor.json"
+    argv = ["floor", "--families", "rlasa2-spd:ambient", "--only", "CShape", "--out", str(out)]
+    assert lasa.main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["command"] == "python experiments/lasa.py " + " ".join(argv)
+    (row,) = data["floors"]
+    assert row["dataset"] == "rlasa2-spd:CShape:ambient" and row["paper_best"] == 0.0064
+    assert row["floor"]["1"] == pytest.approx(0.004057, abs=5e-6)  # below the paper's 0.0064
+    assert row["floor"]["2"] < row["floor"]["1"]
+    ds = load(row["dataset"])
+    g = row["least_growth_for_paper_best"]  # 0.51: the paper's figure is within the demos' reach
+
+    def floor(growth):
+        return separation_floor(ds.manifold, ds.demos, ds.times, stride=10, growth=growth).rmse
+
+    assert floor(g) <= 0.0064 < floor(0.99 * g)
+    # the report's table, beside the lowest RMSE of the comparison rows
+    monkeypatch.setattr(report, "_rows", lambda name: [{"dataset": row["dataset"], "rmse": "0.02"}])
+    text = "\n".join(report.lasa_floor_section(out))
+    line = next(ln for ln in text.splitlines() if ln.startswith("| rlasa2-spd:CShape:ambient |"))
+    assert line.endswith(f"| {g:.4g} | 0.02 | 0.0064 |")
+    assert "_Missing" in "\n".join(report.lasa_floor_section(tmp_path / "none.json"))
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["floor", "--growth", "one"],
+        ["floor", "--growth", "1,-2"],
+        ["floor", "--stride", "0"],
+        ["floor", "--families", "lasa"],
+    ],
+)
+def test_floor_bad_input_exits_2(argv, tmp_path):
+    from experiments import lasa
+
+    with pytest.raises(SystemExit) as e:
+        lasa.main([*argv, "--out", str(tmp_path / "f.json")])
+    assert e.value.code == 2 and not (tmp_path / "f.json").exists()
+
+
+def test_floor_unknown_preset_writes_nothing(tmp_path, capsys):
+    from experiments import lasa
+
+    out = tmp_path / "f.json"
+    argv = ["floor", "--families", "rlasa2-spd:bogus", "--only", "CShape", "--out", str(out)]
+    assert lasa.main(argv) == 2
+    assert "unknown preset 'bogus'" in capsys.readouterr().err and not out.exists()
