@@ -453,20 +453,37 @@ def _floor_provenance(data: dict) -> str:
     return " ".join(prov)
 
 
+def _floor_data(path: Path | None, name: str, command: str, heading: str):
+    """``(lines so far, data)`` of the floor JSON ``results/<name>``; data None if missing."""
+    out = [heading, ""]
+    p = path or RESULTS / name
+    if not p.is_file():
+        return out + [f"_Missing: run `{command}`._", ""], None
+    return out, json.loads(p.read_text())
+
+
+def _lowest(rows, key: str) -> dict[str, float]:
+    """The lowest RMSE of ``rows`` per value of ``key``."""
+    ours: dict[str, float] = {}
+    for r in rows:
+        v = float(r["rmse"])
+        ours[r[key]] = min(v, ours.get(r[key], v))
+    return ours
+
+
 def lasa_floor_section(path: Path | None = None) -> list[str]:
     """The separation floor of the comparison's shapes (``python experiments/lasa.py floor``,
     ``results/lasa-floor.json``) beside the lowest RMSE of the comparison and tuned rows and the
     paper's best."""
-    command = "python experiments/lasa.py floor"
-    out = ["## How far the demos let a field get (the separation floor)", ""]
-    p = path or RESULTS / "lasa-floor.json"
-    if not p.is_file():
-        return out + [f"_Missing: run `{command}`._", ""]
-    data = json.loads(p.read_text())
-    ours: dict[str, float] = {}
-    for r in _rows("comparison") + _rows("tuned"):
-        v = float(r["rmse"])
-        ours[r["dataset"]] = min(v, ours.get(r["dataset"], v))
+    out, data = _floor_data(
+        path,
+        "lasa-floor.json",
+        "python experiments/lasa.py floor",
+        "## How far the demos let a field get (the separation floor)",
+    )
+    if data is None:
+        return out
+    ours = _lowest(_rows("comparison") + _rows("tuned"), "dataset")
     out += [
         "The least RMSE that any field whose solutions separate by at most `growth` times "
         "their starts' distance can reach on each shape's demos (`snmode_drake.metrics."
@@ -484,16 +501,16 @@ def floor_section(path: Path | None = None) -> list[str]:
     """The separation floor of ``multi:<k>`` (``python experiments/manytasks.py floor``,
     ``results/manytasks-floor.json``) beside the lowest RMSE of the k-manipulator CSVs and the
     paper's loss."""
-    command = "python experiments/manytasks.py floor"
-    out = ["### How far the demos let a field get (the separation floor)", ""]
-    p = path or RESULTS / "manytasks-floor.json"
-    if not p.is_file():
-        return out + [f"_Missing: run `{command}`._", ""]
-    data = json.loads(p.read_text())
-    ours: dict[str, float] = {}
-    for name in ("manytasks-multi", "manytasks-stable", "manytasks-tuned"):
-        for r in _rows(name):
-            ours[r["k"]] = min(float(r["rmse"]), ours.get(r["k"], float(r["rmse"])))
+    out, data = _floor_data(
+        path,
+        "manytasks-floor.json",
+        "python experiments/manytasks.py floor",
+        "### How far the demos let a field get (the separation floor)",
+    )
+    if data is None:
+        return out
+    names = ("manytasks-multi", "manytasks-stable", "manytasks-tuned")
+    ours = _lowest([r for n in names for r in _rows(n)], "k")
     out += [
         "The least RMSE that any field whose solutions separate by at most `growth` times "
         "their starts' distance can reach on the demos (`snmode_drake.metrics."
