@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import pytest
 
 from training.config import (
@@ -62,3 +64,14 @@ def test_unreadable_and_invalid_yaml(tmp_path):
     bad.write_text("stride: [1, 2\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
         load_config(bad)
+
+
+CONFIGS = sorted((Path(__file__).parents[2] / "training" / "configs").rglob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
+def test_every_committed_config_loads(path):
+    # the configs the README, the results and the experiment commands name: all valid
+    cfg = load_config(path)
+    assert cfg.stage("shoot_f").steps > 0 or cfg.direct
+    assert cfg.solver in ("ts", "exp", "dc")
