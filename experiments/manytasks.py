@@ -110,7 +110,13 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run as a script, the repository is not on the path
     sys.path.insert(0, str(ROOT))
 
-from experiments.lasa import config_tag, read_rows, repo_relative, write_rows  # noqa: E402
+from experiments.lasa import (  # noqa: E402
+    config_tag,
+    parse_growths,
+    read_rows,
+    repo_relative,
+    write_rows,
+)
 
 RESULTS = ROOT / "results"
 DEFAULT_ROOT = ROOT.parent / "shared" / "data" / "robottasks9"
@@ -1266,11 +1272,9 @@ def cmd_floor(args) -> int:
 
     ks = parse_ks(args.ks)
     try:
-        growths = [float(g) for g in args.growth.split(",") if g.strip()]
-    except ValueError:
-        growths = []
-    if not growths or any(not (g >= 0 and g < float("inf")) for g in growths):
-        raise UsageError(f"--growth: comma-separated numbers >= 0, got {args.growth!r}")
+        growths = parse_growths(args.growth)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
     if args.stride < 1:
         raise UsageError(f"--stride: must be >= 1, got {args.stride}")
     root = check_root(args.root)
