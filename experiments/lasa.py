@@ -212,11 +212,35 @@ def parse_growths(text: str) -> list[float]:
     return growths
 
 
+def floor_row(ds, growths, stride: int, paper: float | None, paper_key: str):
+    """``(entry, line)``: the separation floor of dataset ``ds`` for each growth and, given the
+    paper's figure ``paper``, the least growth that reaches it (JSON keys ``floor``,
+    ``<paper_key>`` and ``least_growth_for_<paper_key>``); ``line`` says the same for the
+    terminal. Shared by this script's and ``manytasks.py``'s ``floor``."""
+    from snmode_drake.metrics import LEAST_GROWTH_HI, least_growth, separation_floor
+
+    entry = {"floor": {}}
+    for g in growths:
+        f = separation_floor(ds.manifold, ds.demos, ds.times, stride=stride, growth=g)
+        entry["floor"][f"{g:g}"] = round(f.rmse, 6)
+    entry[paper_key] = paper
+    line = "floor " + ", ".join(f"growth {g}: {v:.4g}" for g, v in entry["floor"].items())
+    if paper is not None:
+        lg = least_growth(ds.manifold, ds.demos, ds.times, paper, stride=stride)
+        lg = None if lg is None else round(lg, 3)
+        entry[f"least_growth_for_{paper_key}"] = lg
+        line += (
+            f"; above the paper's {paper} up to growth {LEAST_GROWTH_HI:g}"
+            if lg is None
+            else f"; down to the paper's {paper} at growth {lg}"
+        )
+    return entry, line
+
+
 def floor(args) -> int:
     """The ``floor`` experiment (module docstring)."""
     from experiments.report import PAPER_BEST
     from snmode_drake.datasets import load
-    from snmode_drake.metrics import least_growth, separation_floor
     from training.commands import git_commit, machine
 
     out = Path(args.out) if args.out else RESULTS / "lasa-floor.json"
@@ -231,24 +255,10 @@ def floor(args) -> int:
             except ValueError as e:  # e.g. an unknown preset: nothing is written
                 print(f"lasa.py floor: {e}", file=sys.stderr)
                 return 2
-            row = {"dataset": dataset, "floor": {}}
-            for g in args.growth:
-                f = separation_floor(ds.manifold, ds.demos, ds.times, stride=args.stride, growth=g)
-                row["floor"][f"{g:g}"] = round(f.rmse, 6)
             paper = PAPER_BEST.get(shape) if family.startswith("rlasa2") else None
-            row["paper_best"] = paper
-            cells = ", ".join(f"growth {g}: {v:.4g}" for g, v in row["floor"].items())
-            if paper is not None:
-                lg = least_growth(ds.manifold, ds.demos, ds.times, paper, stride=args.stride)
-                lg = None if lg is None else round(lg, 3)
-                row["least_growth_for_paper_best"] = lg
-                cells += (
-                    f"; above the paper's {paper} up to growth 64"
-                    if lg is None
-                    else f"; down to the paper's {paper} at growth {lg}"
-                )
-            rows.append(row)
-            print(f"{dataset}: floor {cells}", flush=True)
+            entry, line = floor_row(ds, args.growth, args.stride, paper, "paper_best")
+            rows.append({"dataset": dataset, **entry})
+            print(f"{dataset}: {line}", flush=True)
     data = {
         "command": " ".join(["python", "experiments/lasa.py", *(args.argv or sys.argv[1:])]),
         "stride": args.stride,

@@ -112,6 +112,7 @@ if str(ROOT) not in sys.path:  # run as a script, the repository is not on the p
 
 from experiments.lasa import (  # noqa: E402
     config_tag,
+    floor_row,
     parse_growths,
     read_rows,
     repo_relative,
@@ -1267,7 +1268,6 @@ def cmd_stability(args) -> int:
 # --- floor -------------------------------------------------------------------------------------
 def cmd_floor(args) -> int:
     from snmode_drake.datasets import load
-    from snmode_drake.metrics import least_growth, separation_floor
     from training.commands import git_commit, machine
 
     ks = parse_ks(args.ks)
@@ -1286,26 +1286,9 @@ def cmd_floor(args) -> int:
         dataset, tasks = multi_spec(k, root)
         check_files(root, tasks)
         ds = load(dataset, root=root)
-        row = {"dataset": dataset, "tasks": ",".join(tasks), "floor": {}}
-        for g in growths:
-            f = separation_floor(ds.manifold, ds.demos, ds.times, stride=args.stride, growth=g)
-            row["floor"][f"{g:g}"] = round(f.rmse, 6)
-        paper = PAPER_LOSS.get(k)
-        row["paper_loss"] = paper
-        if paper is not None:
-            g = least_growth(ds.manifold, ds.demos, ds.times, paper, stride=args.stride)
-            row["least_growth_for_paper_loss"] = None if g is None else round(g, 3)
-        floors[str(k)] = row
-        cells = ", ".join(f"growth {g}: {v:.4g}" for g, v in row["floor"].items())
-        extra = ""
-        if paper is not None:
-            lg = row["least_growth_for_paper_loss"]
-            extra = (
-                f"; the floor is above the paper's {paper} up to growth 64"
-                if lg is None
-                else f"; the floor comes down to the paper's {paper} at growth {lg}"
-            )
-        print(f"k = {k} ({dataset}): floor {cells}{extra}", flush=True)
+        entry, line = floor_row(ds, growths, args.stride, PAPER_LOSS.get(k), "paper_loss")
+        floors[str(k)] = {"dataset": dataset, "tasks": ",".join(tasks), **entry}
+        print(f"k = {k} ({dataset}): {line}", flush=True)
     data = {
         "command": args.command,
         "stride": args.stride,

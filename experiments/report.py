@@ -429,6 +429,8 @@ def _floor_table(first: str, items, paper: str, ours: dict) -> list[str]:
     """Rows ``(name, floor entry)`` of a floor JSON as a table: the floor per growth, the growth
     the paper's figure needs (key ``least_growth_for_<paper>``), our lowest RMSE and the paper's
     figure (key ``<paper>``)."""
+    from snmode_drake.metrics import LEAST_GROWTH_HI
+
     items = list(items)
     growths = list(items[0][1]["floor"]) if items else []
     word = paper.replace("paper_", "")
@@ -441,7 +443,7 @@ def _floor_table(first: str, items, paper: str, ours: dict) -> list[str]:
         need = r.get(f"least_growth_for_{paper}", "—")
         out.append(
             f"| {name} | " + " | ".join(_cell(v) for v in r["floor"].values())
-            + f" | {'> 64' if need is None else _cell(need)} "
+            + f" | {f'> {LEAST_GROWTH_HI:g}' if need is None else _cell(need)} "
             f"| {_cell(ours.get(name, '—'))} | {_cell(r.get(paper) or '—')} |"
         )  # fmt: skip
     return out

@@ -154,6 +154,10 @@ def separation_floor(
     return SeparationFloor(float(growth), np.asarray(times, np.float64)[idx], errors, rmse, per)
 
 
+#: the largest growth `least_growth` tries by default
+LEAST_GROWTH_HI = 64.0
+
+
 def least_growth(
     manifold: Manifold | str,
     demos,
@@ -161,7 +165,7 @@ def least_growth(
     target: float,
     *,
     stride: int = 1,
-    hi: float = 64.0,
+    hi: float = LEAST_GROWTH_HI,
     rel: float = 1e-3,
 ) -> float | None:
     """The least ``growth`` at which `separation_floor` is at most ``target``: how far a field

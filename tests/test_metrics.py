@@ -74,7 +74,7 @@ def test_least_growth_brackets_the_target():
     g = least_growth("R1", demos, T, 0.3)
     assert floor(g) <= 0.3 < floor(g * (1 - 2e-3))
     assert least_growth("R1", demos, T, 1.0) == 0.0  # the floor of growth 0 is already below 1
-    assert least_growth("R1", demos, T, 0.0, hi=5.0) is None  # the last pair needs growth 12
+    assert least_growth("R1", demos, T, 0.0, hi=5.0) is None  # t = 1 needs growth 12
     assert least_growth("R1", demos, T, 0.0) == pytest.approx(12.0, rel=1e-3)
     with pytest.raises(ValueError, match="target"):
         least_growth("R1", demos, T, -0.1)

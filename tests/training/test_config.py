@@ -69,6 +69,12 @@ def test_unreadable_and_invalid_yaml(tmp_path):
 CONFIGS = sorted((Path(__file__).parents[2] / "training" / "configs").rglob("*.yaml"))
 
 
+def test_the_committed_configs_are_found():
+    # an empty glob would leave the test below with no cases, passing by having nothing to check
+    names = {p.relative_to(p.parents[1]).as_posix() for p in CONFIGS}
+    assert {"configs/shelving.yaml", "tuned/rlasa2-spd-CShape-ambient-ts.yaml"} <= names
+
+
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
 def test_every_committed_config_loads(path):
     # the configs the README, the results and the experiment commands name: all valid
