@@ -19,6 +19,7 @@ This module imports torch; the deployment runtime does not use it.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import asdict, dataclass
 
@@ -94,11 +95,16 @@ class _MLP(nn.Module):
         self.layers = nn.ModuleList(
             nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:], strict=True)
         )
+        _no_standardization(self)
+
+    def first(self):
+        """The first layer's ``(weight, bias)`` acting on ``x`` (`standardize_inputs`)."""
+        return _first(self.layers[0].weight, self.layers[0].bias, self)
 
     def forward(self, x, keep: bool = False):
         acts = []
-        for layer in self.layers[:-1]:
-            x = torch.tanh(layer(x))
+        for i, layer in enumerate(self.layers[:-1]):
+            x = torch.tanh(Fn.linear(x, *self.first()) if i == 0 else layer(x))
             acts.append(x)
         out = self.layers[-1](x)
         return (out, acts) if keep else out
@@ -106,9 +112,24 @@ class _MLP(nn.Module):
     def vjp(self, acts, v):
         """``J^T v`` at the input whose hidden activations are ``acts``."""
         v = v @ self.layers[-1].weight
-        for layer, a in zip(reversed(self.layers[:-1]), reversed(acts), strict=True):
-            v = (v * (1 - a * a)) @ layer.weight
+        weights = [self.first()[0]] + [layer.weight for layer in self.layers[1:-1]]
+        for weight, a in zip(reversed(weights), reversed(acts), strict=True):
+            v = (v * (1 - a * a)) @ weight
         return v
+
+
+def _no_standardization(module: nn.Module) -> None:
+    module.register_buffer("in_shift", None)
+    module.register_buffer("in_scale", None)
+
+
+def _first(weight, bias, module: nn.Module):
+    """``(W / s, b - (W / s) mu)``: the layer ``W (y - mu) / s + b`` written on ``y``, with
+    ``mu, s`` = ``module``'s input shift and scale (``(W, b)`` itself when it has none)."""
+    if module.in_scale is None:
+        return weight, bias
+    w = weight / module.in_scale
+    return w, bias - w @ module.in_shift
 
 
 class _ICNN(nn.Module):
@@ -128,6 +149,15 @@ class _ICNN(nn.Module):
         )
         self.u_raw = nn.Parameter(torch.randn(width) / width - 1.0)
         self.w = nn.Parameter(torch.zeros(n_in))
+        _no_standardization(self)
+
+    def linear(self):
+        """``(W, b, w)``: the input layers ``W y + b`` and the linear term ``w^T y`` as they
+        act on ``y`` (`standardize_inputs`; the linear term's shift is a constant, which ``V``
+        does not see, so it is left out)."""
+        W, b = _first(self.W.weight, self.W.bias, self)
+        w = self.w if self.in_scale is None else self.w / self.in_scale
+        return W, b, w
 
     def positive_weights(self):
         """``([U_1, ..., U_L], u)`` after the non-negativity reparametrisation."""
@@ -136,20 +166,21 @@ class _ICNN(nn.Module):
     def forward(self, y, weights=None):
         """``(C(y), dC/dy)``; ``weights`` = `positive_weights()` when already computed."""
         Us, u = weights if weights is not None else self.positive_weights()
-        Wy = self.W(y)
+        W, b, w = self.linear()
+        Wy = Fn.linear(y, W, b)
         k = self.width
         pre = [Wy[..., :k]]
         z = _softplus(pre[0])
         for l, U in enumerate(Us, start=1):
             pre.append(z @ U.T + Wy[..., l * k : (l + 1) * k])
             z = _softplus(pre[-1])
-        c = z @ u + y @ self.w
+        c = z @ u + y @ w
         # Backward by hand, delta_l = dC/d(pre_l); the W_l blocks again in one matmul.
         deltas = [u * torch.sigmoid(pre[-1])]
         for l in range(len(Us) - 1, -1, -1):
             deltas.append((deltas[-1] @ Us[l]) * torch.sigmoid(pre[l]))
         delta = torch.cat(deltas[::-1], dim=-1) if len(deltas) > 1 else deltas[0]
-        return c, self.w + delta @ self.W.weight
+        return c, w + delta @ W
 
 
 def _softplus(x):
@@ -218,6 +249,75 @@ class SNMODE(nn.Module):
     def variant(self) -> str:
         return "manek_kolter" if self.config.manek_kolter else "snmode"
 
+    # --- input standardisation (a training-time parametrisation) ------------------------------
+    def _input_layers(self):
+        """The modules that read ``x`` and the slice of their input that ``x`` fills."""
+        k = self.config.features
+        return ((self.h, slice(None)), (self.H, slice(None)), (self.C, slice(k, None)))
+
+    @property
+    def standardized(self) -> bool:
+        return self.h.in_scale is not None
+
+    @torch.no_grad()
+    def standardize_inputs(self, shift, scale, *, keep_function: bool = False) -> SNMODE:
+        """Let the networks read ``(x - shift) / scale`` (flat ambient coordinates): their first
+        layers hold ``W'`` with ``W = W' / scale``, ``b = b' - W shift``, which is what the
+        optimiser then moves. Data that spread over a small part of a coordinate's range (an
+        SPD(2) set 0.1 from its goal) otherwise reach only the near-linear part of a network
+        initialised for unit inputs. ``keep_function``: rewrite the weights so that ``f``, ``g``
+        and ``V`` stay as they are (the first layers' weights are set to ``W scale``, their
+        biases to ``b + W shift``); otherwise the current weights become ``W'`` (a fresh
+        network then sees standardised inputs from its initialisation). `folded` and `save`
+        give back ordinary weights. Returns ``self``."""
+        m = self.manifold.ambient_size
+        ref = self.x_e
+        shift = torch.as_tensor(np.asarray(shift, dtype=np.float64), dtype=ref.dtype)
+        scale = torch.as_tensor(np.asarray(scale, dtype=np.float64), dtype=ref.dtype)
+        for name, v in (("shift", shift), ("scale", scale)):
+            if tuple(v.shape) != (m,) or not torch.isfinite(v).all():
+                raise ValueError(
+                    f"standardize_inputs: {name} must be {m} finite numbers (the flat ambient "
+                    f"coordinates of {self.manifold.name}), got shape {tuple(v.shape)}"
+                )
+        if not (scale > 0).all():
+            raise ValueError(f"standardize_inputs: scale must be positive, got {scale.tolist()}")
+        if keep_function:
+            self._fold()
+        for mod, part in self._input_layers():
+            n = mod.layers[0].in_features if isinstance(mod, _MLP) else mod.W.in_features
+            mu, s = ref.new_zeros(n), ref.new_ones(n)
+            mu[part], s[part] = shift, scale
+            if keep_function:
+                lin = mod.layers[0] if isinstance(mod, _MLP) else mod.W
+                lin.bias.add_(lin.weight @ mu)
+                lin.weight.mul_(s)
+                if isinstance(mod, _ICNN):
+                    mod.w.mul_(s)
+            mod.in_shift, mod.in_scale = mu, s
+        return self
+
+    @torch.no_grad()
+    def _fold(self) -> None:
+        for mod, _ in self._input_layers():
+            if mod.in_scale is None:
+                continue
+            if isinstance(mod, _MLP):
+                lin, (W, b) = mod.layers[0], mod.first()
+            else:
+                lin, (W, b, w) = mod.W, mod.linear()
+                mod.w.copy_(w)
+            lin.weight.copy_(W)
+            lin.bias.copy_(b)
+            mod.in_shift = mod.in_scale = None
+
+    def folded(self) -> SNMODE:
+        """A copy with any input standardisation folded into ordinary first-layer weights (the
+        same ``f``, ``g`` and ``V``); ``self`` is left as it is."""
+        out = copy.deepcopy(self)
+        out._fold()
+        return out
+
     def _flat(self, x):
         self.manifold.check_shape(x, "x")
         return self.manifold.to_flat(x)
@@ -238,8 +338,8 @@ class SNMODE(nn.Module):
         c_e, _ = self.C(torch.cat([self.H(xe), xe], dim=-1), (Us, u))
         k = self.config.features
         A2, c2 = self.H.layers[1].weight, self.H.layers[1].bias
-        W, b = self.C.W.weight, self.C.W.bias
-        WH, Wx, wH, wx = W[:, :k], W[:, k:], self.C.w[:k], self.C.w[k:]
+        W, b, w = self.C.linear()
+        WH, Wx, wH, wx = W[:, :k], W[:, k:], w[:k], w[k:]
         consts = {
             "h_e": self.h(xe),
             "C_e": c_e,
@@ -249,10 +349,10 @@ class SNMODE(nn.Module):
             "b": torch.cat([b + WH @ c2, (wH @ c2)[None]]),
         }
         # everything the fused field reads, as one vector: one autograd input per call
-        Hin, hin = self.H.layers[0], self.h.layers[0]
+        (hW, hb), (HW, Hb) = self.h.first(), self.H.first()
         hp = [t for layer in self.h.layers[1:] for t in (layer.weight, layer.bias)]
-        Wt = torch.cat([hin.weight, Hin.weight])
-        bt = torch.cat([hin.bias, Hin.bias])
+        Wt = torch.cat([hW, HW])
+        bt = torch.cat([hb, Hb])
         consts["packed"] = pack([consts["W"], consts["b"], u, *Us, Wt, bt, *hp])
         return consts
 
@@ -418,9 +518,9 @@ class SNMODE(nn.Module):
 
         from snmode_drake.modelfile import write_model_file
 
-        arrays = {
-            k: v.detach().cpu().numpy().astype(np.float64) for k, v in self.state_dict().items()
-        }
+        # the model file holds ordinary weights: a standardisation is folded in
+        state = (self.folded() if self.standardized else self).state_dict()
+        arrays = {k: v.detach().cpu().numpy().astype(np.float64) for k, v in state.items()}
         if demos is not None:
             demos = np.asarray(demos, dtype=np.float64)
             self.manifold.check_point(demos, "demos")

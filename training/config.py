@@ -8,6 +8,7 @@ block per stage::
     method: euler        # euler | midpoint | rk4 (the paper uses Euler)
     stride: 10           # train and evaluate on every stride-th sample (and the last)
     direct: false        # true: stage 3 alone from random initialisation
+    standardize: none    # none | scalar | coordinate: networks read centred, scaled inputs
     tangent:   {steps: 300, lr: 0.01}                 # stage 1a
     shoot_g:   {steps: 300, lr: 0.003, shot_min: 4, shot_max: 40, lambda_ms: 1.0}  # 1b
     lyapunov:  {steps: 200, lr: 0.003}                # stage 2
@@ -95,6 +96,7 @@ class StageConfig:
             raise ConfigError(f"{where}.lr_final: must be in [0, 1], got {self.lr_final!r}")
 
 
+STANDARDIZE = ("none", "scalar", "coordinate")
 STAGES = ("tangent", "shoot_g", "lyapunov", "shoot_f")
 STAGE_TITLES = {
     "tangent": "1a tangents",
@@ -132,6 +134,11 @@ class TrainConfig:
             points: where the ICNN term is below its value at x_e, the ReHU in V is 0 with zero
             gradient, V is ``eps d^2`` alone and stage 2 cannot shape it (0: off).
         dtype: ``float64`` (default; the runtime's arithmetic) or ``float32``.
+        standardize: let the networks read the demos' flat coordinates centred and scaled
+            (`training.scaling.input_standardization`): ``none`` (default), ``scalar`` (one
+            scale, the demos' root-mean-square standard deviation) or ``coordinate`` (each
+            coordinate's own, floored at a tenth of the scalar one). A parametrisation of the
+            first layers, folded into ordinary weights in the trained model.
         tangent / shoot_g / lyapunov / shoot_f: the stages (`StageConfig`).
     """
 
@@ -145,6 +152,7 @@ class TrainConfig:
     lyapunov_projection: float = 1.0
     lyapunov_alive: float = 1.0
     dtype: str = "float64"
+    standardize: str = "none"
     tangent: StageConfig = field(default_factory=lambda: _default_stages()["tangent"])
     shoot_g: StageConfig = field(default_factory=lambda: _default_stages()["shoot_g"])
     lyapunov: StageConfig = field(default_factory=lambda: _default_stages()["lyapunov"])
@@ -171,6 +179,10 @@ class TrainConfig:
             raise ConfigError(f"direct: must be true or false, got {self.direct!r}")
         if self.dtype not in ("float64", "float32"):
             raise ConfigError(f"dtype: must be float64 or float32, got {self.dtype!r}")
+        if self.standardize not in STANDARDIZE:
+            raise ConfigError(
+                f"standardize: must be one of {', '.join(STANDARDIZE)}, got {self.standardize!r}"
+            )
         for name in STAGES:
             getattr(self, name).validate(name)
 

@@ -15,6 +15,11 @@ paper's loss are unchanged. So training runs on the data divided by ``c = det(x_
 which gives ``g(x) = c g'(x/c)``, ``V(x) = V'(x/c)``, ``grad V(x) = c grad V'(x/c)`` and
 ``f(x) = c f'(x/c)``: the solutions are the scaled solutions, the certificate the same.
 Other manifolds train at their own scale (``c = 1``).
+
+Independently of that, `input_standardization` gives the centre and scale with which the
+networks can read the demos' coordinates (the config's ``standardize``): a parametrisation of
+the first layers (`snmode_drake.nmode.SNMODE.standardize_inputs`) that the trained model folds
+into ordinary weights.
 """
 
 from __future__ import annotations
@@ -35,6 +40,30 @@ def spd_scale(ds: Dataset) -> float:
         return 1.0
     sign, logdet = np.linalg.slogdet(ds.goal)
     return float(np.exp(logdet / ds.goal.shape[-1]))
+
+
+#: ``coordinate`` standardisation: no coordinate's scale below this share of the scalar one
+COORDINATE_FLOOR = 0.1
+
+
+def input_standardization(ds: Dataset, mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(shift, scale)`` over the flat ambient coordinates of every sample of ``ds``: the
+    mean, and ``mode`` ``"scalar"`` (the root-mean-square of the coordinates' standard
+    deviations, for all of them) or ``"coordinate"`` (each one's standard deviation, floored at
+    `COORDINATE_FLOOR` times the scalar one, so that a coordinate the demos hardly move is not
+    blown up)."""
+    m = ds.manifold
+    flat = np.asarray(m.to_flat(ds.demos), dtype=np.float64).reshape(-1, m.ambient_size)
+    shift = flat.mean(axis=0)
+    std = flat.std(axis=0)
+    rms = float(np.sqrt(np.mean(std**2)))
+    if not rms > 1e-12 * (1.0 + float(np.abs(shift).max())):
+        raise ValueError(f"{ds.name}: the demos do not move; there is nothing to standardise")
+    if mode == "scalar":
+        return shift, np.full_like(std, rms)
+    if mode == "coordinate":
+        return shift, np.maximum(std, COORDINATE_FLOOR * rms)
+    raise ValueError(f"standardize: must be 'scalar' or 'coordinate', got {mode!r}")
 
 
 def scaled_dataset(ds: Dataset, c: float) -> Dataset:

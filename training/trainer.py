@@ -18,7 +18,9 @@ the data point ``x_s`` where the fragment starts); the loss is the mean squared 
 fragment solutions to the data plus ``lambda_ms`` times the mean distance between the end of
 fragment ``k`` and the initial value of fragment ``k + 1``.
 
-SPD data are trained at unit scale and the model folded back exactly (`training.scaling`).
+SPD data are trained at unit scale and the model folded back exactly (`training.scaling`);
+the config's ``standardize`` lets the networks read centred and scaled coordinates, folded
+into ordinary weights in the result the same way.
 
 Every model along the way is stable by construction (sNMODE's ``f`` is assembled from ``g`` and
 ``V`` whatever their parameters), so the model saved on an interruption is a valid one.
@@ -42,7 +44,7 @@ from snmode_drake.metrics import strided_indices
 from snmode_drake.nmode import SNMODE
 from snmode_drake.solvers import odeint
 from training.config import STAGE_TITLES, STAGES, StageConfig, TrainConfig
-from training.scaling import rescale_model, scaled_dataset, spd_scale
+from training.scaling import input_standardization, rescale_model, scaled_dataset, spd_scale
 
 # Consecutive steps with a non-finite loss after which training stops (the equilibrium
 # experiment counts these aborts).
@@ -156,6 +158,10 @@ class Trainer:
             self.model = SNMODE(
                 self.m, dataset.goal, config.model, dtype=self.dtype, seed=self.seed
             )
+        if config.standardize != "none":
+            # a parametrisation of the first layers; a given model keeps its function
+            shift, scale = input_standardization(dataset, config.standardize)
+            self.model.standardize_inputs(shift, scale, keep_function=model is not None)
         self.history: list[dict] = []
         self.stage_times: dict[str, float] = {}
         self.best: tuple[float, dict] | None = None
@@ -291,7 +297,7 @@ class Trainer:
         finally:
             torch.set_num_threads(threads_before)
         return TrainResult(
-            model=rescale_model(self.model, self.scale),
+            model=rescale_model(self.model.folded(), self.scale),
             rmse=rmse,
             rmse_per_demo=[float(v) for v in per],
             elapsed=time.perf_counter() - self._t0,

@@ -1,12 +1,20 @@
-"""SPD models train at unit scale and are folded back exactly (`training.scaling`)."""
+"""SPD models train at unit scale and are folded back exactly, and so do standardised inputs
+(`training.scaling`)."""
 
 import numpy as np
+import pytest
 import torch
 from training_data import small_dataset, tiny_config
 
 from snmode_drake.manifolds import get_manifold
 from snmode_drake.nmode import SNMODE, SNMODEConfig
-from training.scaling import rescale_model, scaled_dataset, spd_scale
+from training.scaling import (
+    COORDINATE_FLOOR,
+    input_standardization,
+    rescale_model,
+    scaled_dataset,
+    spd_scale,
+)
 from training.trainer import Trainer
 
 
@@ -51,3 +59,44 @@ def test_spd_training_at_unit_scale_matches_the_runtime(tmp_path):
         )
     assert rep.rmse == np.float64(result.rmse) or abs(rep.rmse - result.rmse) < 1e-9
     assert spd_scale(small_dataset("S3")) == 1.0
+
+
+def test_input_standardization_of_the_demos():
+    ds = small_dataset("R3xS3")
+    flat = ds.demos.reshape(-1, 7)
+    shift, scale = input_standardization(ds, "scalar")
+    np.testing.assert_allclose(shift, flat.mean(axis=0))
+    rms = np.sqrt(np.mean(flat.std(axis=0) ** 2))
+    np.testing.assert_allclose(scale, np.full(7, rms))
+    _, per = input_standardization(ds, "coordinate")
+    np.testing.assert_allclose(per, np.maximum(flat.std(axis=0), COORDINATE_FLOOR * rms))
+    # a coordinate the demos keep fixed is scaled by the floor, not by its zero spread
+    still = ds.demos.copy()
+    still[..., 0] = 0.25
+    _, per = input_standardization(ds.replace(demos=still), "coordinate")
+    rms_still = np.sqrt(np.mean(still.reshape(-1, 7).std(axis=0) ** 2))
+    assert per[0] == pytest.approx(COORDINATE_FLOOR * rms_still) and per[0] > 0
+    with pytest.raises(ValueError, match="do not move"):
+        input_standardization(ds.replace(demos=np.broadcast_to(ds.goal, ds.demos.shape)), "scalar")
+
+
+@pytest.mark.parametrize("mode", ["scalar", "coordinate"])
+def test_standardised_training_exports_ordinary_weights(mode, tmp_path):
+    """On SPD data at the data's scale (both foldings at once): the exported model has the
+    usual parameters only and reproduces the training's own evaluation in the runtime."""
+    from snmode_drake.metrics import reproduction
+    from snmode_drake.runtime import load_model
+
+    ds = small_dataset("SPD2")
+    big = ds.replace(demos=100 * ds.demos, goal=100 * ds.goal)
+    cfg = tiny_config("SPD2", steps=10).replace(standardize=mode)
+    result = Trainer(big, cfg, seed=0, progress=False).run()
+    assert not result.model.standardized
+    plain = Trainer(big, tiny_config("SPD2", steps=10), seed=0, progress=False).run()
+    assert result.rmse != plain.rmse  # the parametrisation changed the training
+    path = result.model.save(tmp_path / "m.npz")
+    rt = load_model(path)
+    rep = reproduction(
+        rt.f, "SPD2", big.demos, big.times, solver="ts", method="euler", x_ref=big.goal, stride=1
+    )
+    assert abs(rep.rmse - result.rmse) < 1e-9 * max(1.0, result.rmse)
