@@ -9,6 +9,7 @@ block per stage::
     stride: 10           # train and evaluate on every stride-th sample (and the last)
     direct: false        # true: stage 3 alone from random initialisation
     standardize: none    # none | scalar | coordinate: networks read centred, scaled inputs
+    pin_start: false     # true: the fragment at a demo's first sample starts there
     tangent:   {steps: 300, lr: 0.01}                 # stage 1a
     shoot_g:   {steps: 300, lr: 0.003, shot_min: 4, shot_max: 40, lambda_ms: 1.0}  # 1b
     lyapunov:  {steps: 200, lr: 0.003}                # stage 2
@@ -139,6 +140,9 @@ class TrainConfig:
             scale, the demos' root-mean-square standard deviation) or ``coordinate`` (each
             coordinate's own, floored at a tenth of the scalar one). A parametrisation of the
             first layers, folded into ordinary weights in the trained model.
+        pin_start: in multiple shooting, the fragment that begins at a demo's first sample
+            starts there instead of at a learned initial value (the others keep theirs): the
+            reproduction is solved from that sample.
         tangent / shoot_g / lyapunov / shoot_f: the stages (`StageConfig`).
     """
 
@@ -153,6 +157,7 @@ class TrainConfig:
     lyapunov_alive: float = 1.0
     dtype: str = "float64"
     standardize: str = "none"
+    pin_start: bool = False
     tangent: StageConfig = field(default_factory=lambda: _default_stages()["tangent"])
     shoot_g: StageConfig = field(default_factory=lambda: _default_stages()["shoot_g"])
     lyapunov: StageConfig = field(default_factory=lambda: _default_stages()["lyapunov"])
@@ -175,8 +180,9 @@ class TrainConfig:
             bad = not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v)
             if bad or v < 0:
                 raise ConfigError(f"{name}: must be a finite number >= 0, got {v!r}")
-        if not isinstance(self.direct, bool):
-            raise ConfigError(f"direct: must be true or false, got {self.direct!r}")
+        for name in ("direct", "pin_start"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{name}: must be true or false, got {getattr(self, name)!r}")
         if self.dtype not in ("float64", "float32"):
             raise ConfigError(f"dtype: must be float64 or float32, got {self.dtype!r}")
         if self.standardize not in STANDARDIZE:

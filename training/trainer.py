@@ -205,7 +205,11 @@ class Trainer:
         x = d.demos[idx]  # (B, N, *ps)
         seg = x[:, starts[:, None] + torch.arange(n + 1)]  # (B, K, n+1, *ps)
         xs = seg[:, :, 0]
-        x0 = m.exp(xs, m.proj(xs, delta[idx][:, starts]))
+        dx = delta[idx][:, starts]
+        if self.cfg.pin_start and phase == 0:
+            # the fragment at the demo's start starts there, as the evaluation does
+            dx = torch.cat([torch.zeros_like(dx[:, :1]), dx[:, 1:]], dim=1)
+        x0 = m.exp(xs, m.proj(xs, dx))
         t = d.times[: n + 1]
         sol = self._solve(self._field(which), x0, t)  # (n+1, B, K, *ps)
         sol = sol.movedim(0, 2)

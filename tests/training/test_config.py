@@ -50,6 +50,7 @@ def test_partial_yaml_applies_over_the_manifold_defaults(tmp_path):
         ({"model": {"hidden": 0}}, "model: SNMODEConfig.hidden: must be a positive integer"),
         ({"tangent": 5}, "tangent: expected a mapping"),
         ({"direct": "yes"}, "direct: must be true or false"),
+        ({"pin_start": "yes"}, "pin_start: must be true or false"),
         ({"standardize": "zscore"}, "standardize: must be one of none, scalar, coordinate"),
     ],
 )

@@ -165,3 +165,25 @@ def test_a_failed_factorisation_counts_as_a_non_finite_step(s3_data, error, monk
     monkeypatch.setattr(tr, "tangent_loss", flaky)
     result = tr.run()
     assert result.nonfinite_steps == 2 and np.isfinite(result.rmse)
+
+
+@pytest.mark.parametrize("pin", [False, True])
+def test_pin_start_solves_the_first_fragment_from_the_demo_start(s3_data, pin):
+    cfg = tiny_config("S3").replace(pin_start=pin)
+    tr = Trainer(s3_data, cfg, seed=0, progress=False)
+    tr._stage = "shoot_g"
+    d = tr.data
+    delta = torch.tensor(
+        tr.m.random_tangent(d.demos.numpy(), rng=np.random.default_rng(0), scale=0.05),
+        requires_grad=True,
+    )
+    idx = torch.arange(d.n_demos)
+    n = 5
+    tr.shooting_loss("g", idx, n, 0, delta).backward()
+    first, second = delta.grad[:, 0], delta.grad[:, n]
+    assert float(second.abs().min()) > 0  # later fragments keep their learned starts
+    assert (float(first.abs().max()) == 0) == pin
+    # a fragment at another phase has no sample 0 to pin
+    delta.grad = None
+    tr.shooting_loss("g", idx, n, 2, delta).backward()
+    assert float(delta.grad[:, 2].abs().max()) > 0
