@@ -162,6 +162,12 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     if not rows:
         return []
     out = ["## Tuned configs (`snmode tune`) on the solver comparison", ""]
+    if any("-std-pin" in r["command"] for r in rows):
+        out += [
+            "A config named `*-std-pin.yaml` is the tuned config of the same name without the "
+            "suffix, with `standardize: scalar` and `pin_start: true` added (not retuned).",
+            "",
+        ]
     out += [
         "| dataset | solver | tuned RMSE | default RMSE | paper best | met | time (s) | config |"
     ]
