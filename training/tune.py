@@ -27,6 +27,10 @@ shooting stages ``shoot_g`` and ``shoot_f``. A base config with ``direct: true``
 alone: then the space is ``direct_steps`` (as ``steps``) and the ``shoot_f`` entries only.
 Everything else (architecture, solver, stride, weight decay, time shares) is the base's.
 
+A new study's first trial is the base config itself (`base_params`: its values, each clipped
+into its range), so that the best config found is never worse than the base on the tuning
+seed; the sampler's own points follow.
+
 Trials whose training diverged (`TrainResult.diverged`) or whose RMSE is not finite are
 *pruned* (`optuna.TrialPruned`, the reason kept in the trial's ``pruned`` attribute): they never
 become the best trial, and the TPE sampler counts them among the bad ones. A trial that raises a
@@ -135,6 +139,35 @@ def suggest(
                 )
         changes[name] = dataclasses.replace(st, **new)
     return base.replace(**changes)
+
+
+class _AtTheBase:
+    """Stands in for a trial in `suggest` and answers each suggestion with the base config's
+    own value, clipped into the suggestion's range; the answers collect in ``params``."""
+
+    def __init__(self, base: TrainConfig):
+        self.base = base
+        self.params: dict[str, Any] = {}
+
+    def _answer(self, name: str, lo, hi, kind):
+        stage, _, key = name.rpartition(".")
+        value = getattr(self.base.stage(stage) if stage else self.base, key)
+        self.params[name] = kind(min(max(value, lo), hi))
+        return self.params[name]
+
+    def suggest_float(self, name: str, lo: float, hi: float, *, log: bool = False) -> float:
+        return self._answer(name, lo, hi, float)
+
+    def suggest_int(self, name: str, lo: int, hi: int, *, log: bool = False) -> int:
+        return self._answer(name, lo, hi, int)
+
+
+def base_params(base: TrainConfig, *, max_shot: int | None = None) -> dict[str, Any]:
+    """The search-space parameters of ``base`` itself (each clipped into its range): a new
+    study's first trial, so that the best config found is never worse than the base."""
+    at = _AtTheBase(base)
+    suggest(at, base, max_shot=max_shot)  # type: ignore[arg-type]
+    return at.params
 
 
 def max_shot_length(n_samples: int, stride: int) -> int:
@@ -282,6 +315,7 @@ def open_study(job: TuneJob) -> optuna.Study:
         study.set_user_attr("dataset", job.dataset.name)
         study.set_user_attr("solver", job.base.solver)
         study.set_user_attr("base_config", job.base.to_dict())
+        study.enqueue_trial(base_params(job.base, max_shot=job.max_shot))
     return study
 
 

@@ -215,15 +215,41 @@ def test_sampler_is_seeded(files, tmp, monkeypatch):
     params = []
     for sub in ("a", "b"):
         (tmp / sub).mkdir()
-        _fake_run(monkeypatch, [0.3])
-        rc, url, _ = _tune(files, tmp / sub, "--trials", "1", "--seed", "7")
+        _fake_run(monkeypatch, [0.3, 0.3])
+        rc, url, _ = _tune(files, tmp / sub, "--trials", "2", "--seed", "7")
         assert rc == 0
         params.append([t.params for t in _study(url, "s").trials])
     assert params[0] == params[1]
     (tmp / "c").mkdir()
-    _fake_run(monkeypatch, [0.3])
-    _, url, _ = _tune(files, tmp / "c", "--trials", "1", "--seed", "7", "--sampler-seed", "8")
-    assert _study(url, "s").trials[0].params != params[0][0]
+    _fake_run(monkeypatch, [0.3, 0.3])
+    _, url, _ = _tune(files, tmp / "c", "--trials", "2", "--seed", "7", "--sampler-seed", "8")
+    trials = _study(url, "s").trials
+    assert trials[0].params == params[0][0]  # the base config, whatever the sampler
+    assert trials[1].params != params[0][1]
+
+
+def test_a_new_study_tries_the_base_config_first(files, tmp, monkeypatch):
+    data, cfg = files
+    _fake_run(monkeypatch, [0.3, 0.2, 0.1])
+    rc, url, _ = _tune(files, tmp, "--trials", "2")
+    assert rc == 0
+    base = load_config(cfg, "S3")
+    first = _study(url, "s").trials[0]
+    assert first.params == tune.base_params(base, max_shot=41)
+    assert first.user_attrs["config"] == base.to_dict()
+    # a resumed study does not try it again
+    rc, url, _ = _tune(files, tmp, "--trials", "1")
+    trials = _study(url, "s").trials
+    assert len(trials) == 3 and trials[2].params != first.params
+
+
+def test_base_params_are_clipped_into_the_ranges():
+    base = default_config("S3").replace(shoot_f=StageConfig(shot_min=10, shot_max=100))
+    params = tune.base_params(base, max_shot=60)
+    assert params["shoot_f.shot_max"] == 60 and params["shoot_f.shot_min"] == 10
+    assert params["shoot_f.lr"] == base.shoot_f.lr and params["tangent.steps"] == 400
+    cfg = tune.suggest(optuna.trial.FixedTrial(params), base, max_shot=60)
+    assert cfg.shoot_f.shot_max == 60 and cfg.replace(shoot_f=base.shoot_f) == base
 
 
 # --- bad input --------------------------------------------------------------------------
