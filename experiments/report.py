@@ -391,9 +391,13 @@ def stability_section(path: Path | None = None) -> list[str]:
     return out + [""] + figures + [""] + prov + [""]
 
 
+#: the k-manipulator CSVs of rows trained with a config of their own, in the report's order
+MANYTASKS_CONFIG_CSVS = ("manytasks-stable", "manytasks-tuned", "manytasks-std")
+
+
 def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]:
     """The k-manipulator rows trained with a config of their own (``manytasks multi --config
-    FILE --out results/manytasks-stable.csv`` or ``manytasks-tuned.csv``) beside the default
+    FILE --out results/<one of MANYTASKS_CONFIG_CSVS>.csv``) beside the default
     config's (``default_json``, ``results/manytasks.json``) and the paper's."""
     if not rows:
         return []
@@ -517,7 +521,7 @@ def floor_section(path: Path | None = None) -> list[str]:
     )
     if data is None:
         return out
-    names = ("manytasks-multi", "manytasks-stable", "manytasks-tuned")
+    names = ("manytasks-multi", *MANYTASKS_CONFIG_CSVS)
     ours = _lowest([r for n in names for r in _rows(n)], "k")
     out += [
         "The least RMSE that any field whose solutions separate by at most `growth` times "
@@ -555,7 +559,8 @@ def main() -> int:
         "python experiments/equilibrium.py",
     )
     lines += manytasks_section()
-    lines += config_rows(_rows("manytasks-stable")) + config_rows(_rows("manytasks-tuned"))
+    for name in MANYTASKS_CONFIG_CSVS:
+        lines += config_rows(_rows(name))
     lines += stability_section()
     lines += floor_section()
     (RESULTS / "README.md").write_text("\n".join(lines))
