@@ -101,10 +101,11 @@ class _MLP(nn.Module):
         """The first layer's ``(weight, bias)`` acting on ``x`` (`standardize_inputs`)."""
         return _first(self.layers[0].weight, self.layers[0].bias, self)
 
-    def forward(self, x, keep: bool = False):
+    def forward(self, x, keep: bool = False, first=None):
+        """``first``: `first()` when already computed (once per solution, not per step)."""
         acts = []
         for i, layer in enumerate(self.layers[:-1]):
-            x = torch.tanh(Fn.linear(x, *self.first()) if i == 0 else layer(x))
+            x = torch.tanh(Fn.linear(x, *(first or self.first())) if i == 0 else layer(x))
             acts.append(x)
         out = self.layers[-1](x)
         return (out, acts) if keep else out
@@ -340,8 +341,10 @@ class SNMODE(nn.Module):
         A2, c2 = self.H.layers[1].weight, self.H.layers[1].bias
         W, b, w = self.C.linear()
         WH, Wx, wH, wx = W[:, :k], W[:, k:], w[:k], w[k:]
+        (hW, hb), (HW, Hb) = self.h.first(), self.H.first()
         consts = {
-            "h_e": self.h(xe),
+            "h_e": self.h(xe, first=(hW, hb)),
+            "h_first": (hW, hb),
             "C_e": c_e,
             "U": Us,
             "u": u,
@@ -349,7 +352,6 @@ class SNMODE(nn.Module):
             "b": torch.cat([b + WH @ c2, (wH @ c2)[None]]),
         }
         # everything the fused field reads, as one vector: one autograd input per call
-        (hW, hb), (HW, Hb) = self.h.first(), self.H.first()
         hp = [t for layer in self.h.layers[1:] for t in (layer.weight, layer.bias)]
         Wt = torch.cat([hW, HW])
         bt = torch.cat([hb, Hb])
@@ -358,7 +360,7 @@ class SNMODE(nn.Module):
 
     def g(self, x, consts: dict | None = None):
         """Base field ``proj_x(h(x) - h(x_e))`` (Manek–Kolter: ``proj_x(h(x))``)."""
-        out = self.h(self._flat(x))
+        out = self.h(self._flat(x), first=consts["h_first"] if consts else None)
         if not self.config.manek_kolter:
             out = out - (consts or self.constants())["h_e"]
         return self.manifold.proj(x, self.manifold.from_flat(out))
