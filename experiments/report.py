@@ -162,10 +162,11 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     if not rows:
         return []
     out = ["## Tuned configs (`snmode tune`) on the solver comparison", ""]
-    if any("-std-pin" in r["command"] for r in rows):
+    if any("-pin.yaml" in r["command"] for r in rows):
         out += [
             "A config named `*-std-pin.yaml` is the tuned config of the same name without the "
-            "suffix, with `standardize: scalar` and `pin_start: true` added (not retuned).",
+            "suffix, with `standardize: scalar` and `pin_start: true` added, and `*-pin.yaml` "
+            "the same with `pin_start: true` alone (neither retuned).",
             "",
         ]
     out += [

@@ -1,0 +1,69 @@
+# training/configs/tuned/rlasa2-spd-Leaf_1-ambient-ts.yaml (its header: how snmode tune found it)
+# with pin_start: true added, not retuned (2026-12-17). Row:
+#   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Leaf_1 --solvers ts \
+#       --config training/configs/tuned/rlasa2-spd-Leaf_1-ambient-ts-pin.yaml --out results/tuned-spd-pin.csv
+model:
+  hidden: 64
+  depth: 2
+  features: 16
+  feature_hidden: 64
+  icnn_hidden: 64
+  icnn_depth: 2
+  alpha: 0.1
+  eps: 0.001
+  rehu_d: 0.1
+  manek_kolter: false
+solver: ts
+method: euler
+stride: 10
+direct: false
+direct_steps: 1200
+lyapunov_rollouts: 1
+lyapunov_projection: 1.0
+lyapunov_alive: 1.0
+dtype: float64
+tangent:
+  steps: 326
+  lr: 0.011140862123322104
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 1
+  lambda_ms: 1.0
+  time_share: 0.1
+  eval_every: 50
+shoot_g:
+  steps: 249
+  lr: 0.0032521693135594844
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 24
+  lambda_ms: 1.4244192377337164
+  time_share: 0.3
+  eval_every: 50
+lyapunov:
+  steps: 173
+  lr: 0.0008938238099521837
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 4
+  shot_max: 40
+  lambda_ms: 1.0
+  time_share: 0.15
+  eval_every: 50
+shoot_f:
+  steps: 583
+  lr: 0.0005359784608156056
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 27
+  shot_max: 72
+  lambda_ms: 0.2128595634137555
+  time_share: 0.45
+  eval_every: 50
+pin_start: true

@@ -1,0 +1,69 @@
+# training/configs/tuned/rlasa2-spd-Zshape-ambient-ts.yaml (its header: how snmode tune found it)
+# with pin_start: true added, not retuned (2026-12-17). Row:
+#   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Zshape --solvers ts \
+#       --config training/configs/tuned/rlasa2-spd-Zshape-ambient-ts-pin.yaml --out results/tuned-spd-pin.csv
+model:
+  hidden: 64
+  depth: 2
+  features: 16
+  feature_hidden: 64
+  icnn_hidden: 64
+  icnn_depth: 2
+  alpha: 0.1
+  eps: 0.001
+  rehu_d: 0.1
+  manek_kolter: false
+solver: ts
+method: euler
+stride: 10
+direct: false
+direct_steps: 1200
+lyapunov_rollouts: 1
+lyapunov_projection: 1.0
+lyapunov_alive: 1.0
+dtype: float64
+tangent:
+  steps: 284
+  lr: 0.010298830357866634
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 1
+  lambda_ms: 1.0
+  time_share: 0.1
+  eval_every: 50
+shoot_g:
+  steps: 273
+  lr: 0.0012390050615398278
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 2
+  shot_max: 28
+  lambda_ms: 0.8115828290244215
+  time_share: 0.3
+  eval_every: 50
+lyapunov:
+  steps: 269
+  lr: 0.0003643228403010924
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 4
+  shot_max: 40
+  lambda_ms: 1.0
+  time_share: 0.15
+  eval_every: 50
+shoot_f:
+  steps: 642
+  lr: 0.0004850314956079683
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 15
+  shot_max: 55
+  lambda_ms: 0.8710533409552492
+  time_share: 0.45
+  eval_every: 50
+pin_start: true
