@@ -117,7 +117,7 @@ class Trainer:
             (a stage that ends early passes its time on).
         progress: show tqdm progress bars.
         on_step: called with each history row (stage, step, loss, elapsed, ...).
-        model: continue from this model instead of a fresh one.
+        model: continue from (a copy of) this model instead of a fresh one.
         threads: torch intra-op threads while training (default 1: the tensors are small, and
             on a loaded 2-core machine more threads made a batched SPD(2) step 16 times slower,
             19 s against 1.2 s; None leaves torch's setting).
@@ -153,7 +153,8 @@ class Trainer:
         self.data = _Data(dataset, config, self.dtype)
         self.m = dataset.manifold
         if model is not None:
-            self.model = rescale_model(model, 1.0 / self.scale)
+            # a copy: the caller's model is not trained in place
+            self.model = rescale_model(copy.deepcopy(model), 1.0 / self.scale)
         else:
             self.model = SNMODE(
                 self.m, dataset.goal, config.model, dtype=self.dtype, seed=self.seed

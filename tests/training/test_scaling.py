@@ -100,3 +100,14 @@ def test_standardised_training_exports_ordinary_weights(mode, tmp_path):
         rt.f, "SPD2", big.demos, big.times, solver="ts", method="euler", x_ref=big.goal, stride=1
     )
     assert abs(rep.rmse - result.rmse) < 1e-9 * max(1.0, result.rmse)
+
+
+def test_a_given_model_keeps_its_field_under_standardisation():
+    ds = small_dataset("S3")
+    cfg = tiny_config("S3", steps=10)
+    given = SNMODE("S3", ds.goal, cfg.model, seed=3)
+    tr = Trainer(ds, cfg.replace(standardize="coordinate"), seed=0, progress=False, model=given)
+    assert tr.model.standardized and not given.standardized
+    x = torch.as_tensor(ds.demos[:, ::5].reshape(-1, 4))
+    with torch.no_grad():
+        torch.testing.assert_close(tr.model.f(x), given.f(x), rtol=1e-9, atol=1e-12)
