@@ -394,7 +394,12 @@ def stability_section(path: Path | None = None) -> list[str]:
 
 
 #: the k-manipulator CSVs of rows trained with a config of their own, in the report's order
-MANYTASKS_CONFIG_CSVS = ("manytasks-stable", "manytasks-tuned", "manytasks-std")
+MANYTASKS_CONFIG_CSVS = (
+    "manytasks-stable",
+    "manytasks-tuned",
+    "manytasks-std",
+    "manytasks-retuned",
+)
 
 
 def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]:
