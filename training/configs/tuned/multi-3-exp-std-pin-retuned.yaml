@@ -4,7 +4,8 @@
 #       --max-time-per-trial 600 --out FILE
 #   2026-12-17, beside a CShape study on the 2-core machine; record in
 #   results/tune/multi-3-exp-std-pin.tune.json. RMSE 0.1327 on multi:3 (trial 0, the base
-#   config: 0.1362; the paper: 0.12). Row:
+#   config: 0.1362; the paper: 0.12). The study ran at d230dd7; the row below, retrained from
+#   this file at 4bfcd5e, has 0.1319:
 #   python experiments/manytasks.py multi --ks 3 --config training/configs/tuned/multi-3-exp-std-pin-retuned.yaml \
 #       --out results/manytasks-retuned.csv
 model:
