@@ -1,13 +1,13 @@
-# Best of 15 trials of
+# Best of 24 trials (best: trial and RMSE 21 0.1267) of
 #   snmode tune --dataset multi:3 --root ../shared/data/robottasks9 --solver exp \
-#       --config training/configs/tuned/multi-4-exp-std-pin.yaml --trials 16 --timeout 2900 \
+#       --config training/configs/tuned/multi-4-exp-std-pin.yaml --trials T --timeout S \
 #       --max-time-per-trial 600 --out FILE
-#   2026-12-17, beside a CShape study on the 2-core machine; record in
-#   results/tune/multi-3-exp-std-pin.tune.json. RMSE 0.1327 on multi:3 (trial 0, the base
-#   config: 0.1362; the paper: 0.12). The study ran at d230dd7; the row below, retrained from
-#   this file at 4bfcd5e, has 0.1319:
+#   run twice on 2026-12-17 (15 trials at d230dd7 with --trials 16 --timeout 2900, then
+#   resumed at 4bfcd5e with --trials 12 --timeout 1500), beside an SPD study on the 2-core
+#   machine; record in results/tune/multi-3-exp-std-pin.tune.json (trial 0, the base
+#   config: 0.1362; the paper: 0.12). Row:
 #   python experiments/manytasks.py multi --ks 3 --config training/configs/tuned/multi-3-exp-std-pin-retuned.yaml \
-#       --out results/manytasks-retuned.csv
+#       --force --out results/manytasks-retuned.csv
 model:
   hidden: 64
   depth: 2
@@ -31,8 +31,8 @@ dtype: float64
 standardize: scalar
 pin_start: true
 tangent:
-  steps: 550
-  lr: 0.010871887461454705
+  steps: 828
+  lr: 0.012955907176551675
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
@@ -42,19 +42,19 @@ tangent:
   time_share: 0.1
   eval_every: 50
 shoot_g:
-  steps: 404
-  lr: 0.012564537250224732
+  steps: 520
+  lr: 0.007673654090712416
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
-  shot_min: 4
+  shot_min: 2
   shot_max: 23
-  lambda_ms: 0.08414067065531124
+  lambda_ms: 0.22149084923083048
   time_share: 0.3
   eval_every: 50
 lyapunov:
-  steps: 537
-  lr: 0.009174642777755891
+  steps: 617
+  lr: 0.012127947790724333
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
@@ -64,13 +64,13 @@ lyapunov:
   time_share: 0.15
   eval_every: 50
 shoot_f:
-  steps: 925
-  lr: 0.0008325915697442643
+  steps: 958
+  lr: 0.00033625062223381776
   weight_decay: 0.0001
   lr_final: 0.1
   batch: 0
-  shot_min: 3
-  shot_max: 37
-  lambda_ms: 2.2613972704857237
+  shot_min: 9
+  shot_max: 50
+  lambda_ms: 4.071802695348416
   time_share: 0.45
   eval_every: 50
