@@ -97,9 +97,13 @@ class _MLP(nn.Module):
         )
         _no_standardization(self)
 
+    @property
+    def input_layer(self) -> nn.Linear:
+        return self.layers[0]
+
     def first(self):
         """The first layer's ``(weight, bias)`` acting on ``x`` (`standardize_inputs`)."""
-        return _first(self.layers[0].weight, self.layers[0].bias, self)
+        return _first(self)
 
     def forward(self, x, keep: bool = False, first=None):
         """``first``: `first()` when already computed (once per solution, not per step)."""
@@ -124,13 +128,14 @@ def _no_standardization(module: nn.Module) -> None:
     module.register_buffer("in_scale", None)
 
 
-def _first(weight, bias, module: nn.Module):
-    """``(W / s, b - (W / s) mu)``: the layer ``W (y - mu) / s + b`` written on ``y``, with
-    ``mu, s`` = ``module``'s input shift and scale (``(W, b)`` itself when it has none)."""
+def _first(module: nn.Module):
+    """``(W / s, b - (W / s) mu)``: ``module``'s input layer ``W (y - mu) / s + b`` written on
+    ``y``, with ``mu, s`` its input shift and scale (``(W, b)`` itself when it has none)."""
+    lin = module.input_layer
     if module.in_scale is None:
-        return weight, bias
-    w = weight / module.in_scale
-    return w, bias - w @ module.in_shift
+        return lin.weight, lin.bias
+    w = lin.weight / module.in_scale
+    return w, lin.bias - w @ module.in_shift
 
 
 class _ICNN(nn.Module):
@@ -152,11 +157,15 @@ class _ICNN(nn.Module):
         self.w = nn.Parameter(torch.zeros(n_in))
         _no_standardization(self)
 
+    @property
+    def input_layer(self) -> nn.Linear:
+        return self.W
+
     def linear(self):
         """``(W, b, w)``: the input layers ``W y + b`` and the linear term ``w^T y`` as they
         act on ``y`` (`standardize_inputs`; the linear term's shift is a constant, which ``V``
         does not see, so it is left out)."""
-        W, b = _first(self.W.weight, self.W.bias, self)
+        W, b = _first(self)
         w = self.w if self.in_scale is None else self.w / self.in_scale
         return W, b, w
 
@@ -286,11 +295,10 @@ class SNMODE(nn.Module):
         if keep_function:
             self._fold()
         for mod, part in self._input_layers():
-            n = mod.layers[0].in_features if isinstance(mod, _MLP) else mod.W.in_features
-            mu, s = ref.new_zeros(n), ref.new_ones(n)
+            lin = mod.input_layer
+            mu, s = ref.new_zeros(lin.in_features), ref.new_ones(lin.in_features)
             mu[part], s[part] = shift, scale
             if keep_function:
-                lin = mod.layers[0] if isinstance(mod, _MLP) else mod.W
                 lin.bias.add_(lin.weight @ mu)
                 lin.weight.mul_(s)
                 if isinstance(mod, _ICNN):
@@ -303,13 +311,11 @@ class SNMODE(nn.Module):
         for mod, _ in self._input_layers():
             if mod.in_scale is None:
                 continue
-            if isinstance(mod, _MLP):
-                lin, (W, b) = mod.layers[0], mod.first()
-            else:
-                lin, (W, b, w) = mod.W, mod.linear()
-                mod.w.copy_(w)
-            lin.weight.copy_(W)
-            lin.bias.copy_(b)
+            W, b = _first(mod)
+            if isinstance(mod, _ICNN):
+                mod.w.div_(mod.in_scale)
+            mod.input_layer.weight.copy_(W)
+            mod.input_layer.bias.copy_(b)
             mod.in_shift = mod.in_scale = None
 
     def folded(self) -> SNMODE:

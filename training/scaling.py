@@ -75,11 +75,11 @@ def scaled_dataset(ds: Dataset, c: float) -> Dataset:
 @torch.no_grad()
 def rescale_model(model: SNMODE, c: float) -> SNMODE:
     """The model for the data multiplied by ``c`` (module docstring: ``c`` takes a model
-    trained at unit scale back to the data's scale, ``1 / c`` the other way); ``model`` is left
-    as it is."""
-    if c == 1.0:
-        return model
+    trained at unit scale back to the data's scale, ``1 / c`` the other way): a new model, also
+    for ``c = 1``; ``model`` is left as it is."""
     out = copy.deepcopy(model)
+    if c == 1.0:
+        return out
     out.x_e.mul_(c)
     out.h.layers[0].weight.div_(c)
     out.h.layers[-1].weight.mul_(c)

@@ -153,8 +153,7 @@ class Trainer:
         self.data = _Data(dataset, config, self.dtype)
         self.m = dataset.manifold
         if model is not None:
-            # a copy: the caller's model is not trained in place
-            self.model = rescale_model(copy.deepcopy(model), 1.0 / self.scale)
+            self.model = rescale_model(model, 1.0 / self.scale)  # a copy, at unit scale
         else:
             self.model = SNMODE(
                 self.m, dataset.goal, config.model, dtype=self.dtype, seed=self.seed

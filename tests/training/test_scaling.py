@@ -59,6 +59,8 @@ def test_spd_training_at_unit_scale_matches_the_runtime(tmp_path):
         )
     assert rep.rmse == np.float64(result.rmse) or abs(rep.rmse - result.rmse) < 1e-9
     assert spd_scale(small_dataset("S3")) == 1.0
+    # at c = 1 too the result is a new model: training it leaves the given one alone
+    assert rescale_model(result.model, 1.0) is not result.model
 
 
 def test_input_standardization_of_the_demos():

@@ -1,4 +1,4 @@
-# Best of 24 trials (best: trial and RMSE 21 0.1267) of
+# Best of 24 trials (trial 21, RMSE 0.1267) of
 #   snmode tune --dataset multi:3 --root ../shared/data/robottasks9 --solver exp \
 #       --config training/configs/tuned/multi-4-exp-std-pin.yaml --trials T --timeout S \
 #       --max-time-per-trial 600 --out FILE

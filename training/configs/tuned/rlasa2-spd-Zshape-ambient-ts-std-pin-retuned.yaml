@@ -1,4 +1,4 @@
-# Best of 17 trials (best: trial and RMSE 4 0.0099) of
+# Best of 17 trials (trial 4, RMSE 0.0099) of
 #   snmode tune --dataset rlasa2-spd:Zshape:ambient --solver ts \
 #       --config training/configs/tuned/rlasa2-spd-Zshape-ambient-ts-std-pin.yaml \
 #       --trials 30 --timeout 1500 --max-time-per-trial 300 --out FILE
