@@ -8,6 +8,8 @@
 #   config: 0.1362; the paper: 0.12). Row:
 #   python experiments/manytasks.py multi --ks 3 --config training/configs/tuned/multi-3-exp-std-pin-retuned.yaml \
 #       --force --out results/manytasks-retuned.csv
+# The study went on past trial 23: its record now names trial 55, kept in
+# multi-3-exp-std-pin-retuned2.yaml.
 model:
   hidden: 64
   depth: 2
