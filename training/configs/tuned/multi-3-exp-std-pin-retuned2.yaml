@@ -7,7 +7,7 @@
 #   machine, 37 trials between them (trials 24-60), stopped after 70 minutes once a trial was
 #   under the paper's 0.12; record in results/tune/multi-3-exp-std-pin.tune.json. Row:
 #   python experiments/manytasks.py multi --ks 3 --config training/configs/tuned/multi-3-exp-std-pin-retuned2.yaml \
-#       --out results/manytasks-retuned2.csv
+#       --out results/manytasks-retuned-2.csv
 model:
   hidden: 64
   depth: 2
