@@ -419,16 +419,17 @@ def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]
         "Beside the default config's rows:",
         "",
         "| k | RMSE (m, rad) | default config | paper loss | time (s) | default config (s) "
-        "| peak MiB |",
-        "|---|---|---|---|---|---|---|",
+        "| peak MiB |" + (" config |" if len(configs) > 1 else ""),
+        "|---|---|---|---|---|---|---|" + ("---|" if len(configs) > 1 else ""),
     ]
-    for r in sorted(rows, key=lambda r: (int(r["k"]), int(r["seed"]))):
+    for r in sorted(rows, key=lambda r: (int(r["k"]), r["config"], int(r["seed"]))):
         k = int(r["k"])
         d = default.get(k, {})
         out.append(
             f"| {k} | {_cell(float(r['rmse']))} | {_cell(d.get('rmse', '—'))} "
             f"| {_cell(PAPER_LOSS.get(k, '—'))} | {_cell(float(r['time_s']))} "
             f"| {_cell(d.get('time_s', '—'))} | {_cell(float(r['peak_rss_mib']))} |"
+            + (f" `{Path(r['config']).name}` |" if len(configs) > 1 else "")
         )
     ks = {int(r["k"]) for r in rows}
     if len(ks) >= 2:

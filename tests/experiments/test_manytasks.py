@@ -347,6 +347,13 @@ def test_rows_of_another_config_stand_beside_the_default_ones(tmp_path):
     two = [row, row | {"k": "2", "time_s": "107.8"}]
     text = "\n".join(report.config_rows(two, default))
     assert "over 2 rows: slope 3 s/dim, intercept 71.8 s, R^2 1." in text
+    # rows of two configs in one file: each row names its config
+    other = row | {"config": "training/configs/y.yaml", "rmse": "0.25"}
+    text = "\n".join(report.config_rows([other, row], default))
+    assert "with `training/configs/x.yaml`, `training/configs/y.yaml`" in text
+    assert "| 9 | 0.256 | 0.2424 | 0.26 | 233.8 | 215.3 | 436.6 | `x.yaml` |" in text
+    assert "| 9 | 0.25 | 0.2424 | 0.26 | 233.8 | 215.3 | 436.6 | `y.yaml` |" in text
+    assert text.index("`x.yaml` |") < text.index("`y.yaml` |")
 
 
 @needs_robottasks
