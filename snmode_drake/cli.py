@@ -331,7 +331,8 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
             "Train an sNMODE on a dataset with the three-stage strategy (1a tangents, "
             "1b multiple shooting of g, 2 Lyapunov function, 3 multiple shooting of f) or "
             "directly (--direct), and write a model file with its provenance. Progress bars go "
-            "to stderr. Ctrl-C saves the best model so far (exit status 130). Exit status 2 on "
+            "to stderr. Ctrl-C or SIGTERM saves the best model so far (exit status 130). Exit "
+            "status 2 on "
             "bad input (checked before training), 1 if training diverged."
         ),
     )
@@ -424,7 +425,8 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
             "lives in SQLite beside --out by default; any Optuna RDB URL works, and running the "
             "same command with the same --storage and --study on several machines shares one "
             "study (give each its own --sampler-seed). One line per trial goes to stderr. "
-            "Ctrl-C writes the best config so far (exit status 130). Exit status 2 on bad input "
+            "Ctrl-C or SIGTERM writes the best config so far (exit status 130). Exit status 2 on "
+            "bad input "
             "(checked before any trial), 1 if no trial completed."
         ),
     )

@@ -4,20 +4,46 @@ Everything that can be checked is checked before training starts: the dataset (a
 ``.npz`` / ``.csv`` file of one's own demonstrations), the solver, the config file and the
 output path. Progress goes to stderr (tqdm bars per stage); the summary to stdout. Ctrl-C stops
 training and still writes the best model so far (atomically: never a half-written file); the
-exit status is then 130. Exit status 2 on bad input, 1 when training diverged.
+exit status is then 130. SIGTERM does the same (`sigterm_as_interrupt`). Exit status 2 on bad
+input, 1 when training diverged.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """Inside, SIGTERM stops the work as Ctrl-C does (a KeyboardInterrupt), so that what the
+    work saves on Ctrl-C is saved on SIGTERM too. SIGTERM is what ``kill``, ``timeout`` and
+    batch schedulers (SLURM at a job's time limit) send, and a background job started by a
+    shell ignores SIGINT. The previous handler is back on leaving, so a second SIGTERM while
+    the results are written ends the process at once. Outside the main thread (where Python
+    cannot set handlers) it changes nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def check_writable(path: str) -> Path:
@@ -150,7 +176,8 @@ def run_train(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     t0 = time.perf_counter()
-    result = trainer.run()
+    with sigterm_as_interrupt():
+        result = trainer.run()
     out = save_result(args.out, args, ds, cfg, result, command)
     summary = {
         "model": str(out),

@@ -53,7 +53,9 @@ improves on it (and on Ctrl-C), loadable by ``snmode train --config``; beside it
 ``<out>.tune.json`` records the study, storage (password hidden), best trial, trial counts and
 the command. Progress goes to stderr, one line per trial; the summary table to stdout. Exit
 status 0, 1 when the study has no complete trial, 2 on bad input (checked before any trial),
-130 after Ctrl-C (the best config so far is written).
+130 after Ctrl-C or SIGTERM (the best config so far is written, and the trial that was
+running is marked failed, so that a study stopped by ``kill`` or a batch scheduler is left
+with no trial stuck in the running state).
 """
 
 from __future__ import annotations
@@ -73,6 +75,7 @@ from typing import TYPE_CHECKING, Any
 import optuna
 
 from snmode_drake.fileio import write_atomic
+from training.commands import sigterm_as_interrupt
 from training.config import STAGES, ConfigError, TrainConfig, config_from_dict, dump_config
 
 if TYPE_CHECKING:
@@ -520,13 +523,14 @@ def _run(args: argparse.Namespace) -> int:
     interrupted = False
     t0 = time.perf_counter()
     try:
-        study.optimize(
-            Objective(job),
-            n_trials=job.trials,
-            timeout=job.timeout,
-            callbacks=[progress],
-            catch=(RuntimeError,),
-        )
+        with sigterm_as_interrupt():
+            study.optimize(
+                Objective(job),
+                n_trials=job.trials,
+                timeout=job.timeout,
+                callbacks=[progress],
+                catch=(RuntimeError,),
+            )
     except KeyboardInterrupt:
         interrupted = True
     best = write_best(study, job, this_run=progress.done, interrupted=interrupted)

@@ -2,6 +2,9 @@
 fails before any training starts."""
 
 import json
+import os
+import signal
+import threading
 import time
 
 import numpy as np
@@ -87,3 +90,56 @@ def test_unknown_solver_is_an_argument_error(files, capsys):
         main(["train", "--dataset", str(files[0]), "--solver", "rk45", "--out", "m.npz"])
     assert e.value.code == 2
     assert "invalid choice: 'rk45'" in capsys.readouterr().err
+
+
+@pytest.fixture
+def sigterm_guard():
+    """A SIGTERM handler of the test's own, so that a SIGTERM the code under test fails to turn
+    into an interrupt is counted (``hits``) instead of ending pytest; restored afterwards."""
+    hits = []
+    previous = signal.signal(signal.SIGTERM, lambda *_: hits.append(1))
+    yield hits
+    signal.signal(signal.SIGTERM, previous)
+
+
+def test_sigterm_saves_the_best_model_so_far(files, tmp_path, capsys, monkeypatch, sigterm_guard):
+    from training.trainer import Trainer
+
+    run_stage = Trainer._run_stage
+    stages = []
+
+    def run_stage_then_sigterm(self, name, *args):
+        stages.append(name)
+        run_stage(self, name, *args)
+        if name == "tangent":  # as `kill` or a scheduler would, after the first stage
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    monkeypatch.setattr(Trainer, "_run_stage", run_stage_then_sigterm)
+    data, cfg = files
+    out = tmp_path / "m.npz"
+    assert main(["train", "--dataset", str(data), "--config", str(cfg), "--out", str(out)]) == 130
+    assert "interrupted; the best model so far was saved" in capsys.readouterr().err
+    assert stages == ["tangent"] and not sigterm_guard
+    assert load_model(out).provenance["dataset"] == "small-S3"
+    # the handler is the caller's again once training is over
+    os.kill(os.getpid(), signal.SIGTERM)
+    assert sigterm_guard == [1]
+
+
+def test_sigterm_as_interrupt_outside_the_main_thread_changes_nothing(sigterm_guard):
+    from training.commands import sigterm_as_interrupt
+
+    seen = []
+
+    def worker():
+        with sigterm_as_interrupt():
+            seen.append(signal.getsignal(signal.SIGTERM))
+
+    t = threading.Thread(target=worker)
+    t.start()
+    t.join()
+    assert seen == [signal.getsignal(signal.SIGTERM)] and len(seen) == 1
+    with sigterm_as_interrupt(), pytest.raises(KeyboardInterrupt, match="SIGTERM"):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(1)  # the handler runs at the next bytecode; never this long
+    assert not sigterm_guard

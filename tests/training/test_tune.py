@@ -6,6 +6,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import tempfile
 import time
 from pathlib import Path
@@ -149,13 +150,16 @@ def test_tune_writes_best_config_resumes_and_trains_again(files, tmp, capsys):
 
 def _fake_run(monkeypatch, outcomes):
     """Replace `Trainer.run` by one that returns (or raises) the next of ``outcomes``: an RMSE,
-    ``"diverged"``, ``"interrupt"`` or an exception."""
+    ``"diverged"``, ``"interrupt"``, ``"sigterm"`` (sends one to this process) or an exception."""
     it = iter(outcomes)
 
     def run(self):
         o = next(it)
         if isinstance(o, BaseException):
             raise o
+        if o == "sigterm":  # as `kill` or a batch scheduler would, in the middle of a trial
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1)  # the handler raises at the next bytecode; never this long
         res = TrainResult(None, float("nan"), [float("nan")] * 3, 0.01, {"shoot_f": 0.01})
         if o == "diverged":
             res.diverged = "stage shoot_f: loss non-finite for 10 consecutive steps (step 3)"
@@ -209,6 +213,21 @@ def test_ctrl_c_writes_the_best_config_so_far(files, tmp, capsys, monkeypatch):
     assert load_config(out, "S3").to_dict() == trials[0].user_attrs["config"]
     side = json.loads((tmp / "best.tune.json").read_text())
     assert side["interrupted"] and side["best_rmse"] == 0.3 and side["trials_this_run"] == 1
+
+
+def test_sigterm_writes_the_best_config_and_fails_the_trial(files, tmp, capsys, monkeypatch):
+    hits = []  # a SIGTERM not turned into an interrupt is counted here instead of ending pytest
+    previous = signal.signal(signal.SIGTERM, lambda *_: hits.append(1))
+    try:
+        _fake_run(monkeypatch, [0.3, "sigterm", 0.1])
+        rc, url, out = _tune(files, tmp, "--trials", "3")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert rc == 130 and not hits
+    assert "interrupted; the best config so far was written" in capsys.readouterr().err
+    trials = _study(url, "s").trials
+    assert [t.state.name for t in trials] == ["COMPLETE", "FAIL"]  # none left RUNNING
+    assert load_config(out, "S3").to_dict() == trials[0].user_attrs["config"]
 
 
 def test_sampler_is_seeded(files, tmp, monkeypatch):
