@@ -166,8 +166,8 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
         out += [
             "A config named `*-std-pin.yaml` is the tuned config of the same name without the "
             "suffix, with `standardize: scalar` and `pin_start: true` added, and `*-pin.yaml` "
-            "the same with `pin_start: true` alone (neither retuned); `*-std-pin-retuned.yaml` "
-            "is `snmode tune` run again around the `*-std-pin.yaml` config.",
+            "the same with `pin_start: true` alone (neither retuned); a `*-retuned.yaml` config "
+            "is `snmode tune` run again around the config named without `-retuned`.",
             "",
         ]
     out += [
