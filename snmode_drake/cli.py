@@ -332,8 +332,7 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
             "1b multiple shooting of g, 2 Lyapunov function, 3 multiple shooting of f) or "
             "directly (--direct), and write a model file with its provenance. Progress bars go "
             "to stderr. Ctrl-C or SIGTERM saves the best model so far (exit status 130). Exit "
-            "status 2 on "
-            "bad input (checked before training), 1 if training diverged."
+            "status 2 on bad input (checked before training), 1 if training diverged."
         ),
     )
     p.add_argument("--dataset", required=True, help=DATASET_HELP)
@@ -426,8 +425,7 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
             "same command with the same --storage and --study on several machines shares one "
             "study (give each its own --sampler-seed). One line per trial goes to stderr. "
             "Ctrl-C or SIGTERM writes the best config so far (exit status 130). Exit status 2 on "
-            "bad input "
-            "(checked before any trial), 1 if no trial completed."
+            "bad input (checked before any trial), 1 if no trial completed."
         ),
     )
     p.add_argument("--dataset", required=True, help=DATASET_HELP)

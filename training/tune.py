@@ -50,12 +50,12 @@ trials *this* process runs; a second run with the same storage resumes the study
 
 Output: the best config so far, written atomically with `dump_config` after every trial that
 improves on it (and on Ctrl-C), loadable by ``snmode train --config``; beside it
-``<out>.tune.json`` records the study, storage (password hidden), best trial, trial counts and
-the command. Progress goes to stderr, one line per trial; the summary table to stdout. Exit
-status 0, 1 when the study has no complete trial, 2 on bad input (checked before any trial),
-130 after Ctrl-C or SIGTERM (the best config so far is written, and the trial that was
-running is marked failed, so that a study stopped by ``kill`` or a batch scheduler is left
-with no trial stuck in the running state).
+``<out>.tune.json`` records the study, storage (password hidden), best trial, trial counts,
+every trial's RMSE (``trial_values``) and the command. Progress goes to stderr, one line per
+trial; the summary table to stdout. Exit status 0, 1 when the study has no complete trial,
+2 on bad input (checked before any trial), 130 after Ctrl-C or SIGTERM (the best config so
+far is written, and the trial that was running is marked failed, so that a study stopped by
+``kill`` or a batch scheduler is left with no trial stuck in the running state).
 """
 
 from __future__ import annotations
@@ -403,6 +403,21 @@ def _counts(study: optuna.Study) -> dict[str, int]:
     }
 
 
+def _trial_values(study: optuna.Study) -> list[dict]:
+    """Each trial's number, state, RMSE (None unless complete), training time and commit, so
+    that a figure quoted from any trial (the base config's trial 0, say) is in the record."""
+    return [
+        {
+            "number": t.number,
+            "state": t.state.name,
+            "rmse": t.value,
+            "elapsed_s": t.user_attrs.get("elapsed_s"),
+            "commit": t.user_attrs.get("commit"),
+        }
+        for t in study.get_trials(deepcopy=False)
+    ]
+
+
 def write_best(study: optuna.Study, job: TuneJob, *, this_run: int, interrupted: bool = False):
     """Write the best config (YAML) and its sidecar JSON; returns the best trial or None."""
     best = best_trial(study)
@@ -420,6 +435,7 @@ def write_best(study: optuna.Study, job: TuneJob, *, this_run: int, interrupted:
         "best_attrs": {k: v for k, v in best.user_attrs.items() if k != "config"},
         **_counts(study),
         "trials_this_run": this_run,
+        "trial_values": _trial_values(study),
         "interrupted": interrupted,
         "command": job.command,
         "config": str(job.out),

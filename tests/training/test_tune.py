@@ -194,6 +194,12 @@ def test_diverged_and_nonfinite_trials_are_pruned_failures_skipped(files, tmp, c
     assert states == [S.PRUNED, S.PRUNED, S.FAIL, S.COMPLETE, S.COMPLETE]
     side = json.loads((tmp / "best.tune.json").read_text())
     assert (side["best_trial"], side["pruned"], side["failed"]) == (4, 2, 1)
+    # every trial's figure is in the record, not only the best one's
+    values = side["trial_values"]
+    assert [v["number"] for v in values] == [0, 1, 2, 3, 4]
+    assert [v["state"] for v in values] == [s.name for s in states]
+    assert [v["rmse"] for v in values] == [None, None, None, 0.5, 0.2]
+    assert values[3]["elapsed_s"] == 0.01 and values[3]["commit"] == side["best_attrs"]["commit"]
 
 
 def test_no_complete_trial_writes_nothing(files, tmp, capsys, monkeypatch):

@@ -1,11 +1,13 @@
-# Best of 61 complete trials (trial 55, RMSE 0.1162) of the study that gave
-# multi-3-exp-std-pin-retuned.yaml (trial 21, 0.1267), resumed a third time:
+# Best trial (55, RMSE 0.1162) of the study that gave multi-3-exp-std-pin-retuned.yaml
+# (trial 21, 0.1267), resumed a third time:
 #   snmode tune --dataset multi:3 --root ../shared/data/robottasks9 --solver exp \
 #       --config training/configs/tuned/multi-4-exp-std-pin.yaml --trials 40 --timeout 6000 \
 #       --max-time-per-trial 600 --sampler-seed S --out FILE
 #   2026-12-17 at 9b65537, two processes sharing the study (S = 0 and 1000) on the 2-core
-#   machine, 37 trials between them (trials 24-60), stopped after 70 minutes once a trial was
-#   under the paper's 0.12; record in results/tune/multi-3-exp-std-pin.tune.json. Row:
+#   machine, stopped by SIGTERM after 70 minutes once a trial was under the paper's 0.12.
+#   Record: results/tune/multi-3-exp-std-pin.tune.json, written when trial 55 became the best
+#   (58 trials, 57 complete); SIGTERM killed the processes outright then (snmode tune handles
+#   it since e7248aa), so trials 57-62, which ended later, are not in it. Row:
 #   python experiments/manytasks.py multi --ks 3 --config training/configs/tuned/multi-3-exp-std-pin-retuned2.yaml \
 #       --out results/manytasks-retuned-2.csv
 model:
