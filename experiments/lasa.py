@@ -14,7 +14,8 @@ one row to ``results/<experiment>.csv``: dataset, solver, strategy, seed, RMSE (
 loss, also relative to the dataset's mean distance to the goal), training time per stage,
 commit, machine, date and the command. A job whose row is already in the CSV is skipped, so a
 run split across days resumes where it stopped; ``--force`` retrains. The CSV is rewritten
-atomically after every job. ``experiments/report.py`` turns the CSVs into ``results/README.md``.
+atomically after every job; Ctrl-C or SIGTERM stops the running job (its row is not written)
+with exit status 130. ``experiments/report.py`` turns the CSVs into ``results/README.md``.
 
 ``floor`` trains nothing: for the comparison's five shapes of each family it computes
 `snmode_drake.metrics.separation_floor` of the demonstrations for each ``--growth`` (the least
@@ -325,6 +326,8 @@ def main(argv=None) -> int:
         if args.out and not Path(args.out).parent.is_dir():
             ap.error(f"--out {args.out}: folder {Path(args.out).parent} not found")
         return floor(args)
+    from training.commands import sigterm_as_interrupt
+
     out = Path(args.out) if args.out else RESULTS / f"{args.experiment}.csv"
     rows = read_rows(out)
     done = {key(r) for r in rows}
@@ -335,7 +338,8 @@ def main(argv=None) -> int:
             continue
         print(f"[{i + 1}/{len(todo)}] {dataset} {solver} {strategy} seed {seed}", flush=True)
         try:
-            row = run_job(args.experiment, dataset, solver, strategy, seed, args)
+            with sigterm_as_interrupt():  # `kill` or a scheduler's time limit, as Ctrl-C
+                row = run_job(args.experiment, dataset, solver, strategy, seed, args)
         except KeyboardInterrupt:
             print("interrupted; rows so far are saved", file=sys.stderr)
             return 130

@@ -89,7 +89,8 @@ the floor says how much a field must pull them apart to reach a given loss. Writ
 ``results/manytasks-floor.json`` (recomputed every time; seconds).
 
 Bad input (an unknown task, a k outside 1..9, a missing data folder or task file, a bad config)
-is reported naming the problem, with exit status 2; 130 after Ctrl-C (the rows so far are kept).
+is reported naming the problem, with exit status 2; 130 after Ctrl-C or SIGTERM (the rows so
+far are kept; the running job's process ends with this one, not left training on).
 """
 
 from __future__ import annotations
@@ -423,9 +424,12 @@ def run_isolated(spec: dict) -> dict:
 
 
 def _child_main(spec_path: str, out_path: str) -> int:
+    from training.commands import sigterm_as_interrupt
+
     spec = json.loads(Path(spec_path).read_text())
     try:
-        row = train_job(**spec, isolated=True)
+        with sigterm_as_interrupt():
+            row = train_job(**spec, isolated=True)
     except KeyboardInterrupt:
         return 130
     except Exception as e:  # reported by the parent
@@ -465,7 +469,10 @@ def _check_config(path, dataset: str, root: Path) -> None:
 
 def run_jobs(args, jobs: list[dict], out: Path, fields: list[str], key_names: list[str]) -> int:
     """Run ``jobs`` (each: the row's key columns plus ``dataset`` and ``seed``) one per fresh
-    process, skipping those whose key is in ``out`` unless ``--force``."""
+    process, skipping those whose key is in ``out`` unless ``--force``. Ctrl-C or SIGTERM ends
+    the running job (its row is not written) and returns 130."""
+    from training.commands import sigterm_as_interrupt
+
     rows = read_rows(out)
 
     def key(r):
@@ -489,7 +496,10 @@ def run_jobs(args, jobs: list[dict], out: Path, fields: list[str], key_names: li
             "command": args.command,
         }
         try:
-            metrics = run_isolated(spec)
+            # SIGTERM to this process alone (`kill PID`) would leave the job's process training
+            # on as an orphan; as an interrupt, `subprocess.run` ends the job's process too
+            with sigterm_as_interrupt():
+                metrics = run_isolated(spec)
         except KeyboardInterrupt:
             print("interrupted; rows so far are saved", file=sys.stderr)
             return 130
@@ -1131,7 +1141,7 @@ def cmd_profile(args) -> int:
         print_profile(profiles[key])
         return 0
     from snmode_drake.evaluate import load_dataset
-    from training.commands import git_commit, machine
+    from training.commands import git_commit, machine, sigterm_as_interrupt
     from training.config import ConfigError, default_config, load_config
 
     ds = load_dataset(dataset, str(root))
@@ -1155,15 +1165,16 @@ def cmd_profile(args) -> int:
     for s in stages:
         print(f"profiling stage {s} on {dataset} ...", flush=True)
         try:
-            entry["stages"][s] = profile_stage(
-                ds,
-                cfg,
-                s,
-                steps=steps.get(s, args.steps_lyapunov),
-                warmup=args.warmup,
-                seed=args.seed,
-                interval=args.interval,
-            )
+            with sigterm_as_interrupt():
+                entry["stages"][s] = profile_stage(
+                    ds,
+                    cfg,
+                    s,
+                    steps=steps.get(s, args.steps_lyapunov),
+                    warmup=args.warmup,
+                    seed=args.seed,
+                    interval=args.interval,
+                )
         except KeyboardInterrupt:
             print("interrupted; nothing written", file=sys.stderr)
             return 130

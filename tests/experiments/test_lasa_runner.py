@@ -1,5 +1,7 @@
 """The experiment runner: one tiny job end to end, resuming, and the report built from its CSV."""
 
+import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -62,6 +64,31 @@ def test_one_job_resumes_and_reports(tmp_path):
     assert f"| {float(rows[0]['rmse']):.4g} |" in line and "| 0.01 |" in line
     assert f"`{cfg}`" in line
     assert report.tuned_section([], rows) == []
+
+
+def test_sigterm_stops_the_job_and_writes_no_row(tmp_path, monkeypatch, capsys, sigterm_guard):
+    from experiments import lasa
+    from training.trainer import Trainer
+
+    run_stage = Trainer._run_stage
+    stages = []
+
+    def run_stage_then_sigterm(self, name, *args):
+        stages.append(name)
+        run_stage(self, name, *args)
+        os.kill(os.getpid(), signal.SIGTERM)  # as `kill` or a scheduler would
+
+    monkeypatch.setattr(Trainer, "_run_stage", run_stage_then_sigterm)
+    cfg = tmp_path / "tiny.yaml"
+    dump_config(tiny_config("S3", steps=5).replace(stride=20), cfg)
+    out = tmp_path / "comparison.csv"
+    argv = ["comparison", "--families", "rlasa-s3", "--solvers", "exp", "--only", "WShape"]
+    argv += ["--config", str(cfg), "--out", str(out), "--models", str(tmp_path / "models")]
+    assert lasa.main(argv) == 130
+    assert "interrupted; rows so far are saved" in capsys.readouterr().err
+    assert stages == ["tangent"] and not sigterm_guard and not out.exists()
+    os.kill(os.getpid(), signal.SIGTERM)  # the caller's handler is back after the job
+    assert sigterm_guard == [1]
 
 
 def test_floor_of_a_shape_and_its_report(tmp_path, monkeypatch):

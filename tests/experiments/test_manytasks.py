@@ -1,10 +1,14 @@
 """experiments/manytasks.py: one tiny job per subcommand, resuming, the fit, the profile's
 buckets, and bad input (exit status 2)."""
 
+import contextlib
 import csv
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -246,6 +250,72 @@ def test_single_end_to_end_in_a_child_process_and_resume(tmp_path, tiny_yaml):
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and "skipped" in again.stdout
     assert out.read_text().count("\n") == 2  # header and the one row
+
+
+def _children(pid: int) -> list[int]:
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(c) for c in path.read_text().split()] if path.is_file() else []
+
+
+@needs_robottasks
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux's /proc")
+def test_sigterm_to_the_runner_ends_its_job_too(tmp_path):
+    """`kill PID` on the runner (as a scheduler does): exit status 130, no row, and the job's
+    own process does not go on training as an orphan."""
+    cfg = tmp_path / "long.yaml"
+    dump_config(tiny_config("R3xS3", steps=20000).replace(stride=20), cfg)
+    out = tmp_path / "single.csv"
+    argv = ["single", "--tasks", "openbox", "--config", str(cfg), "--root", str(ROBOTTASKS9)]
+    argv += ["--out", str(out), "--models", str(tmp_path / "models")]
+    proc = subprocess.Popen(
+        [sys.executable, "experiments/manytasks.py", *argv],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    children = []
+    try:
+        deadline = time.monotonic() + 120
+        while not (children := _children(proc.pid)) and proc.poll() is None:
+            assert time.monotonic() < deadline, "the job's process never started"
+            time.sleep(0.1)
+        time.sleep(2)  # into its training (20000 steps a stage: minutes, were it let run)
+        proc.terminate()
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 130, err
+        assert "interrupted; rows so far are saved" in err
+        assert not out.exists()
+        (child,) = children
+        deadline = time.monotonic() + 10
+        while Path(f"/proc/{child}").exists():
+            assert time.monotonic() < deadline, f"the job's process {child} is still running"
+            time.sleep(0.1)
+    finally:
+        for pid in [proc.pid, *children]:  # nothing left training after a failed assertion
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        proc.wait()
+
+
+@needs_robottasks
+def test_sigterm_in_the_job_process_is_an_interrupt(
+    tmp_path, tiny_yaml, monkeypatch, sigterm_guard
+):
+    from training.trainer import Trainer
+
+    run_stage = Trainer._run_stage
+
+    def run_stage_then_sigterm(self, name, *args):
+        run_stage(self, name, *args)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    monkeypatch.setattr(Trainer, "_run_stage", run_stage_then_sigterm)
+    spec = {"dataset": "robottasks9:openbox", "seed": 0, "root": str(ROBOTTASKS9)}
+    spec |= {"config": str(tiny_yaml), "models": str(tmp_path), "command": "test"}
+    (tmp_path / "spec.json").write_text(json.dumps(spec))
+    assert mt._child_main(str(tmp_path / "spec.json"), str(tmp_path / "row.json")) == 130
+    assert not sigterm_guard and not (tmp_path / "row.json").exists()
 
 
 @needs_robottasks

@@ -92,16 +92,6 @@ def test_unknown_solver_is_an_argument_error(files, capsys):
     assert "invalid choice: 'rk45'" in capsys.readouterr().err
 
 
-@pytest.fixture
-def sigterm_guard():
-    """A SIGTERM handler of the test's own, so that a SIGTERM the code under test fails to turn
-    into an interrupt is counted (``hits``) instead of ending pytest; restored afterwards."""
-    hits = []
-    previous = signal.signal(signal.SIGTERM, lambda *_: hits.append(1))
-    yield hits
-    signal.signal(signal.SIGTERM, previous)
-
-
 def test_sigterm_saves_the_best_model_so_far(files, tmp_path, capsys, monkeypatch, sigterm_guard):
     from training.trainer import Trainer
 

@@ -221,15 +221,12 @@ def test_ctrl_c_writes_the_best_config_so_far(files, tmp, capsys, monkeypatch):
     assert side["interrupted"] and side["best_rmse"] == 0.3 and side["trials_this_run"] == 1
 
 
-def test_sigterm_writes_the_best_config_and_fails_the_trial(files, tmp, capsys, monkeypatch):
-    hits = []  # a SIGTERM not turned into an interrupt is counted here instead of ending pytest
-    previous = signal.signal(signal.SIGTERM, lambda *_: hits.append(1))
-    try:
-        _fake_run(monkeypatch, [0.3, "sigterm", 0.1])
-        rc, url, out = _tune(files, tmp, "--trials", "3")
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    assert rc == 130 and not hits
+def test_sigterm_writes_the_best_config_and_fails_the_trial(
+    files, tmp, capsys, monkeypatch, sigterm_guard
+):
+    _fake_run(monkeypatch, [0.3, "sigterm", 0.1])
+    rc, url, out = _tune(files, tmp, "--trials", "3")
+    assert rc == 130 and not sigterm_guard
     assert "interrupted; the best config so far was written" in capsys.readouterr().err
     trials = _study(url, "s").trials
     assert [t.state.name for t in trials] == ["COMPLETE", "FAIL"]  # none left RUNNING
