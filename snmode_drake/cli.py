@@ -351,7 +351,8 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         "--max-time",
         type=float,
         default=None,
-        help="wall-clock budget in seconds, shared by the stages (default: no limit)",
+        help="wall-clock budget in seconds, shared by the stages (default: no limit); a "
+        "stage it stops early is named, with the steps it ran",
     )
     p.add_argument("--direct", action="store_true", help="stage 3 alone from random init")
     p.add_argument("--out", required=True, help="model file to write (.npz)")
@@ -451,7 +452,8 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         metavar="S",
-        help="wall-clock budget of each training run in seconds (default: no limit)",
+        help="wall-clock budget of each training run in seconds (default: no limit); a trial "
+        "it stops short of its steps is pruned, its RMSE not being the config's",
     )
     p.add_argument("--seed", type=int, default=0, help="training seed of every trial (default: 0)")
     p.add_argument(

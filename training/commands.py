@@ -46,6 +46,17 @@ def sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, previous)
 
 
+def time_cut_text(result, cfg) -> str:
+    """The stages that a time budget stopped early, with steps run of the config's, e.g.
+    ``"stage shoot_f after 512 of 774 steps"``."""
+    planned = {"shoot_f": cfg.direct_steps} if cfg.direct else {}
+    parts = [
+        f"stage {name} after {ran} of {planned.get(name) or getattr(cfg, name).steps} steps"
+        for name, ran in result.time_cut.items()
+    ]
+    return ", ".join(parts)
+
+
 def check_writable(path: str) -> Path:
     """ValueError naming the problem unless a file can be created at ``path``."""
     p = Path(path)
@@ -135,6 +146,7 @@ def provenance(args, ds, cfg, result, command: str) -> dict:
         "interrupted": result.interrupted,
         "diverged": result.diverged,
         "nonfinite_steps": result.nonfinite_steps,
+        "time_cut": result.time_cut,
     }
 
 
@@ -189,6 +201,7 @@ def run_train(args: argparse.Namespace) -> int:
         "stage_times_s": {k: round(v, 2) for k, v in result.stage_times.items()},
         "interrupted": result.interrupted,
         "diverged": result.diverged,
+        "time_cut": result.time_cut,
     }
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -198,6 +211,11 @@ def run_train(args: argparse.Namespace) -> int:
         per = ", ".join(f"{v:.4g}" for v in result.rmse_per_demo)
         print(f"RMSE {result.rmse:.4g} (per demo: {per})")
         print(f"time {summary['elapsed_s']:.1f} s ({stages})")
+    if result.time_cut:
+        print(
+            f"snmode train: --max-time {args.max_time:g} s stopped {time_cut_text(result, cfg)}",
+            file=sys.stderr,
+        )
     if result.interrupted:
         print("snmode train: interrupted; the best model so far was saved", file=sys.stderr)
         return 130

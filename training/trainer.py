@@ -70,6 +70,8 @@ class TrainResult:
     interrupted: bool = False
     diverged: str | None = None
     nonfinite_steps: int = 0
+    #: stages that ``max_time`` stopped before their configured steps: name -> steps run
+    time_cut: dict[str, int] = field(default_factory=dict)
 
 
 class _Data:
@@ -114,7 +116,8 @@ class Trainer:
         config: the training config.
         seed: seeds the initialisation and every random choice (deterministic on one machine).
         max_time: wall-clock budget in seconds, split over the stages by their ``time_share``
-            (a stage that ends early passes its time on).
+            (a stage that ends early passes its time on). A stage stopped by its budget is
+            named in the result's ``time_cut`` with the steps it ran.
         progress: show tqdm progress bars.
         on_step: called with each history row (stage, step, loss, elapsed, ...).
         model: continue from (a copy of) this model instead of a fresh one.
@@ -164,6 +167,7 @@ class Trainer:
             self.model.standardize_inputs(shift, scale, keep_function=model is not None)
         self.history: list[dict] = []
         self.stage_times: dict[str, float] = {}
+        self.time_cut: dict[str, int] = {}
         self.best: tuple[float, dict] | None = None
         self.nonfinite = 0
         self._t0 = 0.0
@@ -310,6 +314,7 @@ class Trainer:
             interrupted=interrupted,
             diverged=diverged,
             nonfinite_steps=self.nonfinite,
+            time_cut=dict(self.time_cut),
         )
 
     def _params(self, name: str):
@@ -350,6 +355,7 @@ class Trainer:
         try:
             for step in range(st.steps):
                 if deadline is not None and time.perf_counter() > deadline:
+                    self.time_cut[name] = step
                     break
                 idx = d.batch(self.gen, st.batch)
                 shot = None

@@ -33,7 +33,10 @@ seed; the sampler's own points follow.
 
 Trials whose training diverged (`TrainResult.diverged`) or whose RMSE is not finite are
 *pruned* (`optuna.TrialPruned`, the reason kept in the trial's ``pruned`` attribute): they never
-become the best trial, and the TPE sampler counts them among the bad ones. A trial that raises a
+become the best trial, and the TPE sampler counts them among the bad ones. So are trials that
+``--max-time-per-trial`` stopped before a stage's configured steps (`TrainResult.time_cut`; the
+RMSE of that shorter training is kept as ``rmse_time_cut``): the config written as the best
+must train, without a time limit, to the best trial's RMSE. A trial that raises a
 ``RuntimeError`` (numerical failure inside torch) is marked failed and the study goes on.
 
 Each complete trial records as user attributes: ``config`` (the full `TrainConfig` dict),
@@ -343,6 +346,7 @@ class Objective:
         self.machine = machine()
 
     def __call__(self, trial: optuna.Trial) -> float:
+        from training.commands import time_cut_text
         from training.trainer import Trainer
 
         job = self.job
@@ -368,6 +372,11 @@ class Objective:
         trial.set_user_attr("rmse_per_demo", result.rmse_per_demo)
         trial.set_user_attr("nonfinite_steps", result.nonfinite_steps)
         reason = result.diverged or (None if math.isfinite(result.rmse) else "RMSE not finite")
+        if not reason and result.time_cut:
+            # its RMSE is a shorter training's, not the config's: a config written as the best
+            # must train (without a time limit) to the trial's figure
+            trial.set_user_attr("rmse_time_cut", result.rmse)
+            reason = f"--max-time-per-trial stopped {time_cut_text(result, cfg)}"
         if reason:
             trial.set_user_attr("pruned", reason)
             raise optuna.TrialPruned(reason)

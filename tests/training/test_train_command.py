@@ -38,6 +38,7 @@ def test_train_verify_eval(files, tmp_path, capsys):
     prov = model.provenance
     assert prov["seed"] == 3 and prov["solver"] == "exp" and prov["dataset"] == "small-S3"
     assert prov["train_config"]["shoot_f"]["steps"] == 15
+    assert prov["time_cut"] == {} and summary["time_cut"] == {}  # no --max-time: no stage cut
     assert "snmode train --dataset" in prov["command"]
     assert main(["verify", str(out), "--points", "2000"]) == 0
     capsys.readouterr()
@@ -48,6 +49,20 @@ def test_train_verify_eval(files, tmp_path, capsys):
     assert report["rmse"] == pytest.approx(summary["rmse"], rel=1e-8)
     assert len(report["rmse_per_demo"]) == 3
     assert plot.stat().st_size > 10_000
+
+
+def test_a_stage_stopped_by_max_time_is_named_and_recorded(files, tmp_path, capsys):
+    data, _ = files
+    cfg = tmp_path / "long.yaml"
+    dump_config(tiny_config("S3", steps=100000), cfg)
+    out = tmp_path / "m.npz"
+    argv = ["train", "--dataset", str(data), "--config", str(cfg), "--out", str(out)]
+    assert main([*argv, "--max-time", "2", "--quiet"]) == 0
+    err = capsys.readouterr().err
+    cut = load_model(out).provenance["time_cut"]
+    assert set(cut) == {"tangent", "shoot_g", "lyapunov", "shoot_f"}
+    assert all(0 <= n < 100000 for n in cut.values())
+    assert f"--max-time 2 s stopped stage tangent after {cut['tangent']} of 100000 steps" in err
 
 
 def test_eval_defaults_to_the_training_dataset(files, tmp_path, capsys):

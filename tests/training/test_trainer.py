@@ -83,6 +83,10 @@ def test_time_budget_is_respected(s3_data):
     result = Trainer(s3_data, cfg, seed=0, progress=False, max_time=2.0).run()
     assert result.elapsed < 6.0
     assert set(result.stage_times) == {"tangent", "shoot_g", "lyapunov", "shoot_f"}
+    # each stage stopped by its share of the budget says after how many of its steps
+    assert set(result.time_cut) == set(result.stage_times)
+    assert all(0 <= n < 100000 for n in result.time_cut.values())
+    assert sum(r["stage"] == "tangent" for r in result.history) == result.time_cut["tangent"]
 
 
 def test_non_uniform_grid_is_refused(s3_data):

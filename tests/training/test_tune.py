@@ -150,7 +150,8 @@ def test_tune_writes_best_config_resumes_and_trains_again(files, tmp, capsys):
 
 def _fake_run(monkeypatch, outcomes):
     """Replace `Trainer.run` by one that returns (or raises) the next of ``outcomes``: an RMSE,
-    ``"diverged"``, ``"interrupt"``, ``"sigterm"`` (sends one to this process) or an exception."""
+    ``"diverged"``, ``"time_cut"``, ``"interrupt"``, ``"sigterm"`` (sends one to this process)
+    or an exception."""
     it = iter(outcomes)
 
     def run(self):
@@ -163,6 +164,8 @@ def _fake_run(monkeypatch, outcomes):
         res = TrainResult(None, float("nan"), [float("nan")] * 3, 0.01, {"shoot_f": 0.01})
         if o == "diverged":
             res.diverged = "stage shoot_f: loss non-finite for 10 consecutive steps (step 3)"
+        elif o == "time_cut":  # stopped by --max-time-per-trial, with the best RMSE of all
+            res.rmse, res.time_cut = 0.01, {"shoot_f": 3}
         elif o == "interrupt":
             res.interrupted = True
         else:
@@ -200,6 +203,21 @@ def test_diverged_and_nonfinite_trials_are_pruned_failures_skipped(files, tmp, c
     assert [v["state"] for v in values] == [s.name for s in states]
     assert [v["rmse"] for v in values] == [None, None, None, 0.5, 0.2]
     assert values[3]["elapsed_s"] == 0.01 and values[3]["commit"] == side["best_attrs"]["commit"]
+
+
+def test_a_trial_the_time_limit_cut_short_is_pruned(files, tmp, capsys, monkeypatch):
+    _fake_run(monkeypatch, [0.3, "time_cut"])
+    rc, url, out = _tune(files, tmp, "--trials", "2", "--max-time-per-trial", "60")
+    assert rc == 0
+    trials = _study(url, "s").trials
+    assert [t.state.name for t in trials] == ["COMPLETE", "PRUNED"]
+    steps = trials[1].user_attrs["config"]["shoot_f"]["steps"]
+    reason = f"--max-time-per-trial stopped stage shoot_f after 3 of {steps} steps"
+    assert f"trial 1 [2/2]: pruned ({reason})" in capsys.readouterr().err
+    assert trials[1].user_attrs["pruned"] == reason
+    assert trials[1].user_attrs["rmse_time_cut"] == 0.01
+    # the best config is the complete trial's, not the shorter training's with the lower RMSE
+    assert load_config(out, "S3").to_dict() == trials[0].user_attrs["config"]
 
 
 def test_no_complete_trial_writes_nothing(files, tmp, capsys, monkeypatch):
