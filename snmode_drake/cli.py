@@ -431,7 +431,12 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--dataset", required=True, help=DATASET_HELP)
     p.add_argument(
-        "--trials", type=int, required=True, metavar="N", help="trials to run in this process"
+        "--trials",
+        type=int,
+        required=True,
+        metavar="N",
+        help="trials to run in this process (0: write the best config and record of an existing "
+        "study, running none)",
     )
     p.add_argument(
         "--storage",

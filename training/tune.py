@@ -49,15 +49,18 @@ installed). The study is opened with ``load_if_exists=True``: to share one study
 processes or machines, run the same command with the same ``--storage`` and ``--study`` on each
 (a server database across machines: SQLite is for one machine), and give each process its own
 ``--sampler-seed`` so that their first, random, trials differ. ``--trials N`` is the number of
-trials *this* process runs; a second run with the same storage resumes the study.
+trials *this* process runs; a second run with the same storage resumes the study. ``--trials 0``
+runs none: it writes the best config and the record of an existing study as it stands (after
+processes that shared it were stopped, say); it never creates a study or database.
 
 Output: the best config so far, written atomically with `dump_config` after every trial that
 improves on it (and on Ctrl-C), loadable by ``snmode train --config``; beside it
 ``<out>.tune.json`` records the study, storage (password hidden), best trial, trial counts,
-every trial's RMSE (``trial_values``) and the command. Progress goes to stderr, one line per
-trial; the summary table to stdout. Exit status 0, 1 when the study has no complete trial,
-2 on bad input (checked before any trial), 130 after Ctrl-C or SIGTERM (the best config so
-far is written, and the trial that was running is marked failed, so that a study stopped by
+every trial's RMSE (``trial_values``), the command and every command that added trials to the
+study (``study_commands``, kept in the study's ``commands`` attribute). Progress goes to stderr,
+one line per trial; the summary table to stdout. Exit status 0, 1 when the study has no complete
+trial, 2 on bad input (checked before any trial), 130 after Ctrl-C or SIGTERM (the best config
+so far is written, and the trial that was running is marked failed, so that a study stopped by
 ``kill`` or a batch scheduler is left with no trial stuck in the running state).
 """
 
@@ -224,7 +227,8 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
     from training.config import default_config, load_config
     from training.trainer import Trainer
 
-    _positive("--trials", args.trials, integer=True)
+    if args.trials < 0:  # 0: write what the study holds, run nothing
+        raise ValueError(f"--trials: must be a positive integer or 0, got {args.trials}")
     for flag, value in (("--timeout", args.timeout), ("--max-time-per-trial", args.max_time)):
         if value is not None:
             _positive(flag, value)
@@ -291,6 +295,9 @@ def open_study(job: TuneJob) -> optuna.Study:
     seeded by ``sampler_seed`` plus the number of trials already there (so a resumed study
     does not replay its first random trials). ValueError if it cannot be opened or belongs to
     another dataset or solver."""
+    sqlite = job.storage.removeprefix("sqlite:///")
+    if job.trials == 0 and sqlite != job.storage and not Path(sqlite).is_file():
+        raise ValueError(f"--trials 0: no study database at {sqlite} (it writes an existing one's)")
     try:
         storage = optuna.storages.RDBStorage(job.storage)
     except Exception as e:  # sqlalchemy, driver and URL errors alike
@@ -300,6 +307,11 @@ def open_study(job: TuneJob) -> optuna.Study:
         n_before = len(existing.get_trials(deepcopy=False))
     except KeyError:
         existing, n_before = None, 0
+    if existing is None and job.trials == 0:
+        raise ValueError(
+            f"--trials 0: no study {job.study_name} in {hide_password(job.storage)} "
+            "(it writes the best config of an existing study)"
+        )
     if existing is not None:
         if existing.direction != optuna.study.StudyDirection.MINIMIZE:
             raise ValueError(f"study {job.study_name}: exists and does not minimise")
@@ -322,6 +334,8 @@ def open_study(job: TuneJob) -> optuna.Study:
         study.set_user_attr("solver", job.base.solver)
         study.set_user_attr("base_config", job.base.to_dict())
         study.enqueue_trial(base_params(job.base, max_shot=job.max_shot))
+    if job.trials > 0:  # each command that added trials, for the record
+        study.set_user_attr("commands", [*study.user_attrs.get("commands", []), job.command])
     return study
 
 
@@ -447,6 +461,7 @@ def write_best(study: optuna.Study, job: TuneJob, *, this_run: int, interrupted:
         "trial_values": _trial_values(study),
         "interrupted": interrupted,
         "command": job.command,
+        "study_commands": study.user_attrs.get("commands", []),
         "config": str(job.out),
     }
     write_atomic(job.sidecar, json.dumps(record, indent=2) + "\n")
@@ -538,10 +553,12 @@ def _run(args: argparse.Namespace) -> int:
         print(f"snmode tune: {e}", file=sys.stderr)
         return 2
     ds = job.dataset
+    where = f"{job.study_name} ({hide_password(job.storage)}, {len(study.trials)} trials so far)"
     print(
-        f"tuning {ds.name} on {ds.manifold.name}: {job.trials} trials into study "
-        f"{job.study_name} ({hide_password(job.storage)}, {len(study.trials)} trials so far), "
-        f"solver {job.base.solver}/{job.base.method}, seed {job.seed}",
+        f"tuning {ds.name} on {ds.manifold.name}: {job.trials} trials into study {where}, "
+        f"solver {job.base.solver}/{job.base.method}, seed {job.seed}"
+        if job.trials > 0
+        else f"writing the best config of study {where}; no trial run (--trials 0)",
         file=sys.stderr,
     )
     progress = _Progress(job)
@@ -549,13 +566,14 @@ def _run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         with sigterm_as_interrupt():
-            study.optimize(
-                Objective(job),
-                n_trials=job.trials,
-                timeout=job.timeout,
-                callbacks=[progress],
-                catch=(RuntimeError,),
-            )
+            if job.trials > 0:  # 0: only the config and record below
+                study.optimize(
+                    Objective(job),
+                    n_trials=job.trials,
+                    timeout=job.timeout,
+                    callbacks=[progress],
+                    catch=(RuntimeError,),
+                )
     except KeyboardInterrupt:
         interrupted = True
     best = write_best(study, job, this_run=progress.done, interrupted=interrupted)

@@ -220,6 +220,32 @@ def test_a_trial_the_time_limit_cut_short_is_pruned(files, tmp, capsys, monkeypa
     assert load_config(out, "S3").to_dict() == trials[0].user_attrs["config"]
 
 
+def test_trials_0_rewrites_the_config_and_record_of_a_study(files, tmp, capsys, monkeypatch):
+    _fake_run(monkeypatch, [0.3, 0.2])
+    rc, url, out = _tune(files, tmp, "--trials", "2")
+    assert rc == 0
+    side = tmp / "best.tune.json"
+    first = json.loads(side.read_text())
+    out.unlink()
+    side.unlink()
+    rc, _, _ = _tune(files, tmp, "--trials", "0")
+    assert rc == 0
+    assert "no trial run (--trials 0)" in capsys.readouterr().err
+    trials = _study(url, "s").trials
+    assert len(trials) == 2  # nothing ran
+    assert load_config(out, "S3").to_dict() == trials[1].user_attrs["config"]
+    record = json.loads(side.read_text())
+    assert record["trial_values"] == first["trial_values"] and record["trials_this_run"] == 0
+    assert "--trials 0" in record["command"]
+    # the commands that ran trials, not the one that only wrote the record
+    assert record["study_commands"] == first["study_commands"] == [first["command"]]
+    assert "--trials 2" in first["command"]
+    # a study name the database does not hold is named, and nothing is created
+    rc, _, _ = _tune(files, tmp, "--trials", "0", "--study", "other")
+    assert rc == 2 and "--trials 0: no study other in" in capsys.readouterr().err
+    assert optuna.get_all_study_names(url) == ["s"]
+
+
 def test_no_complete_trial_writes_nothing(files, tmp, capsys, monkeypatch):
     _fake_run(monkeypatch, ["diverged", "diverged"])
     rc, _, out = _tune(files, tmp, "--trials", "2")
@@ -302,8 +328,8 @@ def test_base_params_are_clipped_into_the_ranges():
         (["--config", "CFG_BAD"], "shoot_f.lr: must be a finite number > 0"),
         (["--out", "/nonexistent/dir/best.yaml"], "does not exist"),
         (["--out", "OUT_NPZ"], "give a .yaml file name"),
-        (["--trials", "0"], "--trials: must be a positive integer, got 0"),
-        (["--trials", "-2"], "--trials: must be a positive integer, got -2"),
+        (["--trials", "-2"], "--trials: must be a positive integer or 0, got -2"),
+        (["--trials", "0"], "--trials 0: no study database at"),
         (["--max-time-per-trial", "-1"], "--max-time-per-trial: must be a positive"),
         (["--timeout", "0"], "--timeout: must be a positive"),
         (["--storage", "nosuchdb://x"], "--storage nosuchdb://x: cannot open"),
@@ -338,3 +364,5 @@ def test_bad_input_fails_before_any_trial(files, tmp, capsys, monkeypatch, args,
     err = capsys.readouterr().err
     assert message in err and "secret" not in err
     assert not (tmp / "best.yaml").exists()
+    if given.get("--trials") == "0":  # it writes an existing study's config, never a new study
+        assert not (tmp / "best.db").exists()
