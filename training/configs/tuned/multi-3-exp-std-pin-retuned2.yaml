@@ -5,9 +5,9 @@
 #       --max-time-per-trial 600 --sampler-seed S --out FILE
 #   2026-12-17 at 9b65537, two processes sharing the study (S = 0 and 1000) on the 2-core
 #   machine, stopped by SIGTERM after 70 minutes once a trial was under the paper's 0.12.
-#   Record: results/tune/multi-3-exp-std-pin.tune.json, written when trial 55 became the best
-#   (58 trials, 57 complete); SIGTERM killed the processes outright then (snmode tune handles
-#   it since e7248aa), so trials 57-62, which ended later, are not in it. Row:
+#   Record: results/tune/multi-3-exp-std-pin.tune.json, rewritten from the study by the same
+#   command with --trials 0 (2026-12-17, at 37bc48a): 63 trials, 61 complete, 2 failed (running
+#   when SIGTERM killed the processes, before snmode tune handled it in e7248aa). Row:
 #   python experiments/manytasks.py multi --ks 3 --config training/configs/tuned/multi-3-exp-std-pin-retuned2.yaml \
 #       --out results/manytasks-retuned-2.csv
 model:
