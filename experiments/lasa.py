@@ -11,7 +11,8 @@ A family may carry a dataset preset (``rlasa2-s3:legible`` -> ``rlasa2-s3:GShape
 Each job trains one model with `training.trainer.Trainer` (the defaults of `training/config.py`
 unless ``--config``), writes it to ``results/models/`` (not committed; 140 kB each) and appends
 one row to ``results/<experiment>.csv``: dataset, solver, strategy, seed, RMSE (the paper's
-loss, also relative to the dataset's mean distance to the goal), training time per stage,
+loss, also relative to the dataset's mean distance to the goal), training time per stage (and
+the stages ``--max-time`` stopped early, ``time_cut``),
 commit, machine, date and the command. A job whose row is already in the CSV is skipped, so a
 run split across days resumes where it stopped; ``--force`` retrains. The CSV is rewritten
 atomically after every job; Ctrl-C or SIGTERM stops the running job (its row is not written)
@@ -59,6 +60,7 @@ FIELDS = [
     "stage_times_s",
     "nonfinite_steps",
     "diverged",
+    "time_cut",
     "model",
     "commit",
     "machine",
@@ -142,6 +144,7 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         "stage_times_s": json.dumps({k: round(v, 2) for k, v in result.stage_times.items()}),
         "nonfinite_steps": result.nonfinite_steps,
         "diverged": result.diverged or "",
+        "time_cut": json.dumps(result.time_cut) if result.time_cut else "",
         "model": repo_relative(models / name),
         "commit": git_commit() or "",
         "machine": machine(),

@@ -29,6 +29,8 @@ stopped; ``--force`` retrains. The model goes to ``results/models/`` (not commit
   rmse_orientation_rad^2`` exactly (orientation: geodesic distance on S^3, half the rotation
   angle);
 - ``time_s`` (training, from the trainer: all stages and the final evaluation), ``stage_times_s``;
+  ``time_cut``: the stages that ``--max-time`` stopped early, with the steps each ran (empty
+  when none was);
 - ``peak_rss_mib``: the peak resident memory of the job. Every job runs in a fresh child
   process (``subprocess``, a new interpreter), which reads its own high-water mark ``VmHWM``
   from ``/proc/self/status`` when it ends; ``rss_before_training_mib`` is its ``VmRSS`` just
@@ -146,6 +148,7 @@ METRICS = [
     "peak_rss_source",
     "nonfinite_steps",
     "diverged",
+    "time_cut",
     "solver",
     "method",
     "stride",
@@ -382,6 +385,7 @@ def train_job(
         "peak_rss_source": f"{'child' if isolated else 'in-process'} {source}",
         "nonfinite_steps": result.nonfinite_steps,
         "diverged": result.diverged or "",
+        "time_cut": json.dumps(result.time_cut) if result.time_cut else "",
         "solver": cfg.solver,
         "method": cfg.method,
         "stride": cfg.stride,

@@ -51,6 +51,7 @@ def test_one_job_resumes_and_reports(tmp_path):
     rows = read_rows(out)
     assert len(rows) == 1 and rows[0]["dataset"] == "rlasa-s3:WShape"
     assert float(rows[0]["rmse"]) > 0 and Path(rows[0]["model"]).is_file()
+    assert rows[0]["time_cut"] == ""  # no --max-time: no stage stopped early
     # a job with --config has its own model file, apart from the default config's
     assert Path(rows[0]["model"]).name == "rlasa-s3-WShape-exp-three-stage-s0-tiny.npz"
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
