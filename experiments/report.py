@@ -432,7 +432,7 @@ def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]
             + (f" `{Path(r['config']).name}` |" if len(configs) > 1 else "")
         )
     ks = {int(r["k"]) for r in rows}
-    if len(ks) >= 2:
+    if len(ks) >= 2 and len(configs) == 1:  # a fit across configs would mix their costs
         f = linear_fit([6 * int(r["k"]) for r in rows], [float(r["time_s"]) for r in rows])
         out += [
             "",

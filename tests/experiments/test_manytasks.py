@@ -425,6 +425,9 @@ def test_rows_of_another_config_stand_beside_the_default_ones(tmp_path):
     assert "| 9 | 0.256 | 0.2424 | 0.26 | 233.8 | 215.3 | 436.6 | `x.yaml` |" in text
     assert "| 9 | 0.25 | 0.2424 | 0.26 | 233.8 | 215.3 | 436.6 | `y.yaml` |" in text
     assert text.index("`x.yaml` |") < text.index("`y.yaml` |")
+    # and no linear fit over rows of two configs at two k: their time is not one cost's
+    text = "\n".join(report.config_rows([other | {"k": "2"}, row], default))
+    assert "| 2 | 0.25 |" in text and "Linear fit" not in text
 
 
 @needs_robottasks
