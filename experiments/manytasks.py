@@ -29,8 +29,8 @@ stopped; ``--force`` retrains. The model goes to ``results/models/`` (not commit
   rmse_orientation_rad^2`` exactly (orientation: geodesic distance on S^3, half the rotation
   angle);
 - ``time_s`` (training, from the trainer: all stages and the final evaluation), ``stage_times_s``;
-  ``time_cut``: the stages that ``--max-time`` stopped early, with the steps each ran (empty
-  when none was);
+  ``time_cut``: the stages that ``--max-time`` stopped early, each with the steps it ran and
+  its configured steps (empty when none was);
 - ``peak_rss_mib``: the peak resident memory of the job. Every job runs in a fresh child
   process (``subprocess``, a new interpreter), which reads its own high-water mark ``VmHWM``
   from ``/proc/self/status`` when it ends; ``rss_before_training_mib`` is its ``VmRSS`` just
@@ -121,6 +121,7 @@ from experiments.lasa import (  # noqa: E402
     repo_relative,
     write_rows,
 )
+from training.commands import sigterm_as_interrupt  # noqa: E402
 
 RESULTS = ROOT / "results"
 DEFAULT_ROOT = ROOT.parent / "shared" / "data" / "robottasks9"
@@ -428,8 +429,6 @@ def run_isolated(spec: dict) -> dict:
 
 
 def _child_main(spec_path: str, out_path: str) -> int:
-    from training.commands import sigterm_as_interrupt
-
     spec = json.loads(Path(spec_path).read_text())
     try:
         with sigterm_as_interrupt():
@@ -475,8 +474,6 @@ def run_jobs(args, jobs: list[dict], out: Path, fields: list[str], key_names: li
     """Run ``jobs`` (each: the row's key columns plus ``dataset`` and ``seed``) one per fresh
     process, skipping those whose key is in ``out`` unless ``--force``. Ctrl-C or SIGTERM ends
     the running job (its row is not written) and returns 130."""
-    from training.commands import sigterm_as_interrupt
-
     rows = read_rows(out)
 
     def key(r):
@@ -1145,7 +1142,7 @@ def cmd_profile(args) -> int:
         print_profile(profiles[key])
         return 0
     from snmode_drake.evaluate import load_dataset
-    from training.commands import git_commit, machine, sigterm_as_interrupt
+    from training.commands import git_commit, machine
     from training.config import ConfigError, default_config, load_config
 
     ds = load_dataset(dataset, str(root))

@@ -46,17 +46,6 @@ def sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, previous)
 
 
-def time_cut_text(result, cfg) -> str:
-    """The stages that a time budget stopped early, with steps run of the config's, e.g.
-    ``"stage shoot_f after 512 of 774 steps"``."""
-    planned = {"shoot_f": cfg.direct_steps} if cfg.direct else {}
-    parts = [
-        f"stage {name} after {ran} of {planned.get(name) or getattr(cfg, name).steps} steps"
-        for name, ran in result.time_cut.items()
-    ]
-    return ", ".join(parts)
-
-
 def check_writable(path: str) -> Path:
     """ValueError naming the problem unless a file can be created at ``path``."""
     p = Path(path)
@@ -213,7 +202,7 @@ def run_train(args: argparse.Namespace) -> int:
         print(f"time {summary['elapsed_s']:.1f} s ({stages})")
     if result.time_cut:
         print(
-            f"snmode train: --max-time {args.max_time:g} s stopped {time_cut_text(result, cfg)}",
+            f"snmode train: --max-time {args.max_time:g} s stopped {result.time_cut_text()}",
             file=sys.stderr,
         )
     if result.interrupted:

@@ -70,8 +70,16 @@ class TrainResult:
     interrupted: bool = False
     diverged: str | None = None
     nonfinite_steps: int = 0
-    #: stages that ``max_time`` stopped before their configured steps: name -> steps run
-    time_cut: dict[str, int] = field(default_factory=dict)
+    #: stages that ``max_time`` stopped before their configured steps: name -> (steps run,
+    #: steps configured)
+    time_cut: dict[str, tuple[int, int]] = field(default_factory=dict)
+
+    def time_cut_text(self) -> str:
+        """The stages stopped early, e.g. ``"stage shoot_f after 512 of 774 steps"``."""
+        return ", ".join(
+            f"stage {name} after {ran} of {planned} steps"
+            for name, (ran, planned) in self.time_cut.items()
+        )
 
 
 class _Data:
@@ -117,7 +125,7 @@ class Trainer:
         seed: seeds the initialisation and every random choice (deterministic on one machine).
         max_time: wall-clock budget in seconds, split over the stages by their ``time_share``
             (a stage that ends early passes its time on). A stage stopped by its budget is
-            named in the result's ``time_cut`` with the steps it ran.
+            named in the result's ``time_cut`` with the steps it ran of its configured ones.
         progress: show tqdm progress bars.
         on_step: called with each history row (stage, step, loss, elapsed, ...).
         model: continue from (a copy of) this model instead of a fresh one.
@@ -167,7 +175,7 @@ class Trainer:
             self.model.standardize_inputs(shift, scale, keep_function=model is not None)
         self.history: list[dict] = []
         self.stage_times: dict[str, float] = {}
-        self.time_cut: dict[str, int] = {}
+        self.time_cut: dict[str, tuple[int, int]] = {}
         self.best: tuple[float, dict] | None = None
         self.nonfinite = 0
         self._t0 = 0.0
@@ -355,7 +363,7 @@ class Trainer:
         try:
             for step in range(st.steps):
                 if deadline is not None and time.perf_counter() > deadline:
-                    self.time_cut[name] = step
+                    self.time_cut[name] = (step, st.steps)
                     break
                 idx = d.batch(self.gen, st.batch)
                 shot = None

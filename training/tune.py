@@ -360,7 +360,6 @@ class Objective:
         self.machine = machine()
 
     def __call__(self, trial: optuna.Trial) -> float:
-        from training.commands import time_cut_text
         from training.trainer import Trainer
 
         job = self.job
@@ -390,7 +389,7 @@ class Objective:
             # its RMSE is a shorter training's, not the config's: a config written as the best
             # must train (without a time limit) to the trial's figure
             trial.set_user_attr("rmse_time_cut", result.rmse)
-            reason = f"--max-time-per-trial stopped {time_cut_text(result, cfg)}"
+            reason = f"--max-time-per-trial stopped {result.time_cut_text()}"
         if reason:
             trial.set_user_attr("pruned", reason)
             raise optuna.TrialPruned(reason)

@@ -61,8 +61,8 @@ def test_a_stage_stopped_by_max_time_is_named_and_recorded(files, tmp_path, caps
     err = capsys.readouterr().err
     cut = load_model(out).provenance["time_cut"]
     assert set(cut) == {"tangent", "shoot_g", "lyapunov", "shoot_f"}
-    assert all(0 <= n < 100000 for n in cut.values())
-    assert f"--max-time 2 s stopped stage tangent after {cut['tangent']} of 100000 steps" in err
+    assert all(0 <= n < of == 100000 for n, of in cut.values())
+    assert f"--max-time 2 s stopped stage tangent after {cut['tangent'][0]} of 100000 steps" in err
 
 
 def test_eval_defaults_to_the_training_dataset(files, tmp_path, capsys):

@@ -85,8 +85,10 @@ def test_time_budget_is_respected(s3_data):
     assert set(result.stage_times) == {"tangent", "shoot_g", "lyapunov", "shoot_f"}
     # each stage stopped by its share of the budget says after how many of its steps
     assert set(result.time_cut) == set(result.stage_times)
-    assert all(0 <= n < 100000 for n in result.time_cut.values())
-    assert sum(r["stage"] == "tangent" for r in result.history) == result.time_cut["tangent"]
+    assert all(0 <= n < of == 100000 for n, of in result.time_cut.values())
+    ran = sum(r["stage"] == "tangent" for r in result.history)
+    assert result.time_cut["tangent"] == (ran, 100000)
+    assert result.time_cut_text().startswith(f"stage tangent after {ran} of 100000 steps, ")
 
 
 def test_non_uniform_grid_is_refused(s3_data):

@@ -165,7 +165,7 @@ def _fake_run(monkeypatch, outcomes):
         if o == "diverged":
             res.diverged = "stage shoot_f: loss non-finite for 10 consecutive steps (step 3)"
         elif o == "time_cut":  # stopped by --max-time-per-trial, with the best RMSE of all
-            res.rmse, res.time_cut = 0.01, {"shoot_f": 3}
+            res.rmse, res.time_cut = 0.01, {"shoot_f": (3, self.cfg.shoot_f.steps)}
         elif o == "interrupt":
             res.interrupted = True
         else:
