@@ -195,6 +195,21 @@ def jobs(args) -> list[tuple]:
     return out
 
 
+def select(names: list[str], only: str | None) -> list[str]:
+    """The ``names`` that ``--only`` keeps: those containing any of its comma-separated
+    texts (all of them without ``--only``). ValueError naming the text when one of them is
+    in no name, so a misspelt shape is an error, not a run that does nothing."""
+    if only is None:
+        return names
+    texts = [t.strip() for t in only.split(",") if t.strip()]
+    if not texts:
+        raise ValueError(f"--only {only!r}: no text to match")
+    for text in texts:
+        if not any(text in n for n in names):
+            raise ValueError(f"--only: no dataset of --families contains {text!r}")
+    return [n for n in names if any(t in n for t in texts)]
+
+
 DEFAULT_FAMILIES = {
     "comparison": "rlasa2-s3:legible,rlasa2-s3,rlasa2-spd,rlasa-s3,rlasa-spd",
     "all30": "rlasa2-s3:legible,rlasa2-spd",
@@ -249,20 +264,25 @@ def floor(args) -> int:
 
     out = Path(args.out) if args.out else RESULTS / "lasa-floor.json"
     rows = []
-    for family in args.families.split(","):
-        for shape in SHAPES[_kind(family)]:
-            dataset = dataset_name(family, shape)
-            if args.only is not None and args.only not in dataset:
-                continue
-            try:
-                ds = load(dataset)
-            except ValueError as e:  # e.g. an unknown preset: nothing is written
-                print(f"lasa.py floor: {e}", file=sys.stderr)
-                return 2
-            paper = PAPER_BEST.get(shape) if family.startswith("rlasa2") else None
-            entry, line = floor_row(ds, args.growth, args.stride, paper, "paper_best")
-            rows.append({"dataset": dataset, **entry})
-            print(f"{dataset}: {line}", flush=True)
+    pairs = [(f, s) for f in args.families.split(",") for s in SHAPES[_kind(f)]]
+    try:
+        keep = set(select([dataset_name(f, s) for f, s in pairs], args.only))
+    except ValueError as e:  # nothing is written
+        print(f"lasa.py floor: {e}", file=sys.stderr)
+        return 2
+    for family, shape in pairs:
+        dataset = dataset_name(family, shape)
+        if dataset not in keep:
+            continue
+        try:
+            ds = load(dataset)
+        except ValueError as e:  # e.g. an unknown preset: nothing is written
+            print(f"lasa.py floor: {e}", file=sys.stderr)
+            return 2
+        paper = PAPER_BEST.get(shape) if family.startswith("rlasa2") else None
+        entry, line = floor_row(ds, args.growth, args.stride, paper, "paper_best")
+        rows.append({"dataset": dataset, **entry})
+        print(f"{dataset}: {line}", flush=True)
     data = {
         "command": " ".join(["python", "experiments/lasa.py", *(args.argv or sys.argv[1:])]),
         "stride": args.stride,
@@ -288,7 +308,11 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", default=None, help="comma-separated seeds")
     ap.add_argument("--config", default=None, help="YAML training config for every job")
     ap.add_argument("--max-time", type=float, default=None, help="budget per model (s)")
-    ap.add_argument("--only", default=None, help="only datasets containing this text")
+    ap.add_argument(
+        "--only",
+        default=None,
+        help="only datasets containing one of these comma-separated texts (e.g. Leaf_1,Sshape)",
+    )
     ap.add_argument(
         "--strategies", default="three-stage,direct", help="strategies of `strategies` jobs"
     )
@@ -334,7 +358,11 @@ def main(argv=None) -> int:
     out = Path(args.out) if args.out else RESULTS / f"{args.experiment}.csv"
     rows = read_rows(out)
     done = {key(r) for r in rows}
-    todo = [j for j in jobs(args) if args.only is None or args.only in j[0]]
+    try:
+        keep = set(select(sorted({j[0] for j in jobs(args)}), args.only))
+    except ValueError as e:
+        ap.error(str(e))
+    todo = [j for j in jobs(args) if j[0] in keep]
     for i, (dataset, solver, strategy, seed) in enumerate(todo):
         k = (dataset, solver, strategy, str(seed))
         if k in done and not args.force:

@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("torch")
 
 from experiments import report  # noqa: E402
-from experiments.lasa import dataset_name, read_rows, split_name  # noqa: E402
+from experiments.lasa import dataset_name, read_rows, select, split_name  # noqa: E402
 from training.config import dump_config  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -23,6 +23,32 @@ def test_names_round_trip():
     assert dataset_name("rlasa2-s3:legible", "GShape") == "rlasa2-s3:GShape:legible"
     assert split_name("rlasa2-s3:GShape:legible") == ("rlasa2-s3:legible", "GShape")
     assert split_name(dataset_name("rlasa-spd", "Leaf_1")) == ("rlasa-spd", "Leaf_1")
+
+
+def test_only_keeps_the_datasets_containing_any_of_its_texts():
+    names = [dataset_name("rlasa2-spd:ambient", s) for s in ("CShape", "Leaf_1", "Sshape")]
+    assert select(names, None) == names
+    assert select(names, "Leaf_1") == [names[1]]
+    assert select(names, "Leaf_1,Sshape") == names[1:]  # a list, in the families' order
+    assert select(names, " Sshape , CShape") == [names[0], names[2]]
+    with pytest.raises(ValueError, match="contains 'Leaf1'"):  # a misspelt shape
+        select(names, "CShape,Leaf1")
+    with pytest.raises(ValueError, match="no text to match"):
+        select(names, ",")
+
+
+def test_an_only_that_matches_no_dataset_is_an_error(tmp_path, capsys):
+    from experiments import lasa
+
+    out = tmp_path / "comparison.csv"
+    argv = ["comparison", "--families", "rlasa2-spd:ambient", "--solvers", "ts"]
+    with pytest.raises(SystemExit) as e:
+        lasa.main([*argv, "--only", "Leaf_1,Sshpe", "--out", str(out)])
+    assert e.value.code == 2 and "contains 'Sshpe'" in capsys.readouterr().err
+    assert not out.exists()
+    floor = ["floor", "--families", "rlasa2-spd:ambient", "--only", "Leaf1"]
+    assert lasa.main([*floor, "--out", str(tmp_path / "f.json")]) == 2
+    assert "contains 'Leaf1'" in capsys.readouterr().err and not (tmp_path / "f.json").exists()
 
 
 def test_one_job_resumes_and_reports(tmp_path):
