@@ -304,14 +304,16 @@ def load_config(path: str | Path, manifold: Manifold | str | None = None) -> Tra
         raise ConfigError(f"config {p}: {e}") from None
 
 
-def dump_config(cfg: TrainConfig, path: str | Path | None = None) -> str:
-    """The config as YAML (written atomically to ``path`` when given)."""
+def dump_config(cfg: TrainConfig, path: str | Path | None = None, header: str = "") -> str:
+    """The config as YAML (written atomically to ``path`` when given), after ``header`` as
+    ``#`` comment lines (where the config came from, say)."""
     import os
     import tempfile
 
     import yaml
 
-    text = yaml.safe_dump(cfg.to_dict(), sort_keys=False)
+    comments = "".join(f"# {line}".rstrip() + "\n" for line in header.splitlines())
+    text = comments + yaml.safe_dump(cfg.to_dict(), sort_keys=False)
     if path is not None:
         p = Path(path)
         fd, tmp = tempfile.mkstemp(dir=p.parent or ".", prefix=f".{p.name}.", suffix=".tmp")

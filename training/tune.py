@@ -57,7 +57,9 @@ Output: the best config so far, written atomically with `dump_config` after ever
 improves on it (and on Ctrl-C), loadable by ``snmode train --config``; beside it
 ``<out>.tune.json`` records the study, storage (password hidden), best trial, trial counts,
 every trial's RMSE (``trial_values``), the command and every command that added trials to the
-study (``study_commands``, kept in the study's ``commands`` attribute). Progress goes to stderr,
+study (``study_commands``, one ``command:<time>-<id>`` study attribute per command). The YAML
+starts with comment lines saying the same: trial, RMSE, study, base config, record, commands,
+and the ``snmode train`` command that trains it. Progress goes to stderr,
 one line per trial; the summary table to stdout. Exit status 0, 1 when the study has no complete
 trial, 2 on bad input (checked before any trial), 130 after Ctrl-C or SIGTERM (the best config
 so far is written, and the trial that was running is marked failed, so that a study stopped by
@@ -74,6 +76,7 @@ import re
 import shlex
 import sys
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -206,6 +209,8 @@ class TuneJob:
     sampler_seed: int
     max_shot: int
     command: str
+    base_path: str | None = None  # --config, None for the manifold's defaults
+    train_command: str = ""  # the `snmode train` that trains the best config
 
 
 def _slug(text: str) -> str:
@@ -259,6 +264,23 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
         sampler_seed=args.seed if args.sampler_seed is None else args.sampler_seed,
         max_shot=max_shot_length(ds.n_samples, base.stride),
         command=_command(args),
+        base_path=args.config,
+        train_command=shlex.join(
+            [
+                "snmode",
+                "train",
+                "--dataset",
+                args.dataset,
+                *(["--root", args.root] if args.root else []),
+                *(["--manifold", args.manifold] if args.manifold else []),
+                "--config",
+                str(out),
+                "--seed",
+                str(args.seed),
+                "--out",
+                "MODEL.npz",
+            ]
+        ),
     )
 
 
@@ -335,8 +357,22 @@ def open_study(job: TuneJob) -> optuna.Study:
         study.set_user_attr("base_config", job.base.to_dict())
         study.enqueue_trial(base_params(job.base, max_shot=job.max_shot))
     if job.trials > 0:  # each command that added trials, for the record
-        study.set_user_attr("commands", [*study.user_attrs.get("commands", []), job.command])
+        # an attribute of its own per command: processes opening one study at the same moment
+        # would lose each other's in a read-modify-write of one list
+        key = f"{COMMAND_ATTR}{time.time_ns():020d}-{uuid.uuid4().hex[:8]}"
+        study.set_user_attr(key, job.command)
     return study
+
+
+COMMAND_ATTR = "command:"
+
+
+def study_commands(study: optuna.Study) -> list[str]:
+    """The commands that added trials to ``study``, oldest first: the ``commands`` list that
+    studies of before kept, then one ``command:<time>-<id>`` attribute per command."""
+    attrs = study.user_attrs
+    keyed = sorted(k for k in attrs if k.startswith(COMMAND_ATTR))
+    return [*attrs.get("commands", []), *(attrs[k] for k in keyed)]
 
 
 def hide_password(url: str) -> str:
@@ -440,12 +476,46 @@ def _trial_values(study: optuna.Study) -> list[dict]:
     ]
 
 
+def config_header(study: optuna.Study, job: TuneJob, best: optuna.trial.FrozenTrial) -> str:
+    """Where a best config came from, for the top of its YAML: the trial and its RMSE, the
+    study, the base config and its trial 0, the record, the commands that ran the trials and
+    how to train it."""
+    c = _counts(study)
+    attrs = best.user_attrs
+    took = attrs.get("elapsed_s")
+    trained = " ".join(
+        part
+        for part in (
+            f"in {took:.1f} s" if took is not None else "",
+            f"at {attrs['commit']}" if attrs.get("commit") else "",
+            f"on {attrs['machine']}" if attrs.get("machine") else "",
+        )
+        if part
+    )
+    first = next((t for t in study.get_trials(deepcopy=False) if t.number == 0), None)
+    zero = (
+        f"; its trial 0: RMSE {first.value:.6g}"
+        if first is not None and first.value is not None
+        else ""
+    )
+    lines = [
+        f"snmode tune: trial {best.number}, RMSE {best.value:.6g}, the best of {c['complete']} "
+        f"complete trials ({c['trials']} in all) of study {job.study_name} in "
+        f"{hide_password(job.storage)}" + (f", trained {trained}" if trained else "") + ".",
+        f"Base config: {job.base_path or 'the defaults of ' + job.dataset.manifold.name}{zero}.",
+        f"Record: {job.sidecar}. The commands that ran the study's trials:",
+        *(f"  {command}" for command in study_commands(study)),
+        f"Train it: {job.train_command}",
+    ]
+    return "\n".join(lines)
+
+
 def write_best(study: optuna.Study, job: TuneJob, *, this_run: int, interrupted: bool = False):
     """Write the best config (YAML) and its sidecar JSON; returns the best trial or None."""
     best = best_trial(study)
     if best is None:
         return None
-    dump_config(best_config(best, job), job.out)
+    dump_config(best_config(best, job), job.out, header=config_header(study, job, best))
     record = {
         "study": job.study_name,
         "storage": hide_password(job.storage),
@@ -460,7 +530,7 @@ def write_best(study: optuna.Study, job: TuneJob, *, this_run: int, interrupted:
         "trial_values": _trial_values(study),
         "interrupted": interrupted,
         "command": job.command,
-        "study_commands": study.user_attrs.get("commands", []),
+        "study_commands": study_commands(study),
         "config": str(job.out),
     }
     write_atomic(job.sidecar, json.dumps(record, indent=2) + "\n")

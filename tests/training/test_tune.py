@@ -5,6 +5,7 @@ bad input that fails before any trial."""
 import json
 import math
 import os
+import shlex
 import shutil
 import signal
 import tempfile
@@ -137,12 +138,45 @@ def test_tune_writes_best_config_resumes_and_trains_again(files, tmp, capsys):
     assert study.trials[3].params != study.trials[0].params
     assert json.loads((tmp / "best.tune.json").read_text())["trials"] == 4
 
-    # `snmode train --config BEST.yaml` takes it, and reproduces the trial's RMSE
+    # the YAML says where it came from: trial, RMSE, study, base, record and commands
+    header = [ln[2:] for ln in best.read_text().splitlines() if ln.startswith("# ")]
+    winner = study.best_trial
+    assert header[0].startswith(
+        f"snmode tune: trial {winner.number}, RMSE {winner.value:.6g}, the best of 4 complete "
+        f"trials (4 in all) of study small-S3-exp in {url}, trained in "
+    )
+    assert header[1] == f"Base config: {cfg}; its trial 0: RMSE {study.trials[0].value:.6g}."
+    record = tmp / "best.tune.json"
+    assert header[2] == f"Record: {record}. The commands that ran the study's trials:"
+    side = json.loads((tmp / "best.tune.json").read_text())
+    assert [ln.strip() for ln in header[3:5]] == side["study_commands"]
+    assert "--trials 3" in header[3] and "--trials 1" in header[4]
+    # and `snmode train` as it says (`--config BEST.yaml`) reproduces the trial's RMSE
+    assert header[5].startswith("Train it: snmode train --dataset ")
     model = tmp / "m.npz"
-    train = ["train", "--dataset", str(data), "--config", str(best), "--out", str(model)]
-    assert main([*train, "--quiet", "--json"]) == 0
+    train = shlex.split(header[5].removeprefix("Train it: "))[1:]
+    assert train[-2:] == ["--out", "MODEL.npz"] and str(best) in train
+    assert main([*train[:-1], str(model), "--quiet", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["rmse"] == pytest.approx(study.best_value, rel=1e-9)
+
+
+def test_each_command_is_an_attribute_of_its_own_and_old_lists_are_read(files, tmp, monkeypatch):
+    _fake_run(monkeypatch, [0.3, 0.2])
+    rc, url, _ = _tune(files, tmp, "--trials", "1")
+    assert rc == 0
+    study = _study(url, "s")
+    # a study of before kept one list, which two processes could overwrite for each other
+    study.set_user_attr("commands", ["snmode tune --old"])
+    rc, _, _ = _tune(files, tmp, "--trials", "1", "--sampler-seed", "7")
+    assert rc == 0
+    study = _study(url, "s")
+    keys = [k for k in study.user_attrs if k.startswith(tune.COMMAND_ATTR)]
+    assert len(keys) == 2 and study.user_attrs["commands"] == ["snmode tune --old"]
+    commands = tune.study_commands(study)
+    assert commands[0] == "snmode tune --old" and len(commands) == 3
+    assert "--sampler-seed 7" in commands[2] and "--sampler-seed" not in commands[1]
+    assert json.loads((tmp / "best.tune.json").read_text())["study_commands"] == commands
 
 
 # --- pruning, failures, Ctrl-C and the sampler seed, with a stand-in trainer --------------
