@@ -622,7 +622,10 @@ def _run(args: argparse.Namespace) -> int:
         print(f"snmode tune: {e}", file=sys.stderr)
         return 2
     ds = job.dataset
-    where = f"{job.study_name} ({hide_password(job.storage)}, {len(study.trials)} trials so far)"
+    waiting = optuna.trial.TrialState.WAITING  # a new study's base trial, queued: not run yet
+    ran = sum(t.state != waiting for t in study.get_trials(deepcopy=False))
+    so_far = f"{ran} trial{'s' * (ran != 1)} so far" if ran else "a new study"
+    where = f"{job.study_name} ({hide_password(job.storage)}, {so_far})"
     print(
         f"tuning {ds.name} on {ds.manifold.name}: {job.trials} trials into study {where}, "
         f"solver {job.base.solver}/{job.base.method}, seed {job.seed}"

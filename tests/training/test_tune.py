@@ -106,6 +106,7 @@ def test_tune_writes_best_config_resumes_and_trains_again(files, tmp, capsys):
     args = ["tune", "--dataset", str(data), "--config", str(cfg), "--out", str(best)]
     assert main([*args, "--trials", "3"]) == 0
     out, err = capsys.readouterr()
+    assert "a new study)" in err  # its queued base trial has not run
     assert [line.split(":")[0] for line in err.splitlines() if line.startswith("trial ")] == [
         "trial 0 [1/3]",
         "trial 1 [2/3]",
