@@ -49,6 +49,9 @@ from training.scaling import input_standardization, rescale_model, scaled_datase
 # Consecutive steps with a non-finite loss after which training stops (the equilibrium
 # experiment counts these aborts).
 MAX_NONFINITE = 10
+# what a Cholesky factorisation of a matrix that is no longer SPD raises: numpy's (the fused
+# field) and torch's
+LINALG_ERRORS = (np.linalg.LinAlgError, torch.linalg.LinAlgError)
 GRAD_CLIP = 100.0
 
 
@@ -262,8 +265,11 @@ class Trainer:
     def evaluate(self, which: str = "f") -> tuple[float, np.ndarray]:
         """RMSE of the solutions from the demo starts on the strided grid (paper's loss)."""
         d = self.data
-        sol = self._solve(self._field(which), d.demos[:, 0], d.times).movedim(0, 1)
-        err = self.m.dist(sol, d.demos)
+        try:
+            sol = self._solve(self._field(which), d.demos[:, 0], d.times).movedim(0, 1)
+            err = self.m.dist(sol, d.demos)
+        except LINALG_ERRORS:  # a solution that left SPD (see `_run_stage`): no finite RMSE
+            return math.nan, np.full(d.n_demos, np.nan)
         per = torch.sqrt((err**2).mean(dim=1))
         return float(torch.sqrt((err**2).mean())), per.cpu().numpy()
 
@@ -382,7 +388,7 @@ class Trainer:
                             "g" if name == "shoot_g" else "f", idx, shot, phase, delta
                         )
                     value = float(loss.detach())
-                except (np.linalg.LinAlgError, torch.linalg.LinAlgError):
+                except LINALG_ERRORS:
                     # a solution that left SPD in floating point (an overflowing exp) fails
                     # its Cholesky factorisation: a non-finite step like any other
                     value = math.nan
@@ -446,7 +452,10 @@ class Trainer:
                 rng = np.random.default_rng(self.seed + r)
                 v = m.random_tangent(x0.cpu().numpy(), rng=rng, scale=0.1)
                 start = m.exp(x0, torch.as_tensor(v, dtype=x0.dtype))
-            sol = self._solve(self._field("g"), start, d.times).movedim(0, 1)
+            try:
+                sol = self._solve(self._field("g"), start, d.times).movedim(0, 1)
+            except LINALG_ERRORS:  # left SPD: skipped, as a non-finite solution is
+                continue
             if torch.isfinite(sol).all():
                 out.append(sol)
         return torch.cat(out, dim=0)

@@ -37,7 +37,8 @@ become the best trial, and the TPE sampler counts them among the bad ones. So ar
 ``--max-time-per-trial`` stopped before a stage's configured steps (`TrainResult.time_cut`; the
 RMSE of that shorter training is kept as ``rmse_time_cut``): the config written as the best
 must train, without a time limit, to the best trial's RMSE. A trial that raises a
-``RuntimeError`` (numerical failure inside torch) is marked failed and the study goes on.
+``RuntimeError`` (numerical failure inside torch) or numpy's ``LinAlgError`` is marked failed
+and the study goes on.
 
 Each complete trial records as user attributes: ``config`` (the full `TrainConfig` dict),
 ``elapsed_s`` (training time), ``stage_times_s``, ``rmse_per_demo``, ``nonfinite_steps``,
@@ -81,6 +82,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import optuna
 
 from snmode_drake.fileio import write_atomic
@@ -95,6 +97,9 @@ STEPS_FACTOR = 2.0
 SHOT_FACTOR = 2.0
 LAMBDA_FACTOR = 10.0
 SHOOTING_STAGES = ("shoot_g", "shoot_f")
+# a numerical failure in one trial's training (torch's errors, numpy's linear algebra in the
+# fused field): that trial is marked failed and the study goes on
+TRIAL_ERRORS = (RuntimeError, np.linalg.LinAlgError)
 
 
 def _int_range(value: int, factor: float, cap: int | None = None) -> tuple[int, int]:
@@ -409,7 +414,7 @@ class Objective:
                 job.dataset, cfg, seed=job.seed, max_time=job.max_time_per_trial, progress=False
             )
             result = trainer.run()
-        except RuntimeError as e:
+        except TRIAL_ERRORS as e:
             trial.set_user_attr("error", f"{type(e).__name__}: {e}")
             raise
         if result.interrupted:
@@ -644,7 +649,7 @@ def _run(args: argparse.Namespace) -> int:
                     n_trials=job.trials,
                     timeout=job.timeout,
                     callbacks=[progress],
-                    catch=(RuntimeError,),
+                    catch=TRIAL_ERRORS,
                 )
     except KeyboardInterrupt:
         interrupted = True

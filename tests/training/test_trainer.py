@@ -1,6 +1,7 @@
 """Each stage reduces its loss on a small dataset within seconds; determinism; interruption."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -171,6 +172,44 @@ def test_a_failed_factorisation_counts_as_a_non_finite_step(s3_data, error, monk
     monkeypatch.setattr(tr, "tangent_loss", flaky)
     result = tr.run()
     assert result.nonfinite_steps == 2 and np.isfinite(result.rmse)
+
+
+@pytest.mark.parametrize("where", ["solve", "dist"])
+@pytest.mark.parametrize("fail", ["first", "all"])
+def test_an_evaluation_whose_solution_leaves_spd_scores_nan(s3_data, fail, where, monkeypatch):
+    """The evaluation's solutions fail a factorisation (numpy's in the fused field, torch's
+    in the distance to the demos) when they leave SPD: that evaluation has no finite RMSE,
+    and training goes on instead of ending with the traceback (a tuning study ended so)."""
+    cfg = tiny_config(steps=4)
+    cfg = cfg.replace(shoot_f=dataclasses.replace(cfg.shoot_f, eval_every=1))
+    tr = Trainer(s3_data, cfg, seed=0, progress=False)
+    owner = tr if where == "solve" else tr.m
+    name = "_solve" if where == "solve" else "dist"
+    error = np.linalg.LinAlgError if where == "solve" else torch.linalg.LinAlgError
+    original, run_stage, failed, stage = getattr(owner, name), tr._run_stage, [], []
+
+    def leaves_spd(*args):
+        evaluation = stage[-1] == "shoot_f" and not torch.is_grad_enabled()
+        if evaluation and (fail == "all" or not failed):
+            failed.append(1)
+            raise error("the input is not positive-definite")
+        return original(*args)
+
+    def tracked(name, *args):
+        stage.append(name)
+        return run_stage(name, *args)
+
+    monkeypatch.setattr(owner, name, leaves_spd)
+    monkeypatch.setattr(tr, "_run_stage", tracked)
+    result = tr.run()
+    assert failed and result.diverged is None and not result.interrupted
+    evals = [row["rmse"] for row in result.history if "rmse" in row]
+    assert len(evals) == cfg.shoot_f.steps and math.isnan(evals[0])
+    if fail == "first":  # the later evaluations score, and the best of them is kept
+        assert all(math.isfinite(v) for v in evals[1:])
+        assert result.rmse == pytest.approx(min(evals[1:]), rel=1e-9)
+    else:
+        assert math.isnan(result.rmse) and np.isnan(result.rmse_per_demo).all()
 
 
 @pytest.mark.parametrize("pin", [False, True])

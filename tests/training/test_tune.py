@@ -12,6 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import optuna
 import pytest
 from training_data import small_dataset, tiny_config
@@ -219,25 +220,28 @@ def _tune(files, tmp, *extra):
 
 
 def test_diverged_and_nonfinite_trials_are_pruned_failures_skipped(files, tmp, capsys, monkeypatch):
-    _fake_run(monkeypatch, ["diverged", float("nan"), RuntimeError("cholesky failed"), 0.5, 0.2])
-    rc, url, out = _tune(files, tmp, "--trials", "5")
+    spd = np.linalg.LinAlgError("Matrix is not positive definite")  # numpy's, not a RuntimeError
+    outcomes = ["diverged", float("nan"), RuntimeError("cholesky failed"), spd, 0.5, 0.2]
+    _fake_run(monkeypatch, outcomes)
+    rc, url, out = _tune(files, tmp, "--trials", "6")
     assert rc == 0
     err = capsys.readouterr().err
-    assert "trial 0 [1/5]: pruned (stage shoot_f: loss non-finite" in err
-    assert "trial 1 [2/5]: pruned (RMSE not finite)" in err
-    assert "trial 2 [3/5]: failed (RuntimeError: cholesky failed)" in err
-    assert "best 0.2 (trial 4)" in err
+    assert "trial 0 [1/6]: pruned (stage shoot_f: loss non-finite" in err
+    assert "trial 1 [2/6]: pruned (RMSE not finite)" in err
+    assert "trial 2 [3/6]: failed (RuntimeError: cholesky failed)" in err
+    assert "trial 3 [4/6]: failed (LinAlgError: Matrix is not positive definite)" in err
+    assert "best 0.2 (trial 5)" in err
     S = optuna.trial.TrialState
     states = [t.state for t in _study(url, "s").trials]
-    assert states == [S.PRUNED, S.PRUNED, S.FAIL, S.COMPLETE, S.COMPLETE]
+    assert states == [S.PRUNED, S.PRUNED, S.FAIL, S.FAIL, S.COMPLETE, S.COMPLETE]
     side = json.loads((tmp / "best.tune.json").read_text())
-    assert (side["best_trial"], side["pruned"], side["failed"]) == (4, 2, 1)
+    assert (side["best_trial"], side["pruned"], side["failed"]) == (5, 2, 2)
     # every trial's figure is in the record, not only the best one's
     values = side["trial_values"]
-    assert [v["number"] for v in values] == [0, 1, 2, 3, 4]
+    assert [v["number"] for v in values] == [0, 1, 2, 3, 4, 5]
     assert [v["state"] for v in values] == [s.name for s in states]
-    assert [v["rmse"] for v in values] == [None, None, None, 0.5, 0.2]
-    assert values[3]["elapsed_s"] == 0.01 and values[3]["commit"] == side["best_attrs"]["commit"]
+    assert [v["rmse"] for v in values] == [None, None, None, None, 0.5, 0.2]
+    assert values[4]["elapsed_s"] == 0.01 and values[4]["commit"] == side["best_attrs"]["commit"]
 
 
 def test_a_trial_the_time_limit_cut_short_is_pruned(files, tmp, capsys, monkeypatch):
