@@ -386,7 +386,8 @@ def _add_eval(subparsers: argparse._SubParsersAction) -> None:
             "Solve the model from each demo's first point on the demo's time grid and print the "
             "RMSE of the manifold distance to the demo, over all demos and per demo (numpy "
             "runtime; no torch). Solver, method and stride default to the model's training "
-            "settings. Exit status 2 on bad input."
+            "settings. Exit status 2 on bad input, 1 when a solution leaves the manifold (an "
+            "SPD matrix no longer positive definite: the model diverges from those starts)."
         ),
     )
     p.add_argument("model", help="model file (.npz)")

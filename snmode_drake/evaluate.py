@@ -109,10 +109,21 @@ def run_eval(args: argparse.Namespace) -> int:
         if not name:
             raise ValueError(f"{args.model}: records no dataset; pass --dataset NAME")
         ds = load_dataset(name, args.root, getattr(args, "manifold", None))
+    except (ModelFileError, ValueError, FileNotFoundError, NotImplementedError) as e:
+        print(f"snmode eval: {e}", file=sys.stderr)
+        return 2
+    try:
         rep, settings = evaluate_model(
             model, ds, solver=args.solver, method=args.method, stride=args.stride
         )
-    except (ModelFileError, ValueError, FileNotFoundError, NotImplementedError) as e:
+    except np.linalg.LinAlgError as e:  # a ValueError, but the model's fault, not the input's
+        print(
+            f"snmode eval: a solution of {args.model} left {ds.manifold.name} ({e}): the model "
+            "diverges from the demos' starts",
+            file=sys.stderr,
+        )
+        return 1
+    except (ValueError, NotImplementedError) as e:  # e.g. the dataset is on another manifold
         print(f"snmode eval: {e}", file=sys.stderr)
         return 2
     scale = float(np.mean(ds.goal_distances()))

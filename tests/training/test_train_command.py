@@ -75,6 +75,24 @@ def test_eval_defaults_to_the_training_dataset(files, tmp_path, capsys):
     assert "small-S3" in capsys.readouterr().err
 
 
+def test_eval_of_a_model_whose_solution_leaves_the_manifold(files, tmp_path, capsys, monkeypatch):
+    from snmode_drake import evaluate
+
+    data, cfg = files
+    out = tmp_path / "m.npz"
+    assert main(["train", "--dataset", str(data), "--config", str(cfg), "--out", str(out)]) == 0
+    capsys.readouterr()
+
+    def leaves(*args, **kwargs):  # as numpy's Cholesky of a matrix no longer SPD raises
+        raise np.linalg.LinAlgError("Matrix is not positive definite")
+
+    monkeypatch.setattr(evaluate, "reproduction", leaves)
+    assert main(["eval", str(out), "--dataset", str(data)]) == 1  # not 2: the input is good
+    err = capsys.readouterr().err
+    assert f"a solution of {out} left S3 (Matrix is not positive definite)" in err
+    assert "the model diverges" in err
+
+
 @pytest.mark.parametrize(
     "args, message",
     [
