@@ -52,6 +52,7 @@ def run(args) -> dict:
     from training.config import default_config
     from training.trainer import Trainer
 
+    git_commit()  # the tree as the run starts (see git_commit)
     ds = load_dataset(args.dataset)
     m = ds.manifold
     rng = np.random.default_rng(0)

@@ -330,6 +330,9 @@ def main(argv=None) -> int:
     ap.add_argument("--models", default=None, help="model folder (default results/models)")
     args = ap.parse_args(argv)
     args.argv = argv
+    from training.commands import git_commit
+
+    git_commit()  # rows name the tree as the run starts, whatever is edited while it runs
     args.families = args.families or DEFAULT_FAMILIES[args.experiment]
     args.seeds = args.seeds or ("0,1,2" if args.experiment == "strategies" else "0")
     if args.experiment == "grid":

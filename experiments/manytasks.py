@@ -361,6 +361,7 @@ def train_job(
     else:
         cfg, cfg_name = default_config(ds.manifold), "default"
     trainer = Trainer(ds, cfg, seed=seed, max_time=max_time, progress=progress)
+    git_commit()  # a job's own process: the tree as its training starts
     rss0 = current_rss()
     result = trainer.run()
     if result.interrupted:
@@ -416,7 +417,9 @@ def run_isolated(spec: dict) -> dict:
     memory); KeyboardInterrupt if the job was interrupted, JobFailed if it failed."""
     with tempfile.TemporaryDirectory(prefix="manytasks-") as tmp:
         spec_path, out_path = Path(tmp) / "spec.json", Path(tmp) / "row.json"
-        spec_path.write_text(json.dumps(spec))
+        from training.commands import git_commit
+
+        spec_path.write_text(json.dumps({"job": spec, "commit": git_commit()}))
         proc = subprocess.run(
             [sys.executable, "-c", _CHILD, str(ROOT), str(spec_path), str(out_path)], cwd=ROOT
         )
@@ -429,10 +432,13 @@ def run_isolated(spec: dict) -> dict:
 
 
 def _child_main(spec_path: str, out_path: str) -> int:
+    from training.commands import pin_commit
+
     spec = json.loads(Path(spec_path).read_text())
+    pin_commit(spec["commit"])  # the tree as the runner started, not as it is now
     try:
         with sigterm_as_interrupt():
-            row = train_job(**spec, isolated=True)
+            row = train_job(**spec["job"], isolated=True)
     except KeyboardInterrupt:
         return 130
     except Exception as e:  # reported by the parent
@@ -1421,6 +1427,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     args.command = _command(argv)
+    from training.commands import git_commit
+
+    git_commit()  # rows name the tree as the run starts, whatever is edited while it runs
     handler = {
         "single": cmd_single,
         "multi": cmd_multi,

@@ -63,8 +63,26 @@ def check_writable(path: str) -> Path:
     return p
 
 
+_COMMIT: list = []  # git_commit's answer in this process, once asked (or pinned)
+
+
 def git_commit() -> str | None:
-    """The commit of the source tree this code runs from (``+dirty`` if modified)."""
+    """The commit of the source tree this code runs from (``+dirty`` if modified), as it was
+    at this process's first call: the entry points call it before any work, so that a file
+    edited while a long job runs does not stamp the job's results with a tree that did not
+    make them."""
+    if not _COMMIT:
+        _COMMIT.append(_git_describe())
+    return _COMMIT[0]
+
+
+def pin_commit(commit: str | None) -> None:
+    """Make `git_commit` answer ``commit`` in this process: a job's own process, given the
+    commit its parent saw as the run started."""
+    _COMMIT[:] = [commit]
+
+
+def _git_describe() -> str | None:
     here = Path(__file__).resolve().parent
     try:
         rev = subprocess.run(
@@ -176,6 +194,7 @@ def run_train(args: argparse.Namespace) -> int:
         f"{'direct' if cfg.direct else 'three-stage'}, seed {args.seed}",
         file=sys.stderr,
     )
+    git_commit()  # the tree as training starts (see git_commit)
     t0 = time.perf_counter()
     with sigterm_as_interrupt():
         result = trainer.run()

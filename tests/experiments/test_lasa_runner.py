@@ -118,6 +118,27 @@ def test_sigterm_stops_the_job_and_writes_no_row(tmp_path, monkeypatch, capsys, 
     assert sigterm_guard == [1]
 
 
+def test_rows_name_the_tree_as_the_run_started(tmp_path, monkeypatch):
+    """A file edited while a run trains does not stamp its rows ``+dirty`` (or with another
+    commit): the commit is the tree's as the run started."""
+    from experiments import lasa
+    from snmode_drake.runtime import load_model
+    from training import commands
+
+    trees = iter(["abc123", "abc123+dirty"])  # as the run starts, then after an edit
+    monkeypatch.setattr(commands, "_COMMIT", [])
+    monkeypatch.setattr(commands, "_git_describe", lambda: next(trees))
+    cfg = tmp_path / "tiny.yaml"
+    dump_config(tiny_config("S3", steps=5).replace(stride=20), cfg)
+    out = tmp_path / "comparison.csv"
+    argv = ["comparison", "--families", "rlasa-s3", "--solvers", "exp", "--only", "WShape"]
+    argv += ["--config", str(cfg), "--out", str(out), "--models", str(tmp_path / "models")]
+    assert lasa.main(argv) == 0
+    (row,) = read_rows(out)
+    assert row["commit"] == "abc123"
+    assert load_model(row["model"]).provenance["commit"] == "abc123"
+
+
 def test_floor_of_a_shape_and_its_report(tmp_path, monkeypatch):
     import json
 

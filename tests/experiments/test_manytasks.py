@@ -23,6 +23,7 @@ from shared_data import ROBOTTASKS9, needs_robottasks  # noqa: E402
 from training_data import tiny_config  # noqa: E402
 
 from experiments import manytasks as mt  # noqa: E402
+from training import commands  # noqa: E402
 from training.config import dump_config  # noqa: E402
 
 
@@ -312,11 +313,27 @@ def test_sigterm_in_the_job_process_is_an_interrupt(
         os.kill(os.getpid(), signal.SIGTERM)
 
     monkeypatch.setattr(Trainer, "_run_stage", run_stage_then_sigterm)
+    monkeypatch.setattr(commands, "_COMMIT", [])  # the job pins its parent's commit
     spec = {"dataset": "robottasks9:openbox", "seed": 0, "root": str(ROBOTTASKS9)}
     spec |= {"config": str(tiny_yaml), "models": str(tmp_path), "command": "test"}
-    (tmp_path / "spec.json").write_text(json.dumps(spec))
+    (tmp_path / "spec.json").write_text(json.dumps({"job": spec, "commit": "abc"}))
     assert mt._child_main(str(tmp_path / "spec.json"), str(tmp_path / "row.json")) == 130
     assert not sigterm_guard and not (tmp_path / "row.json").exists()
+
+
+@needs_robottasks
+def test_the_job_process_names_the_commit_its_runner_started_at(tmp_path, tiny_yaml, monkeypatch):
+    from snmode_drake.runtime import load_model
+
+    monkeypatch.setattr(commands, "_COMMIT", [])
+    monkeypatch.setattr(commands, "_git_describe", lambda: "edited+dirty")  # the tree now
+    spec = {"dataset": "robottasks9:openbox", "seed": 0, "root": str(ROBOTTASKS9)}
+    spec |= {"config": str(tiny_yaml), "models": str(tmp_path), "command": "test"}
+    (tmp_path / "spec.json").write_text(json.dumps({"job": spec, "commit": "abc123"}))
+    assert mt._child_main(str(tmp_path / "spec.json"), str(tmp_path / "row.json")) == 0
+    row = json.loads((tmp_path / "row.json").read_text())["row"]
+    assert row["commit"] == "abc123"
+    assert load_model(row["model"]).provenance["commit"] == "abc123"
 
 
 @needs_robottasks
