@@ -167,7 +167,9 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
             "A config named `*-std-pin.yaml` is the tuned config of the same name without the "
             "suffix, with `standardize: scalar` and `pin_start: true` added, and `*-pin.yaml` "
             "the same with `pin_start: true` alone (neither retuned); a `*-retuned.yaml` config "
-            "is `snmode tune` run again around the config named without `-retuned`.",
+            "is `snmode tune` run again around one of these, and a `*-from-mm3.yaml` config is "
+            "`snmode tune` on its shape around Multi_Models_3's retuned config. Each config's "
+            "header names its study, base config and record.",
             "",
         ]
     out += [
