@@ -1,0 +1,74 @@
+# snmode tune: trial 20, RMSE 0.00454838, the best of 50 complete trials (52 in all) of study rlasa2-spd-Leaf_1-ambient-ts in sqlite:////tmp/s17/tune/rlasa2-spd-Leaf_1-ambient-ts-mm3.db, trained in 104.0 s at 670ecf3188ce on vm (x86_64, 2 CPUs, Linux).
+# Base config: training/configs/tuned/rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned.yaml; its trial 0: RMSE 0.00567269.
+# Record: results/tune/rlasa2-spd-Leaf_1-ambient-ts-from-mm3.tune.json. The commands that ran the study's trials:
+#   snmode tune --dataset rlasa2-spd:Leaf_1:ambient --solver ts --config training/configs/tuned/rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned.yaml --trials 60 --timeout 6100 --max-time-per-trial 420 --sampler-seed 0 --out /tmp/s17/tune/rlasa2-spd-Leaf_1-ambient-ts-mm3.yaml
+#   snmode tune --dataset rlasa2-spd:Leaf_1:ambient --solver ts --config training/configs/tuned/rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned.yaml --trials 60 --timeout 5400 --max-time-per-trial 420 --sampler-seed 0 --out /tmp/s17/tune/rlasa2-spd-Leaf_1-ambient-ts-mm3.yaml
+# Train it: snmode train --dataset rlasa2-spd:Leaf_1:ambient --config training/configs/tuned/rlasa2-spd-Leaf_1-ambient-ts-from-mm3.yaml --seed 0 --out MODEL.npz
+# Row: python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Leaf_1 --solvers ts \
+#   --config training/configs/tuned/rlasa2-spd-Leaf_1-ambient-ts-from-mm3.yaml --out results/tuned-spd-from-mm3.csv
+model:
+  hidden: 64
+  depth: 2
+  features: 16
+  feature_hidden: 64
+  icnn_hidden: 64
+  icnn_depth: 2
+  alpha: 0.1
+  eps: 0.001
+  rehu_d: 0.1
+  manek_kolter: false
+solver: ts
+method: euler
+stride: 10
+direct: false
+direct_steps: 1200
+lyapunov_rollouts: 1
+lyapunov_projection: 1.0
+lyapunov_alive: 1.0
+dtype: float64
+standardize: scalar
+pin_start: true
+tangent:
+  steps: 680
+  lr: 0.022053248057133774
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 1
+  lambda_ms: 1.0
+  time_share: 0.1
+  eval_every: 50
+shoot_g:
+  steps: 765
+  lr: 0.0007527576635307625
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 3
+  shot_max: 19
+  lambda_ms: 0.008880281398458336
+  time_share: 0.3
+  eval_every: 50
+lyapunov:
+  steps: 353
+  lr: 0.023620112500066695
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 4
+  shot_max: 40
+  lambda_ms: 1.0
+  time_share: 0.15
+  eval_every: 50
+shoot_f:
+  steps: 1498
+  lr: 0.0002780266375641324
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 28
+  lambda_ms: 1.1363333559176538
+  time_share: 0.45
+  eval_every: 50
