@@ -93,6 +93,16 @@ def test_one_job_resumes_and_reports(tmp_path):
     assert report.tuned_section([], rows) == []
 
 
+def _tiny_wshape_job(tmp_path):
+    """``lasa.main`` arguments of one tiny comparison job (rlasa-s3 WShape, Exp), and its CSV."""
+    cfg = tmp_path / "tiny.yaml"
+    dump_config(tiny_config("S3", steps=5).replace(stride=20), cfg)
+    out = tmp_path / "comparison.csv"
+    argv = ["comparison", "--families", "rlasa-s3", "--solvers", "exp", "--only", "WShape"]
+    argv += ["--config", str(cfg), "--out", str(out), "--models", str(tmp_path / "models")]
+    return argv, out
+
+
 def test_sigterm_stops_the_job_and_writes_no_row(tmp_path, monkeypatch, capsys, sigterm_guard):
     from experiments import lasa
     from training.trainer import Trainer
@@ -106,11 +116,7 @@ def test_sigterm_stops_the_job_and_writes_no_row(tmp_path, monkeypatch, capsys, 
         os.kill(os.getpid(), signal.SIGTERM)  # as `kill` or a scheduler would
 
     monkeypatch.setattr(Trainer, "_run_stage", run_stage_then_sigterm)
-    cfg = tmp_path / "tiny.yaml"
-    dump_config(tiny_config("S3", steps=5).replace(stride=20), cfg)
-    out = tmp_path / "comparison.csv"
-    argv = ["comparison", "--families", "rlasa-s3", "--solvers", "exp", "--only", "WShape"]
-    argv += ["--config", str(cfg), "--out", str(out), "--models", str(tmp_path / "models")]
+    argv, out = _tiny_wshape_job(tmp_path)
     assert lasa.main(argv) == 130
     assert "interrupted; rows so far are saved" in capsys.readouterr().err
     assert stages == ["tangent"] and not sigterm_guard and not out.exists()
@@ -128,11 +134,7 @@ def test_rows_name_the_tree_as_the_run_started(tmp_path, monkeypatch):
     trees = iter(["abc123", "abc123+dirty"])  # as the run starts, then after an edit
     monkeypatch.setattr(commands, "_COMMIT", [])
     monkeypatch.setattr(commands, "_git_describe", lambda: next(trees))
-    cfg = tmp_path / "tiny.yaml"
-    dump_config(tiny_config("S3", steps=5).replace(stride=20), cfg)
-    out = tmp_path / "comparison.csv"
-    argv = ["comparison", "--families", "rlasa-s3", "--solvers", "exp", "--only", "WShape"]
-    argv += ["--config", str(cfg), "--out", str(out), "--models", str(tmp_path / "models")]
+    argv, out = _tiny_wshape_job(tmp_path)
     assert lasa.main(argv) == 0
     (row,) = read_rows(out)
     assert row["commit"] == "abc123"
