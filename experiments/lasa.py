@@ -361,11 +361,12 @@ def main(argv=None) -> int:
     out = Path(args.out) if args.out else RESULTS / f"{args.experiment}.csv"
     rows = read_rows(out)
     done = {key(r) for r in rows}
+    every = jobs(args)
     try:
-        keep = set(select(sorted({j[0] for j in jobs(args)}), args.only))
+        keep = set(select(sorted({j[0] for j in every}), args.only))
     except ValueError as e:
         ap.error(str(e))
-    todo = [j for j in jobs(args) if j[0] in keep]
+    todo = [j for j in every if j[0] in keep]
     for i, (dataset, solver, strategy, seed) in enumerate(todo):
         k = (dataset, solver, strategy, str(seed))
         if k in done and not args.force:

@@ -497,12 +497,9 @@ def config_header(study: optuna.Study, job: TuneJob, best: optuna.trial.FrozenTr
         )
         if part
     )
-    first = next((t for t in study.get_trials(deepcopy=False) if t.number == 0), None)
-    zero = (
-        f"; its trial 0: RMSE {first.value:.6g}"
-        if first is not None and first.value is not None
-        else ""
-    )
+    trials = study.get_trials(deepcopy=False)  # in trial-number order: the base config's first
+    first = trials[0].value if trials else None
+    zero = f"; its trial 0: RMSE {first:.6g}" if first is not None else ""
     lines = [
         f"snmode tune: trial {best.number}, RMSE {best.value:.6g}, the best of {c['complete']} "
         f"complete trials ({c['trials']} in all) of study {job.study_name} in "
