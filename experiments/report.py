@@ -401,6 +401,7 @@ MANYTASKS_CONFIG_CSVS = (
     "manytasks-tuned",
     "manytasks-std",
     "manytasks-retuned",
+    "manytasks-wide",
 )
 
 
