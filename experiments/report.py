@@ -403,6 +403,8 @@ MANYTASKS_CONFIG_CSVS = (
     "manytasks-retuned",
     "manytasks-wide",
 )
+#: every CSV of k-manipulator rows: the default config's and the others'
+MANYTASKS_ROW_CSVS = ("manytasks-multi", *MANYTASKS_CONFIG_CSVS)
 
 
 def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]:
@@ -444,6 +446,50 @@ def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]
             f"R^2 {_cell(f['r2'])}.",
         ]
     return out + ["", _provenance(rows), ""]
+
+
+def best_per_k(rows: list[dict]) -> list[str]:
+    """The k-manipulator targets, one row per k of the paper: the row of lowest RMSE among
+    ``rows`` (every k-manipulator CSV), its time and config, against the paper's loss and time
+    for that k, and whether each is met (at or below the paper's)."""
+    from experiments.manytasks import PAPER_LOSS, PAPER_TIME_S
+
+    best: dict[int, dict] = {}
+    for r in rows:
+        k = int(r["k"])
+        if k in PAPER_LOSS and (k not in best or float(r["rmse"]) < float(best[k]["rmse"])):
+            best[k] = r
+    if not best:
+        return []
+    out = [
+        "### Best per k against the paper",
+        "",
+        "The row of lowest RMSE for each k among all the k-manipulator rows of this section, "
+        "and whether its loss and its time are at or below the paper's for that k.",
+        "",
+        "| k | RMSE (m, rad) | paper loss | loss met | time (s) | paper time (s) | time met "
+        "| config |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    met_loss = met_time = 0
+    for k in sorted(PAPER_LOSS):
+        r = best.get(k)
+        if r is None:
+            paper = f"{_cell(PAPER_LOSS[k])} | — | — | {_cell(PAPER_TIME_S[k])}"
+            out.append(f"| {k} | — | {paper} | — | — |")
+            continue
+        rmse, t = float(r["rmse"]), float(r["time_s"])
+        loss_ok, time_ok = rmse <= PAPER_LOSS[k], t <= PAPER_TIME_S[k]
+        met_loss, met_time = met_loss + loss_ok, met_time + time_ok
+        config = f"`{Path(r['config']).name}`" if r["config"] not in ("", "default") else "default"
+        out.append(
+            f"| {k} | {_cell(rmse)} | {_cell(PAPER_LOSS[k])} | {'yes' if loss_ok else 'no'} "
+            f"| {_cell(t)} | {_cell(PAPER_TIME_S[k])} | {'yes' if time_ok else 'no'} "
+            f"| {config} |"
+        )
+    n = len(PAPER_LOSS)
+    out += ["", f"Loss met for {met_loss} of {n} k; time met for {met_time} of {n} k.", ""]
+    return out
 
 
 def _floor_table(first: str, items, paper: str, ours: dict) -> list[str]:
@@ -532,8 +578,7 @@ def floor_section(path: Path | None = None) -> list[str]:
     )
     if data is None:
         return out
-    names = ("manytasks-multi", *MANYTASKS_CONFIG_CSVS)
-    ours = _lowest([r for n in names for r in _rows(n)], "k")
+    ours = _lowest([r for n in MANYTASKS_ROW_CSVS for r in _rows(n)], "k")
     out += [
         "The least RMSE that any field whose solutions separate by at most `growth` times "
         "their starts' distance can reach on the demos (`snmode_drake.metrics."
@@ -572,6 +617,7 @@ def main() -> int:
     lines += manytasks_section()
     for name in MANYTASKS_CONFIG_CSVS:
         lines += config_rows(_rows(name))
+    lines += best_per_k([r for n in MANYTASKS_ROW_CSVS for r in _rows(n)])
     lines += stability_section()
     lines += floor_section()
     (RESULTS / "README.md").write_text("\n".join(lines))

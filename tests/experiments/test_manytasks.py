@@ -447,6 +447,25 @@ def test_rows_of_another_config_stand_beside_the_default_ones(tmp_path):
     assert "| 2 | 0.25 |" in text and "Linear fit" not in text
 
 
+def test_best_per_k_takes_the_lowest_rmse_and_says_met_or_missed(tmp_path):
+    from experiments import report
+
+    def row(k, rmse, time_s, config):
+        return {"k": str(k), "rmse": str(rmse), "time_s": str(time_s), "config": config}
+
+    rows = [
+        row(2, 0.078, 171.2, "training/configs/tuned/a.yaml"),
+        row(2, 0.0304, 531.4, "training/configs/tuned/b.yaml"),  # lower: the one shown
+        row(3, 0.13, 1700, "default"),  # loss and time both above the paper's 0.12 and 1636 s
+    ]
+    text = "\n".join(report.best_per_k(rows))
+    assert "| 2 | 0.0304 | 0.05 | yes | 531.4 | 1429 | yes | `b.yaml` |" in text
+    assert "| 3 | 0.13 | 0.12 | no | 1700 | 1636 | no | default |" in text
+    assert "| 9 | — | 0.26 | — | — | 2794 | — | — |" in text  # no row for k = 9
+    assert "Loss met for 1 of 8 k; time met for 1 of 8 k." in text
+    assert report.best_per_k([]) == []
+
+
 @needs_robottasks
 def test_floor_of_two_tasks_and_the_growth_the_paper_needs(tmp_path, capsys):
     out = tmp_path / "floor.json"
