@@ -470,6 +470,13 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", default=None, help="best config to write (default: STUDY.yaml)")
     p.add_argument(
+        "--record",
+        default=None,
+        metavar="FILE",
+        help="the study's JSON record, named in the config's header (default: OUT with the "
+        "suffix .tune.json)",
+    )
+    p.add_argument(
         "--timeout",
         type=float,
         default=None,

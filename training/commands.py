@@ -46,20 +46,21 @@ def sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, previous)
 
 
-def check_writable(path: str) -> Path:
-    """ValueError naming the problem unless a file can be created at ``path``."""
+def check_writable(path: str, flag: str = "--out") -> Path:
+    """ValueError naming the problem (and ``flag``, the option that gave ``path``) unless a
+    file can be created at ``path``."""
     p = Path(path)
     if p.is_dir():
-        raise ValueError(f"--out {path}: is a folder; give a file name such as model.npz")
+        raise ValueError(f"{flag} {path}: is a folder; give a file name such as model.npz")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
-        raise ValueError(f"--out {path}: folder {parent} does not exist")
+        raise ValueError(f"{flag} {path}: folder {parent} does not exist")
     try:
         fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
         os.close(fd)
         os.unlink(tmp)
     except OSError as e:
-        raise ValueError(f"--out {path}: cannot write in {parent} ({e.strerror or e})") from None
+        raise ValueError(f"{flag} {path}: cannot write in {parent} ({e.strerror or e})") from None
     return p
 
 

@@ -56,11 +56,11 @@ processes that shared it were stopped, say); it never creates a study or databas
 
 Output: the best config so far, written atomically with `dump_config` after every trial that
 improves on it (and on Ctrl-C), loadable by ``snmode train --config``; beside it
-``<out>.tune.json`` records the study, storage (password hidden), best trial, trial counts,
-every trial's RMSE (``trial_values``), the command and every command that added trials to the
-study (``study_commands``, one ``command:<time>-<id>`` study attribute per command). The YAML
-starts with comment lines saying the same: trial, RMSE, study, base config, record, commands,
-and the ``snmode train`` command that trains it. Progress goes to stderr,
+``<out>.tune.json`` (or ``--record FILE``) records the study, storage (password hidden), best
+trial, trial counts, every trial's RMSE (``trial_values``), the command and every command that
+added trials to the study (``study_commands``, one ``command:<time>-<id>`` study attribute per
+command). The YAML starts with comment lines saying the same: trial, RMSE, study, base config,
+record, commands, and the ``snmode train`` command that trains it. Progress goes to stderr,
 one line per trial; the summary table to stdout. Exit status 0, 1 when the study has no complete
 trial, 2 on bad input (checked before any trial), 130 after Ctrl-C or SIGTERM (the best config
 so far is written, and the trial that was running is marked failed, so that a study stopped by
@@ -245,6 +245,11 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
     if args.out is not None:
         _check_yaml_name(args.out)
         check_writable(args.out)
+    record = args.record
+    if record is not None:
+        if Path(record).suffix.lower() != ".json":
+            raise ValueError(f"--record {record}: give a .json file name (the study's record)")
+        check_writable(record, "--record")
     ds = load_dataset(args.dataset, args.root, args.manifold)
     base = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
     changes = {k: v for k, v in (("solver", args.solver), ("method", args.method)) if v}
@@ -259,7 +264,7 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
         dataset=ds,
         base=base,
         out=out,
-        sidecar=out.with_suffix(".tune.json"),
+        sidecar=Path(record) if record is not None else out.with_suffix(".tune.json"),
         storage=storage,
         study_name=study_name,
         trials=args.trials,

@@ -285,6 +285,16 @@ def test_trials_0_rewrites_the_config_and_record_of_a_study(files, tmp, capsys, 
     assert optuna.get_all_study_names(url) == ["s"]
 
 
+def test_record_goes_where_given_and_the_header_names_it(files, tmp, monkeypatch):
+    _fake_run(monkeypatch, [0.3, 0.2])
+    (tmp / "results").mkdir()
+    record = tmp / "results" / "study.tune.json"
+    rc, _, out = _tune(files, tmp, "--trials", "2", "--record", str(record))
+    assert rc == 0 and not (tmp / "best.tune.json").exists()
+    assert json.loads(record.read_text())["best_trial"] == 1
+    assert f"# Record: {record}. The commands" in out.read_text()
+
+
 def test_no_complete_trial_writes_nothing(files, tmp, capsys, monkeypatch):
     _fake_run(monkeypatch, ["diverged", "diverged"])
     rc, _, out = _tune(files, tmp, "--trials", "2")
@@ -367,6 +377,8 @@ def test_base_params_are_clipped_into_the_ranges():
         (["--config", "CFG_BAD"], "shoot_f.lr: must be a finite number > 0"),
         (["--out", "/nonexistent/dir/best.yaml"], "does not exist"),
         (["--out", "OUT_NPZ"], "give a .yaml file name"),
+        (["--record", "OUT_NPZ"], "best.npz: give a .json file name"),
+        (["--record", "/nonexistent/dir/r.json"], "--record /nonexistent/dir/r.json: folder"),
         (["--trials", "-2"], "--trials: must be a positive integer or 0, got -2"),
         (["--trials", "0"], "--trials 0: no study database at"),
         (["--max-time-per-trial", "-1"], "--max-time-per-trial: must be a positive"),
