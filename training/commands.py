@@ -133,6 +133,15 @@ def prepare(args: argparse.Namespace):
     return ds, cfg
 
 
+def stage_rmse_text(stage_rmse: dict[str, float]) -> str:
+    """``TrainResult.stage_rmse`` as ``"tangent (g) 0.133, ..., shoot_f (f) 0.078"``."""
+    from training.trainer import STAGE_FIELD
+
+    return ", ".join(
+        f"{name} ({STAGE_FIELD.get(name, 'f')}) {v:.4g}" for name, v in stage_rmse.items()
+    )
+
+
 def provenance(args, ds, cfg, result, command: str) -> dict:
     return {
         "command": command,
@@ -149,6 +158,7 @@ def provenance(args, ds, cfg, result, command: str) -> dict:
         "machine": machine(),
         "elapsed_s": round(result.elapsed, 3),
         "stage_times_s": {k: round(v, 3) for k, v in result.stage_times.items()},
+        "stage_rmse": result.stage_rmse,
         "rmse": result.rmse,
         "rmse_per_demo": result.rmse_per_demo,
         "interrupted": result.interrupted,
@@ -208,6 +218,7 @@ def run_train(args: argparse.Namespace) -> int:
         "rmse_per_demo": result.rmse_per_demo,
         "elapsed_s": round(time.perf_counter() - t0, 2),
         "stage_times_s": {k: round(v, 2) for k, v in result.stage_times.items()},
+        "stage_rmse": result.stage_rmse,
         "interrupted": result.interrupted,
         "diverged": result.diverged,
         "time_cut": result.time_cut,
@@ -220,6 +231,8 @@ def run_train(args: argparse.Namespace) -> int:
         per = ", ".join(f"{v:.4g}" for v in result.rmse_per_demo)
         print(f"RMSE {result.rmse:.4g} (per demo: {per})")
         print(f"time {summary['elapsed_s']:.1f} s ({stages})")
+        if result.stage_rmse:
+            print(f"RMSE at the end of each stage: {stage_rmse_text(result.stage_rmse)}")
     if result.time_cut:
         print(
             f"snmode train: --max-time {args.max_time:g} s stopped {result.time_cut_text()}",

@@ -53,6 +53,8 @@ MAX_NONFINITE = 10
 # field) and torch's
 LINALG_ERRORS = (np.linalg.LinAlgError, torch.linalg.LinAlgError)
 GRAD_CLIP = 100.0
+#: the field evaluated at the end of each stage before stage 3 (`TrainResult.stage_rmse`)
+STAGE_FIELD = {"tangent": "g", "shoot_g": "g", "lyapunov": "f"}
 
 
 class TrainingDiverged(RuntimeError):
@@ -69,6 +71,11 @@ class TrainResult:
     rmse_per_demo: list[float]
     elapsed: float
     stage_times: dict[str, float]
+    #: the reproduction RMSE (as ``rmse``) of the field each stage that ran trains, at its end
+    #: (`STAGE_FIELD`): ``g`` after ``tangent`` and ``shoot_g``, the stable ``f`` after
+    #: ``lyapunov``, and after ``shoot_f`` the best of its evaluations, ``rmse``. How far ``g``
+    #: alone fits the demos, and what the stability projection costs before fine-tuning.
+    stage_rmse: dict[str, float] = field(default_factory=dict)
     history: list[dict] = field(default_factory=list)
     interrupted: bool = False
     diverged: str | None = None
@@ -178,6 +185,7 @@ class Trainer:
             self.model.standardize_inputs(shift, scale, keep_function=model is not None)
         self.history: list[dict] = []
         self.stage_times: dict[str, float] = {}
+        self.stage_rmse: dict[str, float] = {}
         self.time_cut: dict[str, tuple[int, int]] = {}
         self.best: tuple[float, dict] | None = None
         self.nonfinite = 0
@@ -302,10 +310,11 @@ class Trainer:
                 budget = budgets.get(name)
                 deadline = None if budget is None else t_stage + budget + carry
                 self._run_stage(name, stage, deadline)
-                used = time.perf_counter() - t_stage
-                self.stage_times[name] = used
-                if budget is not None:
-                    carry = max(0.0, budget + carry - used)
+                self.stage_times[name] = time.perf_counter() - t_stage
+                if name in STAGE_FIELD:  # shoot_f's is its best evaluation, the result's RMSE
+                    self.stage_rmse[name] = self.evaluate(STAGE_FIELD[name])[0]
+                if budget is not None:  # the evaluation counts against the next stage's time
+                    carry = max(0.0, budget + carry - (time.perf_counter() - t_stage))
         except KeyboardInterrupt:
             interrupted = True
         except TrainingDiverged as e:
@@ -324,6 +333,10 @@ class Trainer:
             rmse_per_demo=[float(v) for v in per],
             elapsed=time.perf_counter() - self._t0,
             stage_times=self.stage_times,
+            stage_rmse={
+                **self.stage_rmse,
+                **({"shoot_f": rmse} if "shoot_f" in self.stage_times else {}),
+            },
             history=self.history,
             interrupted=interrupted,
             diverged=diverged,

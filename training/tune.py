@@ -41,8 +41,8 @@ must train, without a time limit, to the best trial's RMSE. A trial that raises 
 and the study goes on.
 
 Each complete trial records as user attributes: ``config`` (the full `TrainConfig` dict),
-``elapsed_s`` (training time), ``stage_times_s``, ``rmse_per_demo``, ``nonfinite_steps``,
-``seed``, ``commit`` and ``machine``.
+``elapsed_s`` (training time), ``stage_times_s``, ``stage_rmse``, ``rmse_per_demo``,
+``nonfinite_steps``, ``seed``, ``commit`` and ``machine``.
 
 Storage: ``sqlite:///<out>.db`` beside the output YAML by default; ``--storage`` takes any
 Optuna RDB URL (``postgresql://user@host/db``, ``mysql+pymysql://...``; the driver must be
@@ -428,6 +428,7 @@ class Objective:
         trial.set_user_attr(
             "stage_times_s", {k: round(v, 3) for k, v in result.stage_times.items()}
         )
+        trial.set_user_attr("stage_rmse", result.stage_rmse)
         trial.set_user_attr("rmse_per_demo", result.rmse_per_demo)
         trial.set_user_attr("nonfinite_steps", result.nonfinite_steps)
         reason = result.diverged or (None if math.isfinite(result.rmse) else "RMSE not finite")

@@ -3,6 +3,7 @@ fails before any training starts."""
 
 import json
 import os
+import re
 import signal
 import threading
 import time
@@ -40,6 +41,10 @@ def test_train_verify_eval(files, tmp_path, capsys):
     assert prov["train_config"]["shoot_f"]["steps"] == 15
     assert prov["time_cut"] == {} and summary["time_cut"] == {}  # no --max-time: no stage cut
     assert "snmode train --dataset" in prov["command"]
+    stages = ["tangent", "shoot_g", "lyapunov", "shoot_f"]
+    assert list(summary["stage_rmse"]) == stages
+    assert prov["stage_rmse"] == summary["stage_rmse"]  # the model file sorts its keys
+    assert prov["stage_rmse"]["shoot_f"] == summary["rmse"]
     assert main(["verify", str(out), "--points", "2000"]) == 0
     capsys.readouterr()
     plot = tmp_path / "eval.png"
@@ -49,6 +54,21 @@ def test_train_verify_eval(files, tmp_path, capsys):
     assert report["rmse"] == pytest.approx(summary["rmse"], rel=1e-8)
     assert len(report["rmse_per_demo"]) == 3
     assert plot.stat().st_size > 10_000
+
+
+def test_train_prints_the_rmse_at_the_end_of_each_stage(files, tmp_path, capsys):
+    data, cfg = files
+    argv = ["train", "--dataset", str(data), "--config", str(cfg), "--quiet"]
+    assert main([*argv, "--out", str(tmp_path / "m.npz")]) == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if x.startswith("RMSE at the end of each stage: "))
+    assert re.fullmatch(
+        r"RMSE at the end of each stage: tangent \(g\) \S+, shoot_g \(g\) \S+, "
+        r"lyapunov \(f\) \S+, shoot_f \(f\) \S+",
+        line,
+    )
+    rmse = float(re.search(r"^RMSE (\S+) \(per demo", out, re.M).group(1))
+    assert float(line.rsplit(" ", 1)[1]) == pytest.approx(rmse, rel=1e-3)
 
 
 def test_a_stage_stopped_by_max_time_is_named_and_recorded(files, tmp_path, capsys):

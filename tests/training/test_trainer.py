@@ -52,8 +52,30 @@ def test_three_stage_beats_the_untrained_field(s3_data):
 def test_direct_training_runs_stage_3_only(s3_data):
     cfg = tiny_config(steps=20).replace(direct=True)
     rows = []
-    Trainer(s3_data, cfg, seed=0, progress=False, on_step=rows.append).run()
+    result = Trainer(s3_data, cfg, seed=0, progress=False, on_step=rows.append).run()
     assert {r["stage"] for r in rows} == {"shoot_f"} and len(rows) == 20
+    assert result.stage_rmse == {"shoot_f": result.rmse}
+
+
+def test_each_stage_ends_with_the_rmse_of_the_field_it_trains(s3_data, monkeypatch):
+    """g after stages 1a and 1b, the stable f after stage 2, and stage 3's best evaluation."""
+    cfg = tiny_config(steps=30)
+    tr = Trainer(s3_data, cfg, seed=0, progress=False)
+    seen = []
+    run_stage = tr._run_stage
+
+    def run_and_evaluate(name, stage, deadline):  # each field's RMSE as the stage ends
+        run_stage(name, stage, deadline)
+        seen.append((name, tr.evaluate("g")[0], tr.evaluate("f")[0]))
+
+    monkeypatch.setattr(tr, "_run_stage", run_and_evaluate)
+    result = tr.run()
+    assert list(result.stage_rmse) == ["tangent", "shoot_g", "lyapunov", "shoot_f"]
+    (_, g1a, _), (_, g1b, _), (_, g2, f2), _ = seen
+    assert result.stage_rmse["tangent"] == g1a and result.stage_rmse["shoot_g"] == g1b
+    assert result.stage_rmse["lyapunov"] == f2 and g2 == g1b  # stage 2 leaves g as it is
+    assert result.stage_rmse["shoot_f"] == result.rmse
+    assert all(math.isfinite(v) for v in result.stage_rmse.values())
 
 
 def test_deterministic_given_the_seed(s3_data):
