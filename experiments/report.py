@@ -357,6 +357,56 @@ def manytasks_section() -> list[str]:
     return out + [" ".join(prov), ""]
 
 
+#: the buckets of `experiments.manytasks` profile, in the report's order
+PROFILE_BUCKETS = ("networks", "lyapunov", "manifold", "solver", "other")
+
+
+def _shares(entry: dict) -> str:
+    """A profile bucket's ``"cProfile / sampled %"``."""
+    c, t = (100 * entry.get(key, 0) for key in ("cprofile_share", "sampled_share"))
+    return f"{c:.0f} / {t:.0f} %"
+
+
+def profile_section(path: Path | None = None) -> list[str]:
+    """Where a k-manipulator training step spends its time (``python experiments/manytasks.py
+    profile``, ``results/manytasks-profile.json``): per profiled k and stage, the wall time per
+    step and each bucket's share of it, by cProfile and by the sampler."""
+    command = "python experiments/manytasks.py profile --k 9"
+    out = ["### Where a training step spends its time (profile)", ""]
+    p = path or RESULTS / "manytasks-profile.json"
+    if not p.is_file():
+        return out + [f"_Missing: run `{command}`._", ""]
+    data = json.loads(p.read_text())
+    buckets = data.get("buckets", {})
+    out += [
+        "Share of each stage's step time per bucket, by cProfile / by sampling the stack ("
+        + "; ".join(f"{b}: {buckets[b]}" for b in PROFILE_BUCKETS if b in buckets)
+        + "). The autograd engine's own work (the backward of torch operations) is part of "
+        "`other`, and shown apart too.",
+        "",
+        "| k | stage | shot | s per step | "
+        + " | ".join(PROFILE_BUCKETS)
+        + " | of which autograd engine |",
+        "|---|---|---|---|" + "---|" * (len(PROFILE_BUCKETS) + 1),
+    ]  # fmt: skip
+    prov = []
+    for k, prof in sorted(data.get("profiles", {}).items(), key=lambda kv: int(kv[0])):
+        for name, st in prof["stages"].items():
+            shares = [st["buckets"].get(b, {}) for b in PROFILE_BUCKETS]
+            shares.append(st.get("autograd_engine", {}))
+            cells = [_shares(b) for b in shares]
+            out.append(
+                f"| {k} | {name} | {st.get('shot') or '—'} | {_cell(st['wall_s_per_step'])} | "
+                + " | ".join(cells)
+                + " |"
+            )
+        prov.append(
+            f"k = {k}: `{prof.get('command', command)}`, config {prof.get('config')}, "
+            f"commit {prof.get('commit')}, {prof.get('machine')}, {prof.get('date')}."
+        )
+    return out + [""] + prov + [""]
+
+
 def stability_section(path: Path | None = None) -> list[str]:
     """`snmode verify` and `snmode sweep` (level field) on the multi-manipulator models
     (``python experiments/manytasks.py stability``, ``results/manytasks-stability.json``)."""
@@ -618,6 +668,7 @@ def main() -> int:
     for name in MANYTASKS_CONFIG_CSVS:
         lines += config_rows(_rows(name))
     lines += best_per_k([r for n in MANYTASKS_ROW_CSVS for r in _rows(n)])
+    lines += profile_section()
     lines += stability_section()
     lines += floor_section()
     (RESULTS / "README.md").write_text("\n".join(lines))

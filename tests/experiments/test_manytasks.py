@@ -466,6 +466,30 @@ def test_best_per_k_takes_the_lowest_rmse_and_says_met_or_missed(tmp_path):
     assert report.best_per_k([]) == []
 
 
+def test_profile_section_shows_each_buckets_share_per_stage(tmp_path):
+    from experiments import report
+
+    def bucket(c, t):
+        return {"cprofile_share": c, "sampled_share": t}
+
+    stage = {"shot": 55, "wall_s_per_step": 0.3434, "autograd_engine": bucket(0.36, 0.43)}
+    stage["buckets"] = {b: bucket(0.2, 0.1) for b in report.PROFILE_BUCKETS}
+    stage["buckets"]["manifold"] = bucket(0.45, 0.24)
+    prov = {"command": "python experiments/manytasks.py profile --k 9", "config": "default"}
+    prof = {"stages": {"shoot_f": stage}, "commit": "abc", "machine": "vm", "date": "d"} | prov
+    path = tmp_path / "profile.json"
+    path.write_text(
+        json.dumps({"buckets": {"solver": "snmode_drake/solvers"}, "profiles": {"9": prof}})
+    )
+    text = "\n".join(report.profile_section(path))
+    assert "| 9 | shoot_f | 55 | 0.3434 | 20 / 10 % | 20 / 10 % | 45 / 24 % | 20 / 10 % " in text
+    assert "| 20 / 10 % | 36 / 43 % |" in text and "solver: snmode_drake/solvers" in text
+    assert (
+        "k = 9: `python experiments/manytasks.py profile --k 9`, config default, commit abc" in text
+    )
+    assert "_Missing" in "\n".join(report.profile_section(tmp_path / "none.json"))
+
+
 @needs_robottasks
 def test_floor_of_two_tasks_and_the_growth_the_paper_needs(tmp_path, capsys):
     out = tmp_path / "floor.json"
