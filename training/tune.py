@@ -20,12 +20,19 @@ defaults for the dataset's manifold); integer ranges are log-uniform and clipped
                             ``shot_min <= shot_max`` holds for every point of the space
 ``<shoot>.lambda_ms``       log-uniform in ``[lambda_ms / LAMBDA_FACTOR, lambda_ms *
                             LAMBDA_FACTOR]`` (10); a penalty switched off (0) stays off
+``lyapunov_projection``     log-uniform in ``[w / LAMBDA_FACTOR, w * LAMBDA_FACTOR]`` around
+                            the base's weight ``w`` of stage 2's projection term, when stage 2
+                            runs; a term switched off (0) stays off
 ==========================  ==================================================================
 
 ``<stage>`` is each of ``tangent``, ``shoot_g``, ``lyapunov``, ``shoot_f`` and ``<shoot>`` the
 shooting stages ``shoot_g`` and ``shoot_f``. A base config with ``direct: true`` trains stage 3
 alone: then the space is ``direct_steps`` (as ``steps``) and the ``shoot_f`` entries only.
 Everything else (architecture, solver, stride, weight decay, time shares) is the base's.
+``lyapunov_projection`` is searched because it decides how close stage 2 leaves ``f`` to the
+``g`` of stage 1 (``TrainResult.stage_rmse`` shows both), which stage 3 starts from. Studies
+begun before it was searched have no such parameter; their trials rebuild from their
+``config`` attribute.
 
 A new study's first trial is the base config itself (`base_params`: its values, each clipped
 into its range), so that the best config found is never worse than the base on the tuning
@@ -155,6 +162,11 @@ def suggest(
                     f"{name}.lambda_ms", lam / LAMBDA_FACTOR, lam * LAMBDA_FACTOR, log=True
                 )
         changes[name] = dataclasses.replace(st, **new)
+    w = base.lyapunov_projection
+    if "lyapunov" in stages and w > 0:
+        changes["lyapunov_projection"] = trial.suggest_float(
+            "lyapunov_projection", w / LAMBDA_FACTOR, w * LAMBDA_FACTOR, log=True
+        )
     return base.replace(**changes)
 
 

@@ -62,7 +62,8 @@ def test_search_space_stays_valid_and_around_the_base():
     base = default_config("S3").replace(lyapunov=StageConfig(steps=0))
     for trial, cfg in _sampled(base, max_shot=60):
         assert cfg.lyapunov.steps == 0  # a skipped stage stays skipped, and is not searched
-        assert not any(p.startswith("lyapunov.") for p in trial.params)
+        assert not any(p.startswith("lyapunov") for p in trial.params)
+        assert cfg.lyapunov_projection == base.lyapunov_projection
         for name in ("tangent", "shoot_g", "shoot_f"):
             st, b = cfg.stage(name), base.stage(name)
             assert 1 / 10 <= st.lr / b.lr <= 10
@@ -81,6 +82,16 @@ def test_search_space_stays_valid_and_around_the_base():
         # untouched: architecture, solver, stride, tangent shots
         assert (cfg.model, cfg.solver, cfg.stride) == (base.model, base.solver, base.stride)
         assert cfg.tangent.shot_max == base.tangent.shot_max == 1
+
+
+def test_the_weight_of_stage_2s_projection_term_is_searched_when_stage_2_runs():
+    base = default_config("SPD2").replace(lyapunov_projection=2.0)
+    weights = [cfg.lyapunov_projection for _, cfg in _sampled(base, n=30)]
+    assert all(0.2 <= w <= 20 for w in weights) and len(set(weights)) == 30
+    assert tune.base_params(base)["lyapunov_projection"] == 2.0  # trial 0: the base's own
+    off = base.replace(lyapunov_projection=0.0)  # a term switched off stays off
+    for trial, cfg in _sampled(off, n=5):
+        assert "lyapunov_projection" not in trial.params and cfg.lyapunov_projection == 0.0
 
 
 def test_search_space_of_direct_training():
