@@ -420,7 +420,8 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         "tune",
         help="Optuna search over learning rates, steps and shot lengths; best config as YAML",
         description=(
-            "Search the learning rates, steps and shot lengths of the training stages (see "
+            "Search the learning rates, steps and shot lengths of the training stages and the "
+            "loss weights of the shooting and Lyapunov stages (see "
             "training/tune.py) with Optuna's TPE sampler, minimising the final reproduction "
             "RMSE, and write the best config as YAML for `snmode train --config`. The study "
             "lives in SQLite beside --out by default; any Optuna RDB URL works, and running the "
