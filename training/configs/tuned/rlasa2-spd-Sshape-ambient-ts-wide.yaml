@@ -1,0 +1,77 @@
+# rlasa2-spd-Sshape-ambient-ts-from-mm3.yaml with wider networks, longer stages and a heavier
+# stage-2 projection term, nothing tuned: model.hidden, feature_hidden, icnn_hidden 64 -> 128; the
+# learning rates of tangent, shoot_g and shoot_f divided by 3; 4 times the steps of shoot_g (1197
+# -> 4788), lyapunov (550 -> 2200) and shoot_f (700 -> 2800); lyapunov_projection 1 -> 10. The
+# same recipe on each SPD shape; found on Sshape (2026-12-18), where the wider g fitted the demos
+# to 0.0069 after stage 1 against 0.0081 (4 times the steps at 64 units), and the heavier
+# projection term, with 4 times the lyapunov steps, kept f after stage 2 at 0.0069 instead of
+# 0.030.
+# Row:
+#   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Sshape --solvers ts \
+#       --config training/configs/tuned/rlasa2-spd-Sshape-ambient-ts-wide.yaml --out results/tuned-spd-wide-2.csv
+model:
+  hidden: 128
+  depth: 2
+  features: 16
+  feature_hidden: 128
+  icnn_hidden: 128
+  icnn_depth: 2
+  alpha: 0.1
+  eps: 0.001
+  rehu_d: 0.1
+  manek_kolter: false
+solver: ts
+method: euler
+stride: 10
+direct: false
+direct_steps: 1200
+lyapunov_rollouts: 1
+lyapunov_projection: 10.0
+lyapunov_alive: 1.0
+dtype: float64
+standardize: scalar
+pin_start: true
+tangent:
+  steps: 263
+  lr: 0.021832536302154194
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 1
+  lambda_ms: 1.0
+  time_share: 0.1
+  eval_every: 50
+shoot_g:
+  steps: 4788
+  lr: 0.0007060643863912408
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 2
+  shot_max: 18
+  lambda_ms: 0.008900873172178704
+  time_share: 0.3
+  eval_every: 50
+lyapunov:
+  steps: 2200
+  lr: 0.10173313300942077
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 4
+  shot_max: 40
+  lambda_ms: 1.0
+  time_share: 0.15
+  eval_every: 50
+shoot_f:
+  steps: 2800
+  lr: 3.335330959873587e-05
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 2
+  shot_max: 35
+  lambda_ms: 0.10372811102309874
+  time_share: 0.45
+  eval_every: 50
