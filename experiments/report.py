@@ -169,7 +169,11 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
             "the same with `pin_start: true` alone (neither retuned); a `*-retuned.yaml` config "
             "is `snmode tune` run again around one of these, and a `*-from-mm3.yaml` config is "
             "`snmode tune` on its shape around Multi_Models_3's retuned config. Each config's "
-            "header names its study, base config and record.",
+            "header names its study, base config and record. A `*-wide.yaml` config is not "
+            "tuned: it is the shape's best config before it with 128-unit networks instead of "
+            "64, four times the steps of stages 1b, 2 and 3, a third of the learning rates of "
+            "stages 1a, 1b and 3, and "
+            "ten times stage 2's projection weight; its header names the config it came from.",
             "",
         ]
     out += [
