@@ -200,6 +200,44 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     return out + ["", _provenance(rows), ""]
 
 
+def best_per_shape(rows: list[dict]) -> list[str]:
+    """The comparison-lasa targets, one row per dataset of the improved sets with a paper
+    figure: the row of lowest RMSE among ``rows`` (the comparison's and the tuned configs'),
+    its solver, config and time, against the paper's best for the shape."""
+    best: dict[str, dict] = {}
+    for r in rows:
+        if _fam(r).startswith("rlasa2") and _shape(r) in PAPER_BEST:
+            if r["dataset"] not in best or float(r["rmse"]) < float(best[r["dataset"]]["rmse"]):
+                best[r["dataset"]] = r
+    if not best:
+        return []
+    out = [
+        "## Best per shape against the paper",
+        "",
+        "The row of lowest RMSE for each shape of the paper's table among the comparison's rows "
+        "and the tuned configs' above, and whether it is at or below the paper's best.",
+        "",
+        "| dataset | RMSE | paper best | met | solver | time (s) | config |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    met: dict[str, list[bool]] = {}
+    for name, r in best.items():
+        rmse, paper = float(r["rmse"]), PAPER_BEST[_shape(r)]
+        met.setdefault(_fam(r), []).append(rmse <= paper)
+        words = r["command"].split()
+        config = (
+            f"`{Path(words[words.index('--config') + 1]).name}`"
+            if "--config" in words
+            else "default"
+        )
+        out.append(
+            f"| {name} | {rmse:.4g} | {paper} | {'yes' if rmse <= paper else 'no'} "
+            f"| {r['solver']} | {float(r['time_s']):.0f} | {config} |"
+        )
+    counts = "; ".join(f"{fam}: {sum(m)} of {len(m)}" for fam, m in met.items())
+    return out + ["", f"Met per family: {counts}.", ""]
+
+
 def strategies_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     out = ["## Training strategies (three-stage vs direct, Exp)", ""]
     if not rows:
@@ -657,6 +695,7 @@ def main() -> int:
     ]
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))
+    lines += best_per_shape(_rows("comparison") + _rows("tuned"))
     lines += lasa_floor_section()
     lines += all30_section(_rows("all30"))
     lines += strategies_section(_rows("strategies"), _rows("comparison"))

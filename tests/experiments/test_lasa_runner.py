@@ -93,6 +93,35 @@ def test_one_job_resumes_and_reports(tmp_path):
     assert report.tuned_section([], rows) == []
 
 
+def test_best_per_shape_takes_the_lowest_rmse_of_the_improved_sets():
+    from experiments import report
+
+    def row(dataset, rmse, command="python experiments/lasa.py comparison"):
+        return {
+            "dataset": dataset,
+            "rmse": rmse,
+            "solver": "ts",
+            "time_s": "311",
+            "command": command,
+        }
+
+    tuned = "python experiments/lasa.py comparison --config training/configs/tuned/z-wide.yaml"
+    rows = [
+        row("rlasa2-spd:Zshape:ambient", "0.0099"),
+        row("rlasa2-spd:Zshape:ambient", "0.00602", tuned),  # lower, and at most 0.0061: met
+        row("rlasa2-spd:Sshape:ambient", "0.0065"),  # above the paper's 0.0049
+        row("rlasa-spd:Sshape", "0.001"),  # the original data: the paper has no figure for it
+    ]
+    text = "\n".join(report.best_per_shape(rows))
+    assert (
+        "| rlasa2-spd:Zshape:ambient | 0.00602 | 0.0061 | yes | ts | 311 | `z-wide.yaml` |" in text
+    )
+    assert "| rlasa2-spd:Sshape:ambient | 0.0065 | 0.0049 | no | ts | 311 | default |" in text
+    assert "rlasa-spd:Sshape" not in text
+    assert "Met per family: rlasa2-spd:ambient: 1 of 2." in text
+    assert report.best_per_shape([]) == []
+
+
 def _tiny_wshape_job(tmp_path):
     """``lasa.main`` arguments of one tiny comparison job (rlasa-s3 WShape, Exp), and its CSV."""
     cfg = tmp_path / "tiny.yaml"
