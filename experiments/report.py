@@ -82,6 +82,22 @@ def _shape(r: dict) -> str:
     return split_name(r["dataset"])[1]
 
 
+def _config_of(r: dict) -> str | None:
+    """The ``--config`` of a row's command; None for the default config."""
+    words = r["command"].split()
+    return words[words.index("--config") + 1] if "--config" in words else None
+
+
+def _best_rows(rows, key: str) -> dict[str, dict]:
+    """The row of lowest RMSE of ``rows`` per value of ``key`` (the first of equal ones), in the
+    order the values first appear."""
+    best: dict[str, dict] = {}
+    for r in rows:
+        if r[key] not in best or float(r["rmse"]) < float(best[r[key]]["rmse"]):
+            best[r[key]] = r
+    return best
+
+
 def comparison_section(rows: list[dict]) -> list[str]:
     out = ["## Solver comparison (Table comparison-lasa)", ""]
     if not rows:
@@ -189,8 +205,7 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
         paper = PAPER_BEST.get(_shape(r)) if _fam(r).startswith("rlasa2") else None
         rmse = float(r["rmse"])
         met = "—" if paper is None else ("yes" if rmse <= paper else "no")
-        words = r["command"].split()
-        config = words[words.index("--config") + 1] if "--config" in words else "—"
+        config = _config_of(r) or "—"
         out.append(
             f"| {r['dataset']} | {r['solver']} | {rmse:.4g} | "
             f"{f'{statistics.median(base):.4g}' if base else '—'} | "
@@ -204,11 +219,8 @@ def best_per_shape(rows: list[dict]) -> list[str]:
     """The comparison-lasa targets, one row per dataset of the improved sets with a paper
     figure: the row of lowest RMSE among ``rows`` (the comparison's and the tuned configs'),
     its solver, config and time, against the paper's best for the shape."""
-    best: dict[str, dict] = {}
-    for r in rows:
-        if _fam(r).startswith("rlasa2") and _shape(r) in PAPER_BEST:
-            if r["dataset"] not in best or float(r["rmse"]) < float(best[r["dataset"]]["rmse"]):
-                best[r["dataset"]] = r
+    paper_rows = [r for r in rows if _fam(r).startswith("rlasa2") and _shape(r) in PAPER_BEST]
+    best = _best_rows(paper_rows, "dataset")
     if not best:
         return []
     out = [
@@ -224,12 +236,8 @@ def best_per_shape(rows: list[dict]) -> list[str]:
     for name, r in best.items():
         rmse, paper = float(r["rmse"]), PAPER_BEST[_shape(r)]
         met.setdefault(_fam(r), []).append(rmse <= paper)
-        words = r["command"].split()
-        config = (
-            f"`{Path(words[words.index('--config') + 1]).name}`"
-            if "--config" in words
-            else "default"
-        )
+        config = _config_of(r)
+        config = f"`{Path(config).name}`" if config else "default"
         out.append(
             f"| {name} | {rmse:.4g} | {paper} | {'yes' if rmse <= paper else 'no'} "
             f"| {r['solver']} | {float(r['time_s']):.0f} | {config} |"
@@ -546,11 +554,7 @@ def best_per_k(rows: list[dict]) -> list[str]:
     for that k, and whether each is met (at or below the paper's)."""
     from experiments.manytasks import PAPER_LOSS, PAPER_TIME_S
 
-    best: dict[int, dict] = {}
-    for r in rows:
-        k = int(r["k"])
-        if k in PAPER_LOSS and (k not in best or float(r["rmse"]) < float(best[k]["rmse"])):
-            best[k] = r
+    best = {int(k): r for k, r in _best_rows(rows, "k").items() if int(k) in PAPER_LOSS}
     if not best:
         return []
     out = [
@@ -625,11 +629,7 @@ def _floor_data(path: Path | None, name: str, command: str, heading: str):
 
 def _lowest(rows, key: str) -> dict[str, float]:
     """The lowest RMSE of ``rows`` per value of ``key``."""
-    ours: dict[str, float] = {}
-    for r in rows:
-        v = float(r["rmse"])
-        ours[r[key]] = min(v, ours.get(r[key], v))
-    return ours
+    return {k: float(r["rmse"]) for k, r in _best_rows(rows, key).items()}
 
 
 def lasa_floor_section(path: Path | None = None) -> list[str]:

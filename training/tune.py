@@ -93,7 +93,7 @@ import numpy as np
 import optuna
 
 from snmode_drake.fileio import write_atomic
-from training.commands import sigterm_as_interrupt
+from training.commands import check_writable, sigterm_as_interrupt
 from training.config import STAGES, ConfigError, TrainConfig, config_from_dict, dump_config
 
 if TYPE_CHECKING:
@@ -245,7 +245,6 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
     """Check the command line and build the `TuneJob`; ValueError (ConfigError) naming the
     problem on bad input."""
     from snmode_drake.evaluate import load_dataset
-    from training.commands import check_writable
     from training.config import default_config, load_config
     from training.trainer import Trainer
 
@@ -255,13 +254,10 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
         if value is not None:
             _positive(flag, value)
     if args.out is not None:
-        _check_yaml_name(args.out)
-        check_writable(args.out)
+        _check_output("--out", args.out, (".yaml", ".yml"), "the best training config")
     record = args.record
     if record is not None:
-        if Path(record).suffix.lower() != ".json":
-            raise ValueError(f"--record {record}: give a .json file name (the study's record)")
-        check_writable(record, "--record")
+        _check_output("--record", record, (".json",), "the study's record")
     ds = load_dataset(args.dataset, args.root, args.manifold)
     base = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
     changes = {k: v for k, v in (("solver", args.solver), ("method", args.method)) if v}
@@ -306,9 +302,12 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
     )
 
 
-def _check_yaml_name(out: str) -> None:
-    if Path(out).suffix.lower() not in (".yaml", ".yml"):
-        raise ValueError(f"--out {out}: give a .yaml file name (the best training config)")
+def _check_output(flag: str, path: str, suffixes: tuple[str, ...], what: str) -> None:
+    """ValueError unless ``path`` (given by ``flag``) names a ``suffixes[0]`` file that can
+    be written."""
+    if Path(path).suffix.lower() not in suffixes:
+        raise ValueError(f"{flag} {path}: give a {suffixes[0]} file name ({what})")
+    check_writable(path, flag)
 
 
 def _command(args: argparse.Namespace) -> str:

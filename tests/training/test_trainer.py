@@ -74,6 +74,7 @@ def test_each_stage_ends_with_the_rmse_of_the_field_it_trains(s3_data, monkeypat
     (_, g1a, _), (_, g1b, _), (_, g2, f2), _ = seen
     assert result.stage_rmse["tangent"] == g1a and result.stage_rmse["shoot_g"] == g1b
     assert result.stage_rmse["lyapunov"] == f2 and g2 == g1b  # stage 2 leaves g as it is
+    assert f2 != g2  # the projection is active here, so the test tells f from g
     assert result.stage_rmse["shoot_f"] == result.rmse
     assert all(math.isfinite(v) for v in result.stage_rmse.values())
 
