@@ -1,6 +1,8 @@
 # rlasa2-spd-CShape-ambient-ts-wide.yaml (not tuned) with 4 times its shoot_g steps (588 -> 2352):
-# its row's g after stage 1b (0.0111, the model's stage_rmse) fitted worse than its final f
-# (0.0089); nothing else changed.
+# its row's g after stage 1b (0.0111) fitted worse than its final f (0.0089); nothing else
+# changed. Stage figures: the "RMSE at the end of each stage" line of `snmode train --dataset
+# rlasa2-spd:CShape:ambient --config CONFIG --out M.npz` for the config named first, as in its
+# row's model file.
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only CShape --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-CShape-ambient-ts-wide-g4.yaml --out results/tuned-spd-wide-4.csv

@@ -1,7 +1,8 @@
 # rlasa2-spd-Leaf_1-ambient-ts-wide-p100.yaml (not tuned) with 2 times its shoot_f steps (5992 ->
-# 11984): its row's f after stage 2 (0.00623, the model's stage_rmse) was as close as its g after
-# stage 1b (0.00618), and stage 3 took it to 0.003915, so stage 3 is where it stops; nothing else
-# changed.
+# 11984): its row's f after stage 2 (0.00623) was as close as its g after stage 1b (0.00618), and
+# stage 3 took it to 0.003915, so stage 3 is where it stops; nothing else changed. Stage figures:
+# the "RMSE at the end of each stage" line of `snmode train --dataset rlasa2-spd:Leaf_1:ambient
+# --config CONFIG --out M.npz` for the config named first, as in its row's model file.
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Leaf_1 --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-Leaf_1-ambient-ts-wide-p100-f2.yaml --out results/tuned-spd-wide-5.csv

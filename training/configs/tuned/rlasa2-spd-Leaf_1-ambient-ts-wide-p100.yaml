@@ -1,6 +1,8 @@
 # rlasa2-spd-Leaf_1-ambient-ts-wide.yaml (not tuned) with lyapunov_projection 10 -> 100: its row's
-# f after stage 2 (0.0317, the model's stage_rmse) was 5 times its g after stage 1b (0.0062);
-# nothing else changed.
+# f after stage 2 (0.0317) was 5 times its g after stage 1b (0.0062); nothing else changed. Stage
+# figures: the "RMSE at the end of each stage" line of `snmode train --dataset
+# rlasa2-spd:Leaf_1:ambient --config CONFIG --out M.npz` for the config named first, as in its
+# row's model file.
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Leaf_1 --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-Leaf_1-ambient-ts-wide-p100.yaml --out results/tuned-spd-wide-3.csv

@@ -2,10 +2,11 @@
 # a heavier stage-2 projection term, nothing tuned: model.hidden, feature_hidden, icnn_hidden 64
 # -> 128; the learning rates of tangent, shoot_g and shoot_f divided by 3; 4 times the steps of
 # shoot_g (760 -> 3040), lyapunov (337 -> 1348) and shoot_f (1310 -> 5240); lyapunov_projection 1
-# -> 10. The same recipe on each SPD shape; found on Sshape (2026-12-18), where the wider g fitted
-# the demos to 0.0069 after stage 1 against 0.0081 (4 times the steps at 64 units), and the
-# heavier projection term, with 4 times the lyapunov steps, kept f after stage 2 at 0.0069 instead
-# of 0.030.
+# -> 10. The same recipe on each SPD shape, found on Sshape (2026-12-18): there rlasa2-spd-Sshape-
+# ambient-ts-from-mm3.yaml (64 units) ends stage 1b with g at 0.01104 and stage 2 with f at
+# 0.01503 (final 0.008016), and rlasa2-spd-Sshape-ambient-ts-wide.yaml ends them at 0.00692 and
+# 0.00685 (final 0.006542): the "RMSE at the end of each stage" line of `snmode train --dataset
+# rlasa2-spd:Sshape:ambient --config CONFIG --out M.npz`.
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Multi_Models_3 --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-Multi_Models_3-ambient-ts-wide.yaml --out results/tuned-spd-wide-2.csv
