@@ -1,10 +1,12 @@
 # multi-2-exp-std-pin-retuned.yaml (a study's best for k = 2, 0.0780) with its networks widened
 # from 64 to 128 units (model.hidden, feature_hidden, icnn_hidden), 3 times its shoot_g steps
 # (988 -> 2964) and 2 times its shoot_f steps (2224 -> 4448); nothing else changed, not tuned.
-# Why: with 64 units, g alone fitted the demos to 0.090 after stage 1, worse than the 0.0780 of
-# the final f, so the stability projection was not what held k = 2 back; 128 units brought g to
-# 0.054 after stage 1 (2026-12-18, an exploratory run of this config with 4 times, not 2 times,
-# the shoot_f steps).
+# Why: with 64 units, g alone fitted the demos to 0.09005 after stage 1b (f 0.0908 after stage
+# 2, final 0.07801), no better than the final f, so the stability projection was not what held
+# k = 2 back; with this config g is at 0.05405 after stage 1b (f 0.05955 after stage 2, final
+# 0.03036). Both from the "RMSE at the end of each stage" line of `snmode train --dataset
+# multi:2 --root ../shared/data/robottasks9 --config CONFIG --out M.npz`, CONFIG the retuned
+# config and this one (2026-12-18).
 # Row:
 #   python experiments/manytasks.py multi --ks 2 --config training/configs/tuned/multi-2-exp-wide.yaml \
 #       --out results/manytasks-wide.csv
