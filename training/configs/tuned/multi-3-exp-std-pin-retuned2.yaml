@@ -10,6 +10,9 @@
 #   when SIGTERM killed the processes, before snmode tune handled it in e7248aa). Row:
 #   python experiments/manytasks.py multi --ks 3 --config training/configs/tuned/multi-3-exp-std-pin-retuned2.yaml \
 #       --out results/manytasks-retuned-2.csv
+# Row on multi:2 (k = 2 with this k = 3 config):
+#   python experiments/manytasks.py multi --ks 2 --config training/configs/tuned/multi-3-exp-std-pin-retuned2.yaml \
+#       --out results/manytasks-retuned-3.csv
 model:
   hidden: 64
   depth: 2

@@ -6,8 +6,10 @@
 #   the default config: 0.2018; the paper: 0.19). The same search on multi:5 (10 trials, same
 #   command with multi:5 and --trials 10 --timeout 1700; results/tune/multi-5-exp.tune.json)
 #   found the same parameters best (its trial 0, same sampler seed): 0.1939 (paper 0.21).
-#   Used for every k with
-#   python experiments/manytasks.py multi --ks 2,3,4,5,6,7,8,9 \
+#   Used for every k; its rows came from two runs, k = 4, 2, 3 and then k = 5 to 9:
+#   python experiments/manytasks.py multi --ks 4,2,3 \
+#       --config training/configs/tuned/multi-4-exp.yaml --out results/manytasks-tuned.csv
+#   python experiments/manytasks.py multi --ks 5,6,7,8,9 \
 #       --config training/configs/tuned/multi-4-exp.yaml --out results/manytasks-tuned.csv
 model:
   hidden: 64

@@ -2,6 +2,9 @@
 #   snmode tune --dataset rlasa2-s3:GShape:legible --solver exp --trials 16 --timeout 600 --out FILE
 #   2026-12-16; record in results/tune/rlasa2-s3-GShape-legible-exp.tune.json.
 #   RMSE 0.1052 (the default config: 0.112).
+# Row:
+#   python experiments/lasa.py comparison --families rlasa2-s3:legible --only GShape --solvers exp \
+#       --config training/configs/tuned/rlasa2-s3-GShape-legible-exp.yaml --out results/tuned.csv
 model:
   hidden: 64
   depth: 2

@@ -3,6 +3,9 @@
 #   (then the same with --trials 25, and --trials 30 --timeout 540, resuming the study),
 #   2026-12-16; record in results/tune/rlasa2-s3-Multi_Models_4-legible-ts.tune.json.
 #   RMSE 0.0848 (the default config: 0.149).
+# Row:
+#   python experiments/lasa.py comparison --families rlasa2-s3:legible --only Multi_Models_4 --solvers ts \
+#       --config training/configs/tuned/rlasa2-s3-Multi_Models_4-legible-ts.yaml --force --out results/tuned.csv
 model:
   hidden: 64
   depth: 2

@@ -3,6 +3,9 @@
 #   (then the same with --trials 20 --timeout 840 and --trials 30 --timeout 540, resuming the
 #   study), 2026-12-16; record in results/tune/rlasa2-s3-WShape-legible-exp.tune.json.
 #   RMSE 0.0564 (the default config: 0.0795).
+# Row:
+#   python experiments/lasa.py comparison --families rlasa2-s3:legible --only WShape --solvers exp \
+#       --config training/configs/tuned/rlasa2-s3-WShape-legible-exp.yaml --force --out results/tuned.csv
 model:
   hidden: 64
   depth: 2

@@ -2,6 +2,9 @@
 #   snmode tune --dataset rlasa2-spd:CShape:ambient --solver ts --trials 40 --timeout 2700 --max-time-per-trial 300 --out FILE
 #   2026-12-17, two studies side by side on the 2-core machine; record in
 #   results/tune/rlasa2-spd-CShape-ambient-ts.tune.json. RMSE 0.0164 in the study (the default config: 0.0230).
+# Row:
+#   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only CShape --solvers ts \
+#       --config training/configs/tuned/rlasa2-spd-CShape-ambient-ts.yaml --out results/tuned.csv
 model:
   hidden: 64
   depth: 2

@@ -2,6 +2,9 @@
 #   snmode tune --dataset rlasa2-spd:Leaf_1:ambient --solver ts --trials 40 --timeout 1800 --max-time-per-trial 300 --out FILE
 #   2026-12-17, on the 2-core machine beside other jobs; record in
 #   results/tune/rlasa2-spd-Leaf_1-ambient-ts.tune.json. RMSE 0.0200 in the study (the default config: 0.0208).
+# Row:
+#   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Leaf_1 --solvers ts \
+#       --config training/configs/tuned/rlasa2-spd-Leaf_1-ambient-ts.yaml --out results/tuned-spd.csv
 model:
   hidden: 64
   depth: 2

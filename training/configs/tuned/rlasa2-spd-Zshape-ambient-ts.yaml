@@ -2,6 +2,9 @@
 #   snmode tune --dataset rlasa2-spd:Zshape:ambient --solver ts --trials 40 --timeout 1800 --max-time-per-trial 300 --out FILE
 #   2026-12-17, two studies side by side on the 2-core machine; record in
 #   results/tune/rlasa2-spd-Zshape-ambient-ts.tune.json. RMSE 0.0327 in the study (the default config: 0.0373).
+# Row:
+#   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Zshape --solvers ts \
+#       --config training/configs/tuned/rlasa2-spd-Zshape-ambient-ts.yaml --out results/tuned-spd.csv
 model:
   hidden: 64
   depth: 2
