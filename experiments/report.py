@@ -189,7 +189,11 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
             "tuned: it is the shape's best config before it with 128-unit networks instead of "
             "64, four times the steps of stages 1b, 2 and 3, a third of the learning rates of "
             "stages 1a, 1b and 3, and "
-            "ten times stage 2's projection weight; its header names the config it came from.",
+            "ten times stage 2's projection weight; its header names the config it came from. "
+            "Suffixes after these change one thing each, against the config named without "
+            "them: `-gN` and `-fN` N times the steps of stage 1b and of stage 3, `-flrN` N "
+            "times stage 3's learning rate, `-pN` stage 2's projection weight N, `-evN` stage "
+            "3 evaluated every N steps, `-dN` N hidden layers in the base network.",
             "",
         ]
     out += [
