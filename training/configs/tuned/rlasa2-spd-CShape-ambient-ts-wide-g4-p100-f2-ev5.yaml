@@ -1,9 +1,7 @@
 # rlasa2-spd-CShape-ambient-ts-wide-g4.yaml (not tuned; 0.008512) with stage 2's projection weight
 # 100 instead of 10 (lyapunov_projection), 2 times stage 3's steps (shoot_f.steps 2628 -> 5256) and
-# stage 3 evaluated every 5 steps instead of 50; nothing else. The weight and eval_every alone gave
-# 0.008403, f after stage 2 0.01231 instead of 0.0190 (`snmode train --dataset
-# rlasa2-spd:CShape:ambient --config CONFIG --out M.npz`, 2026-12-18); doubling stage 3's steps
-# helped Leaf_1 and Sshape.
+# stage 3 evaluated every 5 steps instead of 50; nothing else. Its row ends stage 2 with f at
+# 0.01231, the -wide-g4 row at 0.0190; doubling stage 3's steps had helped Leaf_1 and Sshape.
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only CShape --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ev5.yaml --out results/tuned-spd-wide-12.csv

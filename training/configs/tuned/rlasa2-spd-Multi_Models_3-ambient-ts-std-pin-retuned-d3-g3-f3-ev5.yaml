@@ -1,11 +1,9 @@
 # rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned.yaml (tuned; 0.002979) with one more hidden
 # layer in the base network (model.depth 2 -> 3), 3 times the steps of stages 1b and 3
 # (shoot_g.steps 760 -> 2280, shoot_f.steps 1310 -> 3930) and stage 3 evaluated every 5 steps
-# instead of 50, nothing else; not tuned. Found by `snmode train --dataset
-# rlasa2-spd:Multi_Models_3:ambient --config CONFIG --out M.npz` one change at a time
-# (2026-12-18): 3 times stage 3's steps and eval_every 5 alone gave 0.002784; depth 3 besides,
-# 0.002245 (g after stage 1b 0.003947 against 0.005847 at depth 2); depth 4, 0.003294. The
-# wider networks of the *-wide recipe had made it worse (0.004165 with projection weight 100).
+# instead of 50, nothing else; not tuned. Found one change at a time with exploratory configs
+# that are not in the repo (their figures are in the stop-19 note on issue 5). Its row ends
+# stage 1b with g at 0.004409 (the base config's `snmode train` prints 0.005847 there).
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Multi_Models_3 --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5.yaml --out results/tuned-spd-wide-9.csv

@@ -1,7 +1,5 @@
 # rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5.yaml (not tuned; 0.002195) with
-# stage 3's continuity weight times 0.3 (shoot_f.lambda_ms 0.3198 -> 0.0959), nothing else;
-# `snmode train --dataset rlasa2-spd:Multi_Models_3:ambient --config CONFIG --out M.npz` printed
-# 0.002076 for it on 2026-12-18 (3 times shoot_g's rate instead: 0.002797).
+# stage 3's continuity weight times 0.3 (shoot_f.lambda_ms 0.3198 -> 0.0959), nothing else.
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Multi_Models_3 --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms03-ev5.yaml --out results/tuned-spd-wide-13.csv

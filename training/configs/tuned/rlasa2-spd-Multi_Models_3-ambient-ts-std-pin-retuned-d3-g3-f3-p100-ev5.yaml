@@ -1,7 +1,7 @@
 # rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5.yaml (not tuned; 0.002195)
 # with stage 2's projection weight 100 instead of 1 (lyapunov_projection), nothing else: its row
 # ends stage 1b with g at 0.004409 and stage 2 with f at 0.01134, so stage 2 undoes most of what
-# 1b fitted (weight 10 gave 0.01039 after stage 2 and 0.002191 at the end, `snmode train`).
+# 1b fitted.
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Multi_Models_3 --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-p100-ev5.yaml --out results/tuned-spd-wide-11.csv
