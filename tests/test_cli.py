@@ -62,3 +62,19 @@ def test_installed_console_script_help():
     proc = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert "demo" in proc.stdout
+
+
+def test_closed_stdout_ends_quietly_with_sigpipe_status():
+    # `snmode data list | head -1`: the reader goes before the output is written. The command
+    # stops with 141 (128 + SIGPIPE) and writes no traceback, like other command-line tools.
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "snmode_drake", "data", "list"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    proc.stdout.close()
+    stderr = proc.stderr.read()
+    proc.stderr.close()
+    assert proc.wait(timeout=60) == 141, stderr
+    assert "Traceback" not in stderr and "BrokenPipeError" not in stderr, stderr
