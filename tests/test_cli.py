@@ -1,5 +1,6 @@
 """The ``snmode`` command line: help, version, and the module entry point."""
 
+import argparse
 import shutil
 import subprocess
 import sys
@@ -78,3 +79,17 @@ def test_closed_stdout_ends_quietly_with_sigpipe_status():
     proc.stderr.close()
     assert proc.wait(timeout=60) == 141, stderr
     assert "Traceback" not in stderr and "BrokenPipeError" not in stderr, stderr
+
+
+def test_broken_pipe_of_another_kind_is_not_swallowed(monkeypatch):
+    # Only a closed stdout ends quietly; a BrokenPipeError from elsewhere still raises.
+    from snmode_drake import cli
+
+    def handler(args):
+        raise BrokenPipeError("a subprocess went away")
+
+    parser = argparse.ArgumentParser()
+    parser.set_defaults(handler=handler)
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    with pytest.raises(BrokenPipeError, match="subprocess"):
+        cli.main([])
