@@ -278,6 +278,11 @@ def test_sigterm_to_the_runner_ends_its_job_too(tmp_path):
     )
     children = []
     try:
+        # The job's label comes just before the runner takes SIGTERM over and starts the job's
+        # process; a child seen before it may be a `git` call of the runner's own start.
+        while (line := proc.stdout.readline()) and not line.startswith("[1/1]"):
+            pass
+        assert line.startswith("[1/1]"), proc.communicate(timeout=30)[1]
         deadline = time.monotonic() + 120
         while not (children := _children(proc.pid)) and proc.poll() is None:
             assert time.monotonic() < deadline, "the job's process never started"
