@@ -259,6 +259,17 @@ def _children(pid: int) -> list[int]:
     return [int(c) for c in path.read_text().split()] if path.is_file() else []
 
 
+def _job_children(pid: int) -> list[int]:
+    """The children of ``pid`` that run a job (their command line names the job's spec), not
+    the `git` call with which the runner starts, before it takes SIGTERM over."""
+    jobs = []
+    for c in _children(pid):
+        with contextlib.suppress(OSError):  # gone between the listing and the read
+            if b"spec.json" in Path(f"/proc/{c}/cmdline").read_bytes():
+                jobs.append(c)
+    return jobs
+
+
 @needs_robottasks
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux's /proc")
 def test_sigterm_to_the_runner_ends_its_job_too(tmp_path):
@@ -278,13 +289,8 @@ def test_sigterm_to_the_runner_ends_its_job_too(tmp_path):
     )
     children = []
     try:
-        # The job's label comes just before the runner takes SIGTERM over and starts the job's
-        # process; a child seen before it may be a `git` call of the runner's own start.
-        while (line := proc.stdout.readline()) and not line.startswith("[1/1]"):
-            pass
-        assert line.startswith("[1/1]"), proc.communicate(timeout=30)[1]
         deadline = time.monotonic() + 120
-        while not (children := _children(proc.pid)) and proc.poll() is None:
+        while not (children := _job_children(proc.pid)) and proc.poll() is None:
             assert time.monotonic() < deadline, "the job's process never started"
             time.sleep(0.1)
         time.sleep(2)  # into its training (20000 steps a stage: minutes, were it let run)

@@ -1,6 +1,6 @@
 # rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ms01-ev5.yaml (not tuned; 0.00726) with 2 times stage
-# 3's steps (shoot_f.steps 5256 -> 10512), nothing else: doubling them had taken -wide-g4-p100-ev5's
-# stage 3 to the 0.007608 of -wide-g4-p100-f2-ev5.
+# 3's steps (shoot_f.steps 5256 -> 10512, 4 times those of -wide-g4), nothing else: -wide-g4 has
+# 0.008512, -wide-g4-p100-f2-ev5 (2 times them, with projection weight 100) 0.007608.
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only CShape --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f4-ms01-ev5.yaml --out results/tuned-spd-wide-18.csv
