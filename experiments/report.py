@@ -194,8 +194,9 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
             "them: `-gN` and `-fN` N times the steps of stage 1b and of stage 3, `-flrN` N "
             "times stage 3's learning rate, `-pN` stage 2's projection weight N, `-evN` stage "
             "3 evaluated every N steps, `-dN` N hidden layers in the base network, `-ms3`, "
-            "`-ms03`, `-ms01` and `-ms003` stage 3's continuity weight (`lambda_ms`) times 3, "
-            "0.3, 0.1 and 0.03.",
+            "`-ms03`, `-ms02`, `-ms01` and `-ms003` stage 3's continuity weight (`lambda_ms`) "
+            "times 3, 0.3, 0.2, 0.1 and 0.03, `-lf001` stage 3's learning rate decayed to 0.01 "
+            "of itself instead of 0.1 (`lr_final`).",
             "",
         ]
     out += [
