@@ -122,6 +122,30 @@ def test_best_per_shape_takes_the_lowest_rmse_of_the_improved_sets():
     assert report.best_per_shape([]) == []
 
 
+def test_the_suffix_legend_explains_every_suffix_of_the_tuned_configs():
+    # each one-change suffix in a tuned config's name (`-f16`, `-ms02`, `-lf001`, ...) is in the
+    # hand-written legend of the tuned section, by itself or as its family (`-fN`)
+    import re
+
+    from experiments import report
+
+    command = "python experiments/lasa.py comparison --config training/configs/tuned/x-pin.yaml"
+    row = {"dataset": "rlasa2-spd:Sshape:ambient", "solver": "ts", "seed": "0", "rmse": "0.005"}
+    row |= {"time_s": "1", "commit": "", "machine": "vm", "date": "2026-12-18"}
+    text = "\n".join(report.tuned_section([dict(row, command=command)], []))
+    legend = next(ln for ln in text.splitlines() if "Suffixes after these" in ln)
+    suffix = re.compile(r"(g|f|flr|p|ev|d|ms|lf)\d+")
+    missing = {
+        f"{path.name}: -{part}"
+        for path in (ROOT / "training" / "configs" / "tuned").glob("*.yaml")
+        for part in path.stem.split("-")
+        if (m := suffix.fullmatch(part))
+        and f"`-{part}`" not in legend
+        and f"`-{m.group(1)}N`" not in legend
+    }
+    assert not missing, f"suffixes the legend does not explain: {sorted(missing)}"
+
+
 def _tiny_wshape_job(tmp_path):
     """``lasa.main`` arguments of one tiny comparison job (rlasa-s3 WShape, Exp), and its CSV."""
     cfg = tmp_path / "tiny.yaml"

@@ -1,6 +1,6 @@
 # rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-ev5.yaml (not tuned; 0.005075) with 2 times stage 3's
-# learning rate (shoot_f.lr 1.0006e-4 -> 2.0012e-4, 6 times that of -wide), nothing else: with 8 times
-# the steps, the learning rate that -wide-flr3-ev5 chose for 2800 of them may be too small.
+# learning rate (shoot_f.lr 1.0006e-4 -> 2.0012e-4, 6 times that of -wide), nothing else: that of
+# -wide-flr3-ev5 (times 3 that of -wide) was set for its 2800 stage-3 steps, not for 22400.
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Sshape --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-Sshape-ambient-ts-wide-flr6-f8-ms03-ev5.yaml --out results/tuned-spd-wide-25.csv
