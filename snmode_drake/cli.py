@@ -349,6 +349,7 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         "--method", choices=tuple(METHODS), default=None, help="stepper (default: euler)"
     )
     p.add_argument("--config", default=None, help="YAML training config (see training/config.py)")
+    _add_set(p)
     p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
     p.add_argument(
         "--max-time",
@@ -371,6 +372,62 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(handler=_run_train)
+
+
+def _add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--set",
+        action="append",
+        default=None,
+        metavar="KEY=VALUE",
+        help="change one config entry over --config, e.g. --set shoot_f.steps=44800 or --set "
+        "solver=ts (repeatable; KEY is a field or stage.field of training/config.py)",
+    )
+
+
+def _run_config(args: argparse.Namespace) -> int:
+    try:
+        from training.commands import run_config
+    except ImportError as e:  # pyyaml missing
+        print(f"snmode config: needs the training extra ({e}); pip install 'snmode-drake[torch]'")
+        return 2
+    return run_config(args)
+
+
+def _add_config(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "config",
+        help="print or write the training config that `snmode train` would use, as YAML",
+        description=(
+            "The training config as YAML: the documented defaults for the dataset's manifold "
+            "(--dataset or --manifold; neither: the general defaults), then --config, then each "
+            "--set, in that order, as `snmode train` applies them. Without --out it goes to "
+            "stdout; with --out it is written atomically, after the --header lines and a "
+            "'made with:' line that gives this command. Unknown keys and invalid values are "
+            "refused, naming the key (exit status 2), and nothing is written."
+        ),
+    )
+    p.add_argument(
+        "--dataset", default=None, help=DATASET_HELP + " whose manifold's defaults to start from"
+    )
+    p.add_argument(
+        "--manifold",
+        default=None,
+        help="manifold whose defaults to start from (S3, SPD2, R3xS3, R3)",
+    )
+    p.add_argument("--root", default=None, help=ROOT_HELP)
+    p.add_argument("--config", default=None, help="YAML training config to start from")
+    _add_set(p)
+    p.add_argument("--out", default=None, help="YAML file to write (default: stdout)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    p.add_argument(
+        "--header",
+        action="append",
+        default=None,
+        metavar="TEXT",
+        help="a comment line to put first in the file (repeatable): where the config comes from",
+    )
+    p.set_defaults(handler=_run_config)
 
 
 def _run_eval(args: argparse.Namespace) -> int:
@@ -708,6 +765,7 @@ COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     _add_record,
     _add_sweep,
     _add_tune,
+    _add_config,
 ]
 
 

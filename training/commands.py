@@ -1,4 +1,4 @@
-"""``snmode train``: the handler behind `snmode_drake.cli`.
+"""``snmode train`` and ``snmode config``: the handlers behind `snmode_drake.cli`.
 
 Everything that can be checked is checked before training starts: the dataset (a name or a
 ``.npz`` / ``.csv`` file of one's own demonstrations), the solver, the config file and the
@@ -15,6 +15,7 @@ import contextlib
 import json
 import os
 import platform
+import shlex
 import signal
 import subprocess
 import sys
@@ -116,11 +117,13 @@ def prepare(args: argparse.Namespace):
     from snmode_drake.evaluate import load_dataset
     from training.config import default_config, load_config
 
+    sets = getattr(args, "set", None) or []
     if args.max_time is not None and not args.max_time > 0:
         raise ValueError(f"--max-time: must be a positive number of seconds, got {args.max_time}")
     check_writable(args.out)
     ds = load_dataset(args.dataset, getattr(args, "root", None), getattr(args, "manifold", None))
     cfg = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
+    cfg = apply_sets(cfg, sets)
     changes = {}
     if args.solver is not None:
         changes["solver"] = args.solver
@@ -131,6 +134,20 @@ def prepare(args: argparse.Namespace):
     if changes:
         cfg = cfg.replace(**changes)
     return ds, cfg
+
+
+def apply_sets(cfg, sets: list[str]):
+    """``cfg`` with the ``--set KEY=VALUE`` arguments applied; ConfigError naming the one that
+    cannot be (an unknown key, a value of the wrong type)."""
+    from training.config import ConfigError, apply_overrides, parse_assignments
+
+    if not sets:
+        return cfg
+    try:
+        return apply_overrides(cfg, parse_assignments(sets))
+    except ConfigError as e:
+        msg = str(e)
+        raise ConfigError(msg if msg.startswith("--set") else f"--set {msg}") from None
 
 
 def stage_rmse_text(stage_rmse: dict[str, float]) -> str:
@@ -259,6 +276,57 @@ def _reconstruct(args: argparse.Namespace) -> str:
     ):
         if value is not None:
             parts += [flag, str(value)]
+    for item in getattr(args, "set", None) or []:
+        parts += ["--set", shlex.quote(item)]
     if getattr(args, "direct", False):
         parts.append("--direct")
     return " ".join(parts)
+
+
+def config_command(args: argparse.Namespace) -> str:
+    """The ``snmode config`` command that makes this config (without --out and --header)."""
+    parts = ["snmode", "config"]
+    for flag, value in (
+        ("--dataset", args.dataset),
+        ("--manifold", args.manifold),
+        ("--root", getattr(args, "root", None)),
+        ("--config", args.config),
+    ):
+        if value is not None:
+            parts += [flag, value]
+    for item in args.set or []:
+        parts += ["--set", item]
+    return shlex.join(parts)
+
+
+def run_config(args: argparse.Namespace) -> int:
+    """``snmode config``: the training config that ``snmode train`` would use, as YAML, on
+    stdout or written atomically to ``--out`` (which must not exist unless ``--force``)."""
+    from snmode_drake.evaluate import load_dataset
+    from training.config import ConfigError, default_config, dump_config, load_config
+
+    try:
+        out = None
+        if args.out is not None:
+            out = check_writable(args.out)
+            if out.exists() and not args.force:
+                raise ValueError(f"--out {out}: exists (--force to overwrite)")
+            if args.config is not None and out.resolve() == Path(args.config).resolve():
+                raise ValueError(f"--out {out}: is the --config file it is read from")
+        if args.dataset is not None:
+            manifold = load_dataset(args.dataset, args.root, args.manifold).manifold
+        else:
+            manifold = args.manifold
+        cfg = load_config(args.config, manifold) if args.config else default_config(manifold)
+        cfg = apply_sets(cfg, args.set or [])
+    except (ConfigError, ValueError, KeyError, FileNotFoundError) as e:
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
+        print(f"snmode config: {msg}", file=sys.stderr)
+        return 2
+    header = "\n".join([*(args.header or []), f"made with: {config_command(args)}"])
+    text = dump_config(cfg, out, header=header)
+    if out is None:
+        sys.stdout.write(text)
+    else:
+        print(f"wrote {out}")
+    return 0

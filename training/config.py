@@ -267,6 +267,41 @@ def apply_overrides(cfg: TrainConfig, overrides: dict[str, Any], where: str = ""
         raise ConfigError(str(e)) from None
 
 
+def parse_assignments(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``["shoot_f.steps=44800", "solver=ts"]`` (the ``--set`` arguments of ``snmode train``
+    and ``snmode config``) as the nested overrides ``{"shoot_f": {"steps": 44800}, "solver":
+    "ts"}`` that `apply_overrides` takes. A value is read as a YAML scalar (``3e-4``, ``true``,
+    ``none``); ConfigError naming the argument for one without ``=`` or with an empty or
+    too deep key. The keys themselves are checked by `apply_overrides`."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        parts = key.strip().split(".")
+        if not sep or not all(parts) or len(parts) > 2:
+            raise ConfigError(
+                f"--set {item!r}: expected KEY=VALUE with KEY a field (solver) or "
+                f"stage.field (shoot_f.steps, model.hidden)"
+            )
+        try:
+            value = yaml.safe_load(text) if text.strip() else text
+        except yaml.YAMLError:
+            value = text
+        if isinstance(value, dict | list):
+            raise ConfigError(f"--set {item!r}: the value must be a single number, word or flag")
+        if len(parts) == 1:
+            if isinstance(out.get(parts[0]), dict):
+                raise ConfigError(f"--set {item!r}: {parts[0]} is a block; set its fields")
+            out[parts[0]] = value
+        else:
+            block = out.setdefault(parts[0], {})
+            if not isinstance(block, dict):
+                raise ConfigError(f"--set {item!r}: {parts[0]} was set as a value before")
+            block[parts[1]] = value
+    return out
+
+
 def _coerce(obj, key: str, value):
     """YAML reads ``1e-3`` as a string and ``3`` as an int where a float is meant: accept
     numbers given either way for float fields."""

@@ -56,6 +56,23 @@ def test_train_verify_eval(files, tmp_path, capsys):
     assert plot.stat().st_size > 10_000
 
 
+def test_set_changes_the_config_over_the_file_and_is_recorded(files, tmp_path, capsys):
+    data, cfg = files
+    out = tmp_path / "m.npz"
+    argv = ["train", "--dataset", str(data), "--config", str(cfg), "--out", str(out), "--quiet"]
+    sets = ["--set", "shoot_f.steps=4", "--set", "shoot_f.lambda_ms=0.25"]
+    sets += ["--set", "method=midpoint"]
+    assert main([*argv, *sets, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["model"] == str(out)
+    prov = load_model(out).provenance
+    assert prov["train_config"]["shoot_f"]["steps"] == 4  # the file's 15, changed
+    assert prov["train_config"]["shoot_f"]["lambda_ms"] == 0.25
+    assert prov["train_config"]["tangent"]["steps"] == 15  # the file's, kept
+    assert prov["method"] == "midpoint"
+    sets_text = "--set shoot_f.steps=4 --set shoot_f.lambda_ms=0.25 --set method=midpoint"
+    assert sets_text in prov["command"]
+
+
 def test_train_prints_the_rmse_at_the_end_of_each_stage(files, tmp_path, capsys):
     data, cfg = files
     argv = ["train", "--dataset", str(data), "--config", str(cfg), "--quiet"]
@@ -121,6 +138,9 @@ def test_eval_of_a_model_whose_solution_leaves_the_manifold(files, tmp_path, cap
         (["--dataset", "DATA", "--config", "CFG_BAD"], "shoot_f.lr: must be a finite number > 0"),
         (["--dataset", "DATA", "--out", "/nonexistent/dir/m.npz"], "does not exist"),
         (["--dataset", "DATA", "--max-time", "-1"], "--max-time: must be a positive"),
+        (["--dataset", "DATA", "--set", "shoot_f.stepz=3"], "--set shoot_f.stepz: unknown key"),
+        (["--dataset", "DATA", "--set", "shoot_f.lr=0"], "--set shoot_f.lr: must be a finite"),
+        (["--dataset", "DATA", "--set", "steps"], "--set 'steps': expected KEY=VALUE"),
     ],
 )
 def test_bad_input_fails_before_training(files, tmp_path, capsys, args, message):
