@@ -334,7 +334,8 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
             "Train an sNMODE on a dataset with the three-stage strategy (1a tangents, "
             "1b multiple shooting of g, 2 Lyapunov function, 3 multiple shooting of f) or "
             "directly (--direct), and write a model file with its provenance. Progress bars go "
-            "to stderr. Ctrl-C or SIGTERM saves the best model so far (exit status 130). Exit "
+            "to stderr. --init MODEL fine-tunes a model file instead. Ctrl-C or SIGTERM saves "
+            "the best model so far (exit status 130). Exit "
             "status 2 on bad input (checked before training), 1 if training diverged."
         ),
     )
@@ -359,6 +360,15 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         "stage it stops early is named, with the steps it ran",
     )
     p.add_argument("--direct", action="store_true", help="stage 3 alone from random init")
+    p.add_argument(
+        "--init",
+        default=None,
+        metavar="MODEL",
+        help="fine-tune MODEL (a model file for the dataset's goal): stage 3 alone (the "
+        "config's shoot_f; e.g. --set shoot_f.steps=5000) from its weights, with its "
+        "architecture and, without --config, its training config; the result is never worse "
+        "than MODEL",
+    )
     p.add_argument("--out", required=True, help="model file to write (.npz)")
     p.add_argument("--root", default=None, help=ROOT_HELP)
     p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")

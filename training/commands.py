@@ -115,15 +115,26 @@ def machine() -> str:
 def prepare(args: argparse.Namespace):
     """Dataset and config from the command line; ValueError (ConfigError) on bad input."""
     from snmode_drake.evaluate import load_dataset
-    from training.config import default_config, load_config
+    from training.config import config_from_dict, default_config, load_config
 
     sets = getattr(args, "set", None) or []
     if args.max_time is not None and not args.max_time > 0:
         raise ValueError(f"--max-time: must be a positive number of seconds, got {args.max_time}")
     check_writable(args.out)
+    init = getattr(args, "init", None)
+    if init is not None and getattr(args, "direct", False):
+        raise ValueError("--init and --direct: --init fine-tunes a model (stage 3 alone from it)")
     ds = load_dataset(args.dataset, getattr(args, "root", None), getattr(args, "manifold", None))
-    cfg = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
+    start = load_start_model(init, ds) if init is not None else None
+    if args.config:
+        cfg = load_config(args.config, ds.manifold)
+    elif start is not None and start.provenance.get("train_config"):
+        cfg = config_from_dict(start.provenance["train_config"], ds.manifold)
+    else:
+        cfg = default_config(ds.manifold)
     cfg = apply_sets(cfg, sets)
+    if start is not None:
+        cfg = cfg.replace(model=start.config)  # the architecture is the model file's
     changes = {}
     if args.solver is not None:
         changes["solver"] = args.solver
@@ -133,7 +144,40 @@ def prepare(args: argparse.Namespace):
         changes["direct"] = True
     if changes:
         cfg = cfg.replace(**changes)
+    if start is not None:
+        return ds, cfg, start
     return ds, cfg
+
+
+def load_start_model(path: str, ds):
+    """The torch model of ``--init``'s file, checked against the dataset: ValueError naming the
+    mismatch (another manifold, another equilibrium than the dataset's goal)."""
+    import numpy as np
+
+    from snmode_drake.modelfile import ModelFileError
+    from snmode_drake.nmode import SNMODE
+
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"--init {path}: not found")
+    try:
+        model = SNMODE.load(p)
+    except (ModelFileError, KeyError, ValueError, OSError) as e:
+        raise ValueError(f"--init {path}: not a model file snmode can read ({e})") from None
+    if model.manifold.name != ds.manifold.name:
+        raise ValueError(
+            f"--init {path}: a model on {model.manifold.name}, the dataset {ds.name} is on "
+            f"{ds.manifold.name}"
+        )
+    x_e = model.x_e.detach().numpy()
+    gap = float(ds.manifold.dist(x_e, ds.goal))
+    scale = float(np.mean(ds.goal_distances())) or 1.0
+    if not gap <= 1e-6 * scale:
+        raise ValueError(
+            f"--init {path}: its equilibrium is {gap:.3g} from the goal of {ds.name} (the "
+            "equilibrium is fixed by construction; a model for another goal cannot be tuned to it)"
+        )
+    return model
 
 
 def apply_sets(cfg, sets: list[str]):
@@ -182,7 +226,31 @@ def provenance(args, ds, cfg, result, command: str) -> dict:
         "diverged": result.diverged,
         "nonfinite_steps": result.nonfinite_steps,
         "time_cut": result.time_cut,
+        **({"init": init_record(args.init, result)} if getattr(args, "init", None) else {}),
     }
+
+
+def init_record(path: str, result) -> dict:
+    """What a fine-tuned model's provenance says of the model it started from."""
+    from snmode_drake.modelfile import read_model_file
+
+    prov = read_model_file(path).meta.get("provenance", {})
+    return {
+        "path": str(path),
+        "sha256": file_sha256(path),
+        "start_rmse": result.start_rmse,
+        **{k: prov[k] for k in ("command", "commit", "rmse", "seed", "elapsed_s") if k in prov},
+    }
+
+
+def file_sha256(path: str) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 def save_result(path, args, ds, cfg, result, command: str):
@@ -202,7 +270,7 @@ def run_train(args: argparse.Namespace) -> int:
     from training.trainer import Trainer
 
     try:
-        ds, cfg = prepare(args)
+        ds, cfg, *start = prepare(args)
         trainer = Trainer(
             ds,
             cfg,
@@ -210,16 +278,21 @@ def run_train(args: argparse.Namespace) -> int:
             max_time=args.max_time,
             progress=not args.quiet,
             threads=getattr(args, "threads", 1),
+            model=start[0] if start else None,
+            fine_tune=bool(start),
         )
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"snmode train: {e}", file=sys.stderr)
         return 2
     command = "snmode " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["train"] else None
     command = command or _reconstruct(args)
+    mode = "direct" if cfg.direct else "three-stage"
+    if start:
+        mode = f"fine-tuning {args.init} ({cfg.shoot_f.steps} stage-3 steps)"
     print(
         f"training {ds.name} on {ds.manifold.name}: {ds.n_demos} demos x {ds.n_samples} samples, "
         f"solver {cfg.solver}/{cfg.method}, stride {cfg.stride}, "
-        f"{'direct' if cfg.direct else 'three-stage'}, seed {args.seed}",
+        f"{mode}, seed {args.seed}",
         file=sys.stderr,
     )
     git_commit()  # the tree as training starts (see git_commit)
@@ -239,6 +312,7 @@ def run_train(args: argparse.Namespace) -> int:
         "interrupted": result.interrupted,
         "diverged": result.diverged,
         "time_cut": result.time_cut,
+        **({"start_rmse": result.start_rmse} if start else {}),
     }
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -248,6 +322,8 @@ def run_train(args: argparse.Namespace) -> int:
         per = ", ".join(f"{v:.4g}" for v in result.rmse_per_demo)
         print(f"RMSE {result.rmse:.4g} (per demo: {per})")
         print(f"time {summary['elapsed_s']:.1f} s ({stages})")
+        if result.start_rmse is not None:
+            print(f"RMSE of {args.init} before fine-tuning: {result.start_rmse:.4g}")
         if result.stage_rmse:
             print(f"RMSE at the end of each stage: {stage_rmse_text(result.stage_rmse)}")
     if result.time_cut:
@@ -270,6 +346,7 @@ def _reconstruct(args: argparse.Namespace) -> str:
         ("--solver", args.solver),
         ("--method", getattr(args, "method", None)),
         ("--config", args.config),
+        ("--init", getattr(args, "init", None)),
         ("--seed", args.seed),
         ("--max-time", args.max_time),
         ("--out", args.out),

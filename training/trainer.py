@@ -9,7 +9,8 @@ Stages (`training.config` has their settings):
 3.  ``shoot_f``: fine-tune every parameter of the assembled stable field ``f`` by multiple
     shooting; a full-length evaluation every ``eval_every`` steps keeps the best model.
 
-Direct training is stage 3 alone from the random initialisation.
+Direct training is stage 3 alone from the random initialisation; fine-tuning (``fine_tune``) is
+stage 3 alone from a given model, which is the best model until an evaluation beats it.
 
 Multiple shooting (eq. multishoot-loss): each demo is cut into ``K`` consecutive fragments of
 ``n`` steps (at a random phase each step, so that every sample is used). Each fragment's initial
@@ -83,6 +84,8 @@ class TrainResult:
     #: stages that ``max_time`` stopped before their configured steps: name -> (steps run,
     #: steps configured)
     time_cut: dict[str, tuple[int, int]] = field(default_factory=dict)
+    #: fine-tuning: the reproduction RMSE of the given model before stage 3 (None otherwise)
+    start_rmse: float | None = None
 
     def time_cut_text(self) -> str:
         """The stages stopped early, e.g. ``"stage shoot_f after 512 of 774 steps"``."""
@@ -139,6 +142,8 @@ class Trainer:
         progress: show tqdm progress bars.
         on_step: called with each history row (stage, step, loss, elapsed, ...).
         model: continue from (a copy of) this model instead of a fresh one.
+        fine_tune: run stage 3 alone (the config's ``shoot_f``) from ``model``, which counts
+            as the best model until an evaluation beats it: the result is never worse than it.
         threads: torch intra-op threads while training (default 1: the tensors are small, and
             on a loaded 2-core machine more threads made a batched SPD(2) step 16 times slower,
             19 s against 1.2 s; None leaves torch's setting).
@@ -155,7 +160,12 @@ class Trainer:
         on_step: Callable[[dict], None] | None = None,
         model: SNMODE | None = None,
         threads: int | None = 1,
+        fine_tune: bool = False,
     ):
+        if fine_tune and model is None:
+            raise ValueError("fine_tune: needs the model to start from")
+        if fine_tune and config.direct:
+            raise ValueError("fine_tune: stage 3 from a given model, not direct training")
         if max_time is not None and not (max_time > 0 and math.isfinite(max_time)):
             raise ValueError(f"max_time: must be a positive number of seconds, got {max_time!r}")
         # SPD data train at unit scale and the model is folded back exactly (training.scaling)
@@ -169,6 +179,8 @@ class Trainer:
         self.on_step = on_step
         self.dtype = torch.float64 if config.dtype == "float64" else torch.float32
         self.threads = threads
+        self.fine_tune = fine_tune
+        self.start_rmse: float | None = None
         torch.manual_seed(self.seed)
         self.gen = torch.Generator().manual_seed(self.seed)
         self.data = _Data(dataset, config, self.dtype)
@@ -291,7 +303,9 @@ class Trainer:
 
     def run(self) -> TrainResult:
         cfg = self.cfg
-        if cfg.direct:
+        if self.fine_tune:
+            plan = [("shoot_f", cfg.shoot_f)]
+        elif cfg.direct:
             direct = dataclasses.replace(cfg.shoot_f, steps=cfg.direct_steps)
             plan = [("shoot_f", direct)]
         else:
@@ -305,6 +319,10 @@ class Trainer:
         diverged = None
         carry = 0.0
         try:
+            if self.fine_tune:  # the given model is the one to beat
+                self.start_rmse = self.evaluate("f")[0]
+                if math.isfinite(self.start_rmse):
+                    self.best = (self.start_rmse, copy.deepcopy(self.model.state_dict()))
             for name, stage in plan:
                 t_stage = time.perf_counter()
                 budget = budgets.get(name)
@@ -342,6 +360,7 @@ class Trainer:
             diverged=diverged,
             nonfinite_steps=self.nonfinite,
             time_cut=dict(self.time_cut),
+            start_rmse=self.start_rmse,
         )
 
     def _params(self, name: str):
@@ -373,7 +392,13 @@ class Trainer:
             trajs = self._lyapunov_trajectories()
         bar = tqdm(
             total=st.steps,
-            desc=f"stage {STAGE_TITLES[name]}" if not self.cfg.direct else "direct (stage 3)",
+            desc=(
+                "fine-tune (stage 3)"
+                if self.fine_tune
+                else "direct (stage 3)"
+                if self.cfg.direct
+                else f"stage {STAGE_TITLES[name]}"
+            ),
             disable=not self.progress,
             leave=True,
             dynamic_ncols=True,

@@ -73,6 +73,60 @@ def test_set_changes_the_config_over_the_file_and_is_recorded(files, tmp_path, c
     assert sets_text in prov["command"]
 
 
+def test_init_fine_tunes_a_model_and_records_what_it_started_from(files, tmp_path, capsys):
+    from training.commands import file_sha256
+
+    data, cfg = files
+    first = tmp_path / "first.npz"
+    argv = ["train", "--dataset", str(data), "--quiet", "--json"]
+    assert main([*argv, "--config", str(cfg), "--seed", "3", "--out", str(first)]) == 0
+    before = json.loads(capsys.readouterr().out)
+    tuned = tmp_path / "tuned.npz"
+    # no --config: the first model's training config, with stage 3's steps changed
+    assert (
+        main([*argv, "--init", str(first), "--set", "shoot_f.steps=40", "--out", str(tuned)]) == 0
+    )
+    after = json.loads(capsys.readouterr().out)
+    assert after["start_rmse"] == pytest.approx(before["rmse"], rel=1e-6)
+    assert after["rmse"] <= after["start_rmse"]  # the start is the model to beat
+    assert list(after["stage_times_s"]) == ["shoot_f"]  # stage 3 alone
+    prov = load_model(tuned).provenance
+    assert prov["train_config"]["shoot_f"]["steps"] == 40
+    assert prov["train_config"]["tangent"]["steps"] == 15  # the first model's config
+    assert prov["train_config"]["model"] == load_model(first).provenance["train_config"]["model"]
+    init = prov["init"]
+    assert init["path"] == str(first) and init["sha256"] == file_sha256(first)
+    assert init["rmse"] == before["rmse"] and init["seed"] == 3
+    assert init["start_rmse"] == after["start_rmse"]
+    assert "--init" in prov["command"]
+    assert main(["verify", str(tuned), "--points", "2000"]) == 0
+
+
+def test_init_refuses_a_model_for_another_manifold_or_goal(files, tmp_path, capsys):
+    from snmode_drake.datasets import Dataset
+
+    data, cfg = files
+    model = tmp_path / "m.npz"
+    argv = ["train", "--quiet", "--out", str(tmp_path / "new.npz")]
+    assert main([*argv[:2], "--dataset", str(data), "--config", str(cfg), "--out", str(model)]) == 0
+    capsys.readouterr()
+    r3 = small_dataset("R3").save_npz(tmp_path / "r3.npz")
+    assert main([*argv, "--dataset", str(r3), "--init", str(model)]) == 2
+    assert "a model on S3, the dataset small-R3 is on R3" in capsys.readouterr().err
+    ds = small_dataset("S3")
+    other = Dataset("moved", ds.manifold, ds.demos, ds.times, ds.demos[0, 0])
+    moved = other.save_npz(tmp_path / "moved.npz")
+    assert main([*argv, "--dataset", str(moved), "--init", str(model)]) == 2
+    assert "its equilibrium is" in capsys.readouterr().err
+    assert main([*argv, "--dataset", str(data), "--init", str(model), "--direct"]) == 2
+    assert "--init and --direct" in capsys.readouterr().err
+    assert main([*argv, "--dataset", str(data), "--init", str(tmp_path / "none.npz")]) == 2
+    assert "none.npz: not found" in capsys.readouterr().err
+    assert main([*argv, "--dataset", str(data), "--init", str(cfg)]) == 2
+    assert "not a model file snmode can read" in capsys.readouterr().err
+    assert not (tmp_path / "new.npz").exists()
+
+
 def test_train_prints_the_rmse_at_the_end_of_each_stage(files, tmp_path, capsys):
     data, cfg = files
     argv = ["train", "--dataset", str(data), "--config", str(cfg), "--quiet"]
