@@ -134,7 +134,8 @@ def prepare(args: argparse.Namespace):
         cfg = default_config(ds.manifold)
     cfg = apply_sets(cfg, sets)
     if start is not None:
-        cfg = cfg.replace(model=start.config)  # the architecture is the model file's
+        # the architecture is the model file's; fine-tuning is stage 3 whatever the config says
+        cfg = cfg.replace(model=start.config, direct=False)
     changes = {}
     if args.solver is not None:
         changes["solver"] = args.solver
