@@ -102,6 +102,17 @@ def test_init_fine_tunes_a_model_and_records_what_it_started_from(files, tmp_pat
     assert main(["verify", str(tuned), "--points", "2000"]) == 0
 
 
+def test_init_fine_tunes_a_directly_trained_model(files, tmp_path, capsys):
+    data, cfg = files
+    first, tuned = tmp_path / "direct.npz", tmp_path / "tuned.npz"
+    argv = ["train", "--dataset", str(data), "--quiet"]
+    assert main([*argv, "--config", str(cfg), "--direct", "--out", str(first)]) == 0
+    assert main([*argv, "--init", str(first), "--out", str(tuned)]) == 0  # its config's direct
+    prov = load_model(tuned).provenance
+    assert prov["direct"] is False and list(prov["stage_times_s"]) == ["shoot_f"]
+    assert prov["rmse"] <= prov["init"]["rmse"]
+
+
 def test_init_refuses_a_model_for_another_manifold_or_goal(files, tmp_path, capsys):
     from snmode_drake.datasets import Dataset
 
