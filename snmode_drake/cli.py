@@ -523,6 +523,7 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         "--method", choices=tuple(METHODS), default=None, help="stepper (default: euler)"
     )
     p.add_argument("--config", default=None, help="base YAML config the search is centred on")
+    _add_set(p)
     p.add_argument(
         "--max-time-per-trial",
         dest="max_time",

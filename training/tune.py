@@ -93,7 +93,7 @@ import numpy as np
 import optuna
 
 from snmode_drake.fileio import write_atomic
-from training.commands import check_writable, sigterm_as_interrupt
+from training.commands import apply_sets, check_writable, sigterm_as_interrupt
 from training.config import STAGES, ConfigError, TrainConfig, config_from_dict, dump_config
 
 if TYPE_CHECKING:
@@ -227,6 +227,7 @@ class TuneJob:
     max_shot: int
     command: str
     base_path: str | None = None  # --config, None for the manifold's defaults
+    base_sets: tuple[str, ...] = ()  # the --set arguments applied over it
     train_command: str = ""  # the `snmode train` that trains the best config
 
 
@@ -260,6 +261,8 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
         _check_output("--record", record, (".json",), "the study's record")
     ds = load_dataset(args.dataset, args.root, args.manifold)
     base = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
+    sets = tuple(getattr(args, "set", None) or ())
+    base = apply_sets(base, list(sets))
     changes = {k: v for k, v in (("solver", args.solver), ("method", args.method)) if v}
     base = base.replace(**changes) if changes else base
     Trainer(ds, base, seed=args.seed, progress=False)  # the data suit the base config
@@ -283,6 +286,7 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
         max_shot=max_shot_length(ds.n_samples, base.stride),
         command=_command(args),
         base_path=args.config,
+        base_sets=sets,
         train_command=shlex.join(
             [
                 "snmode",
@@ -330,6 +334,8 @@ def _command(args: argparse.Namespace) -> str:
     ):
         if value is not None:
             parts += [flag, str(value)]
+    for item in getattr(args, "set", None) or []:
+        parts += ["--set", item]
     return shlex.join(parts)
 
 
@@ -517,11 +523,13 @@ def config_header(study: optuna.Study, job: TuneJob, best: optuna.trial.FrozenTr
     trials = study.get_trials(deepcopy=False)  # in trial-number order: the base config's first
     first = trials[0].value if trials else None
     zero = f"; its trial 0: RMSE {first:.6g}" if first is not None else ""
+    sets = " with " + " ".join(f"--set {s}" for s in job.base_sets) if job.base_sets else ""
     lines = [
         f"snmode tune: trial {best.number}, RMSE {best.value:.6g}, the best of {c['complete']} "
         f"complete trials ({c['trials']} in all) of study {job.study_name} in "
         f"{hide_password(job.storage)}" + (f", trained {trained}" if trained else "") + ".",
-        f"Base config: {job.base_path or 'the defaults of ' + job.dataset.manifold.name}{zero}.",
+        f"Base config: {job.base_path or 'the defaults of ' + job.dataset.manifold.name}"
+        f"{sets}{zero}.",
         f"Record: {job.sidecar}. The commands that ran the study's trials:",
         *(f"  {command}" for command in study_commands(study)),
         f"Train it: {job.train_command}",

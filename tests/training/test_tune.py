@@ -369,6 +369,23 @@ def test_a_new_study_tries_the_base_config_first(files, tmp, monkeypatch):
     assert len(trials) == 3 and trials[2].params != first.params
 
 
+def test_set_changes_the_base_config_and_the_header_says_so(files, tmp, monkeypatch):
+    data, cfg = files
+    _fake_run(monkeypatch, [0.3, 0.2])
+    rc, url, out = _tune(
+        files, tmp, "--trials", "1", "--set", "stride=2", "--set", "pin_start=true"
+    )
+    assert rc == 0
+    first = _study(url, "s").trials[0]
+    assert (
+        first.user_attrs["config"]
+        == load_config(cfg, "S3").replace(stride=2, pin_start=True).to_dict()
+    )
+    text = out.read_text()
+    assert f"# Base config: {cfg} with --set stride=2 --set pin_start=true; its trial 0" in text
+    assert load_config(out).stride == 2 and load_config(out).pin_start is True
+
+
 def test_base_params_are_clipped_into_the_ranges():
     base = default_config("S3").replace(shoot_f=StageConfig(shot_min=10, shot_max=100))
     params = tune.base_params(base, max_shot=60)
@@ -397,6 +414,7 @@ def test_base_params_are_clipped_into_the_ranges():
         (["--storage", "nosuchdb://x"], "--storage nosuchdb://x: cannot open"),
         (["--storage", "postgresql://me:secret@nowhere/db"], "postgresql://me:***@nowhere/db"),
         (["--study", "TAKEN"], "belongs to dataset 'other-data'"),
+        (["--set", "shoot_f.stepz=3"], "--set shoot_f.stepz: unknown key"),
     ],
 )
 def test_bad_input_fails_before_any_trial(files, tmp, capsys, monkeypatch, args, message):
