@@ -263,4 +263,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from snmode_drake.cli import run_main
+
+    raise SystemExit(run_main(main))

@@ -139,4 +139,6 @@ def write_json(args, times: dict, med: dict, paired: float) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from snmode_drake.cli import run_main
+
+    raise SystemExit(run_main(main))

@@ -391,4 +391,6 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.path.insert(0, str(ROOT))
-    raise SystemExit(main())
+    from snmode_drake.cli import run_main
+
+    raise SystemExit(run_main(main))

@@ -727,4 +727,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from snmode_drake.cli import run_main
+
+    raise SystemExit(run_main(main))

@@ -798,14 +798,25 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI on ``argv`` (default: ``sys.argv[1:]``) and return the exit code."""
-    try:
+
+    def dispatch() -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         handler = getattr(args, "handler", None)
         if handler is None:
             parser.print_help()
             return 0
-        code = int(handler(args) or 0)
+        return int(handler(args) or 0)
+
+    return run_main(dispatch)
+
+
+def run_main(fn: Callable[[], int | None]) -> int:
+    """``fn()``'s exit code (None counts as 0), ending quietly with 141 when whoever read
+    stdout has gone: the CLI and the scripts of ``experiments/`` and ``benchmarks/`` run their
+    ``main`` through it (``python experiments/report.py | head``)."""
+    try:
+        code = int(fn() or 0)
         sys.stdout.flush()
         return code
     except BrokenPipeError:

@@ -11,6 +11,8 @@ import pytest
 import snmode_drake
 from snmode_drake.cli import main
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 def test_help_exits_zero_and_lists_demo(capsys):
     with pytest.raises(SystemExit) as exc:
@@ -79,6 +81,40 @@ def test_closed_stdout_ends_quietly_with_sigpipe_status():
     proc.stderr.close()
     assert proc.wait(timeout=60) == 141, stderr
     assert "Traceback" not in stderr and "BrokenPipeError" not in stderr, stderr
+
+
+SCRIPTS = sorted(
+    p.relative_to(ROOT).as_posix()
+    for folder in ("experiments", "benchmarks")
+    for p in (ROOT / folder).glob("*.py")
+    if '__name__ == "__main__"' in p.read_text()
+)
+
+
+@pytest.mark.parametrize("wrapped", [False, True])
+def test_run_main_ends_quietly_when_the_reader_has_gone(wrapped):
+    # What `python experiments/report.py | head -0` does to a script that prints: without
+    # run_main the interpreter's last flush fails and says so (BrokenPipeError, a failure status)
+    code = "print('Met per family: ...')"
+    if wrapped:
+        code = f"from snmode_drake.cli import run_main\nraise SystemExit(run_main(lambda: {code}))"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    proc.stdout.close()
+    stderr = proc.stderr.read()
+    proc.stderr.close()
+    if wrapped:
+        assert proc.wait(timeout=60) == 141 and stderr == "", stderr
+    else:
+        assert proc.wait(timeout=60) != 0 and "BrokenPipeError" in stderr
+
+
+@pytest.mark.parametrize("script", SCRIPTS)
+def test_every_script_runs_its_main_through_run_main(script):
+    text = (ROOT / script).read_text()
+    main_block = text[text.index('if __name__ == "__main__":') :]
+    assert "raise SystemExit(run_main(main))" in main_block
 
 
 def test_broken_pipe_of_another_kind_is_not_swallowed(monkeypatch):
