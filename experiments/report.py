@@ -178,7 +178,7 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     if not rows:
         return []
     out = ["## Tuned configs (`snmode tune`) on the solver comparison", ""]
-    if any("-pin.yaml" in r["command"] for r in rows):
+    if any(_config_of(r) for r in rows):  # the legend of the config names
         out += [
             "A config named `*-std-pin.yaml` is the tuned config of the same name without the "
             "suffix, with `standardize: scalar` and `pin_start: true` added, and `*-pin.yaml` "
