@@ -468,6 +468,13 @@ def _add_eval(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--method", choices=tuple(METHODS), default=None, help="override the stepper")
     p.add_argument("--stride", type=int, default=None, help="override the sample stride")
     p.add_argument("--plot", default=None, help="also draw demos against solutions (PNG)")
+    p.add_argument(
+        "--curve",
+        default=None,
+        metavar="FILE.png",
+        help="also draw the learning curves that snmode train recorded in the model file: "
+        "each stage's loss and stage 3's reproduction RMSE",
+    )
     p.add_argument("--root", default=None, help=ROOT_HELP)
     p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")

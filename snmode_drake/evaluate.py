@@ -4,7 +4,8 @@ The solution started at each demo's first point is computed by the model's own s
 and stride (from its training provenance; overridable) on the demo's time grid, and compared
 with the demo by the manifold distance (`snmode_drake.metrics`). Prints the RMSE over all
 demos and per demo (absolute, and relative to the dataset's mean distance to the goal); with
-``--plot FILE`` draws demos (blue) against solutions (orange) in the dataset pictures' views.
+``--plot FILE`` draws demos (blue) against solutions (orange) in the dataset pictures' views,
+and ``--curve FILE`` the learning curves that ``snmode train`` recorded in the model file.
 Exit status 2 on bad input.
 """
 
@@ -20,6 +21,13 @@ from snmode_drake.metrics import Reproduction, reproduction
 
 DEMO_COLOR = "tab:blue"
 SOLUTION_COLOR = "tab:orange"
+#: the training stages in their order, as the learning-curve picture names them
+CURVE_STAGES = {
+    "tangent": ("1a tangents (g)", "tab:blue"),
+    "shoot_g": ("1b shooting (g)", "tab:orange"),
+    "lyapunov": ("2 Lyapunov function", "tab:green"),
+    "shoot_f": ("3 shooting (f)", "tab:red"),
+}
 
 
 def evaluate_model(
@@ -99,6 +107,51 @@ def plot_reproduction(rep: Reproduction, manifold, goal, out, *, title: str = ""
     return save_figure(fig, out)
 
 
+def plot_curves(curves: dict, out, *, title: str = ""):
+    """The learning curves of a model file's provenance (``snmode train`` records them): the
+    fitting loss of stages 1a, 1b and 3 (squared distances, the stages one after another),
+    stage 2's loss on its own axis (it reaches 0 once V decays along every trajectory), and
+    stage 3's reproduction RMSE against its step with the best so far, the model kept."""
+    from matplotlib.figure import Figure
+
+    from snmode_drake.datasets.plot import save_figure
+
+    fig = Figure(figsize=(13, 3.8), dpi=150)
+    fit_ax, lyap_ax, rmse_ax = fig.subplots(1, 3)
+    offset = 0
+    for name, (label, color) in CURVE_STAGES.items():
+        if name not in curves:
+            continue
+        x = offset + np.asarray(curves[name]["step"]) + 1
+        loss = np.asarray(curves[name]["loss"], dtype=float)
+        if name == "lyapunov":
+            lyap_ax.plot(x - offset, np.maximum(loss, loss.max() * 1e-12), lw=1, color=color)
+            lyap_ax.set_yscale("log")
+            lyap_ax.set_title("floored at 1e-12 of its largest", fontsize=8)
+        else:
+            fit_ax.plot(x, loss, lw=1, color=color, label=label)
+        offset = int(x[-1])
+        fit_ax.axvline(offset, color="0.85", lw=0.8)
+    fit_ax.set_yscale("log")
+    fit_ax.set_xlabel("step (the stages one after another)")
+    fit_ax.set_ylabel("shooting / tangent loss (mean of each stretch)")
+    fit_ax.legend(fontsize=7, frameon=False)
+    lyap_ax.set_xlabel("stage 2 step")
+    lyap_ax.set_ylabel("Lyapunov loss (mean of each stretch)")
+    if "rmse" in curves:
+        step = np.asarray(curves["rmse"]["step"]) + 1
+        rmse = np.asarray(curves["rmse"]["rmse"], dtype=float)
+        rmse_ax.plot(step, rmse, lw=0.8, color="0.6", label="best of each stretch")
+        rmse_ax.plot(step, np.minimum.accumulate(rmse), lw=1.5, label="best so far (kept)")
+        rmse_ax.set_title(f"best {rmse.min():.4g}", fontsize=8)
+        rmse_ax.legend(fontsize=7, frameon=False)
+    rmse_ax.set_xlabel("stage 3 step")
+    rmse_ax.set_ylabel("reproduction RMSE")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, out)
+
+
 def run_eval(args: argparse.Namespace) -> int:
     from snmode_drake.modelfile import ModelFileError
     from snmode_drake.runtime import load_model
@@ -109,6 +162,12 @@ def run_eval(args: argparse.Namespace) -> int:
         if not name:
             raise ValueError(f"{args.model}: records no dataset; pass --dataset NAME")
         ds = load_dataset(name, args.root, getattr(args, "manifold", None))
+        curves = model.provenance.get("curves")
+        if getattr(args, "curve", None) and not curves:
+            raise ValueError(
+                f"--curve: {args.model} records no learning curves (a model file from an older "
+                "snmode train, or not trained by it)"
+            )
     except (ModelFileError, ValueError, FileNotFoundError, NotImplementedError) as e:
         print(f"snmode eval: {e}", file=sys.stderr)
         return 2
@@ -145,6 +204,13 @@ def run_eval(args: argparse.Namespace) -> int:
             print(f"snmode eval: --plot: {e}", file=sys.stderr)
             return 2
         report["plot"] = args.plot
+    if getattr(args, "curve", None):
+        try:
+            plot_curves(curves, args.curve, title=f"{args.model} ({ds.name})")
+        except (ValueError, OSError) as e:
+            print(f"snmode eval: --curve: {e}", file=sys.stderr)
+            return 2
+        report["curve"] = args.curve
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -160,6 +226,8 @@ def run_eval(args: argparse.Namespace) -> int:
         print(f"  demo {i}: RMSE {v:.4g}, final distance {rep.errors[i, -1]:.4g}")
     if args.plot:
         print(f"wrote {args.plot}")
+    if getattr(args, "curve", None):
+        print(f"wrote {args.curve}")
     return 0
 
 

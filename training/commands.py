@@ -24,6 +24,9 @@ import threading
 import time
 from pathlib import Path
 
+#: stretches of steps per stage that a model file's learning curves keep (`training_curves`)
+CURVE_POINTS = 200
+
 
 def _interrupt(signum, frame):
     raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
@@ -228,7 +231,35 @@ def provenance(args, ds, cfg, result, command: str) -> dict:
         "nonfinite_steps": result.nonfinite_steps,
         "time_cut": result.time_cut,
         **({"init": init_record(args.init, result)} if getattr(args, "init", None) else {}),
+        "curves": training_curves(result.history),
     }
+
+
+def training_curves(history: list[dict], points: int = CURVE_POINTS) -> dict:
+    """The run's learning curves, small enough for the model file (`snmode eval --curve` draws
+    them): per stage the mean loss over at most ``points`` equal stretches of its steps
+    (``{"step": [last step of each], "loss": [...]}``), and under ``"rmse"`` the best
+    full-length evaluation of stage 3 in each stretch of its evaluations."""
+    import numpy as np
+
+    curves: dict[str, dict[str, list]] = {}
+    for stage in dict.fromkeys(row["stage"] for row in history):
+        rows = [r for r in history if r["stage"] == stage]
+        steps, losses = [], []
+        for part in np.array_split(np.arange(len(rows)), min(points, len(rows))):
+            vals = [rows[i]["loss"] for i in part]
+            steps.append(int(rows[part[-1]]["step"]))
+            losses.append(float(np.mean(vals)))
+        curves[stage] = {"step": steps, "loss": losses}
+    evals = [r for r in history if "rmse" in r and np.isfinite(r["rmse"])]
+    if evals:
+        steps, best = [], []
+        for part in np.array_split(np.arange(len(evals)), min(points, len(evals))):
+            i = min(part, key=lambda k: evals[k]["rmse"])
+            steps.append(int(evals[i]["step"]))
+            best.append(float(evals[i]["rmse"]))
+        curves["rmse"] = {"step": steps, "rmse": best}
+    return curves
 
 
 def init_record(path: str, result) -> dict:

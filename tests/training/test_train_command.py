@@ -138,6 +138,53 @@ def test_init_refuses_a_model_for_another_manifold_or_goal(files, tmp_path, caps
     assert not (tmp_path / "new.npz").exists()
 
 
+def test_the_model_file_keeps_the_learning_curves_and_eval_draws_them(files, tmp_path, capsys):
+    from snmode_drake.nmode import SNMODE
+
+    data, cfg = files
+    out = tmp_path / "m.npz"
+    argv = ["train", "--dataset", str(data), "--config", str(cfg), "--quiet", "--json"]
+    assert main([*argv, "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    curves = load_model(out).provenance["curves"]
+    assert set(curves) == {"tangent", "shoot_g", "lyapunov", "shoot_f", "rmse"}
+    assert curves["shoot_f"]["step"] == list(range(15))  # 15 steps: one stretch each
+    assert curves["rmse"]["step"] == [9, 14]  # evaluated every 10 steps and at the end
+    assert min(curves["rmse"]["rmse"]) == pytest.approx(summary["rmse"], rel=1e-9)
+    png = tmp_path / "curve.png"
+    assert main(["eval", str(out), "--dataset", str(data), "--curve", str(png)]) == 0
+    assert f"wrote {png}" in capsys.readouterr().out and png.stat().st_size > 20_000
+    # a model file without curves (an older snmode train's) is named, before any picture
+    old = tmp_path / "old.npz"
+    model = SNMODE.load(out)
+    model.save(old, provenance={k: v for k, v in model.provenance.items() if k != "curves"})
+    assert main(["eval", str(old), "--dataset", str(data), "--curve", str(tmp_path / "o.png")]) == 2
+    assert "records no learning curves" in capsys.readouterr().err
+    assert not (tmp_path / "o.png").exists()
+
+
+def test_training_curves_keep_a_mean_loss_and_the_best_rmse_per_stretch():
+    from training.commands import training_curves
+
+    history = [{"stage": "tangent", "step": k, "loss": float(k)} for k in range(1000)]
+    history += [
+        {
+            "stage": "shoot_f",
+            "step": k,
+            "loss": 1.0,
+            **({"rmse": 1.0 / (k + 1)} if k % 5 == 4 else {}),
+        }
+        for k in range(500)
+    ]
+    curves = training_curves(history, points=100)
+    assert len(curves["tangent"]["step"]) == 100
+    assert curves["tangent"]["step"][0] == 9 and curves["tangent"]["loss"][0] == 4.5  # 0..9
+    assert len(curves["rmse"]["step"]) == 100  # 500 steps evaluated every 5: one each
+    assert curves["rmse"]["rmse"][-1] == 1.0 / 500
+    few = training_curves(history, points=10)["rmse"]
+    assert few["step"][0] == 49 and few["rmse"][0] == 1.0 / 50  # the best of 4, 9, ..., 49
+
+
 def test_train_prints_the_rmse_at_the_end_of_each_stage(files, tmp_path, capsys):
     data, cfg = files
     argv = ["train", "--dataset", str(data), "--config", str(cfg), "--quiet"]
