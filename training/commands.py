@@ -239,7 +239,8 @@ def training_curves(history: list[dict], points: int = CURVE_POINTS) -> dict:
     """The run's learning curves, small enough for the model file (`snmode eval --curve` draws
     them): per stage the mean loss over at most ``points`` equal stretches of its steps
     (``{"step": [last step of each], "loss": [...]}``), and under ``"rmse"`` the best
-    full-length evaluation of stage 3 in each stretch of its evaluations."""
+    full-length evaluation of stage 3 in each stretch of its evaluations; six significant
+    digits each."""
     import numpy as np
 
     curves: dict[str, dict[str, list]] = {}
@@ -249,7 +250,7 @@ def training_curves(history: list[dict], points: int = CURVE_POINTS) -> dict:
         for part in np.array_split(np.arange(len(rows)), min(points, len(rows))):
             vals = [rows[i]["loss"] for i in part]
             steps.append(int(rows[part[-1]]["step"]))
-            losses.append(float(np.mean(vals)))
+            losses.append(float(f"{np.mean(vals):.6g}"))
         curves[stage] = {"step": steps, "loss": losses}
     evals = [r for r in history if "rmse" in r and np.isfinite(r["rmse"])]
     if evals:
@@ -257,7 +258,7 @@ def training_curves(history: list[dict], points: int = CURVE_POINTS) -> dict:
         for part in np.array_split(np.arange(len(evals)), min(points, len(evals))):
             i = min(part, key=lambda k: evals[k]["rmse"])
             steps.append(int(evals[i]["step"]))
-            best.append(float(evals[i]["rmse"]))
+            best.append(float(f"{evals[i]['rmse']:.6g}"))
         curves["rmse"] = {"step": steps, "rmse": best}
     return curves
 
