@@ -107,11 +107,12 @@ def plot_reproduction(rep: Reproduction, manifold, goal, out, *, title: str = ""
     return save_figure(fig, out)
 
 
-def plot_curves(curves: dict, out, *, title: str = ""):
+def plot_curves(curves: dict, out, *, title: str = "", start_rmse: float | None = None):
     """The learning curves of a model file's provenance (``snmode train`` records them): the
     fitting loss of stages 1a, 1b and 3 (squared distances, the stages one after another),
     stage 2's loss on its own axis (it reaches 0 once V decays along every trajectory), and
-    stage 3's reproduction RMSE against its step with the best so far, the model kept."""
+    stage 3's reproduction RMSE against its step with the best so far, the model kept. A
+    fine-tuned model's ``start_rmse`` (its start's, the model to beat) is drawn as a line."""
     from matplotlib.figure import Figure
 
     from snmode_drake.datasets.plot import save_figure
@@ -138,12 +139,20 @@ def plot_curves(curves: dict, out, *, title: str = ""):
     fit_ax.legend(fontsize=7, frameon=False)
     lyap_ax.set_xlabel("stage 2 step")
     lyap_ax.set_ylabel("Lyapunov loss (mean of each stretch)")
+    if "lyapunov" not in curves:
+        lyap_ax.text(0.5, 0.5, "stage 2 did not run", ha="center", va="center", fontsize=8)
+        lyap_ax.set_xticks([])
+        lyap_ax.set_yticks([])
     if "rmse" in curves:
         step = np.asarray(curves["rmse"]["step"]) + 1
         rmse = np.asarray(curves["rmse"]["rmse"], dtype=float)
+        kept = np.minimum.accumulate(rmse)
+        if start_rmse is not None:
+            kept = np.minimum(kept, start_rmse)
+            rmse_ax.axhline(start_rmse, color="k", lw=0.8, ls="--", label="the start (fine-tuning)")
         rmse_ax.plot(step, rmse, lw=0.8, color="0.6", label="best of each stretch")
-        rmse_ax.plot(step, np.minimum.accumulate(rmse), lw=1.5, label="best so far (kept)")
-        rmse_ax.set_title(f"best {rmse.min():.4g}", fontsize=8)
+        rmse_ax.plot(step, kept, lw=1.5, label="best so far (kept)")
+        rmse_ax.set_title(f"kept {kept[-1]:.4g}", fontsize=8)
         rmse_ax.legend(fontsize=7, frameon=False)
     rmse_ax.set_xlabel("stage 3 step")
     rmse_ax.set_ylabel("reproduction RMSE")
@@ -206,7 +215,8 @@ def run_eval(args: argparse.Namespace) -> int:
         report["plot"] = args.plot
     if getattr(args, "curve", None):
         try:
-            plot_curves(curves, args.curve, title=f"{args.model} ({ds.name})")
+            start = model.provenance.get("init", {}).get("start_rmse")
+            plot_curves(curves, args.curve, title=f"{args.model} ({ds.name})", start_rmse=start)
         except (ValueError, OSError) as e:
             print(f"snmode eval: --curve: {e}", file=sys.stderr)
             return 2

@@ -100,6 +100,9 @@ def test_init_fine_tunes_a_model_and_records_what_it_started_from(files, tmp_pat
     assert init["start_rmse"] == after["start_rmse"]
     assert "--init" in prov["command"]
     assert main(["verify", str(tuned), "--points", "2000"]) == 0
+    png = tmp_path / "curve.png"  # the start drawn beside stage 3's evaluations
+    assert main(["eval", str(tuned), "--dataset", str(data), "--curve", str(png)]) == 0
+    assert png.stat().st_size > 20_000
 
 
 def test_init_fine_tunes_a_directly_trained_model(files, tmp_path, capsys):
