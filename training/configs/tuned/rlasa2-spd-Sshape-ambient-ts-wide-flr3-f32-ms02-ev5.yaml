@@ -1,0 +1,72 @@
+# rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms02-ev5.yaml (not tuned; 0.005026) with 4 times stage 3's
+# steps (shoot_f.steps 22400 -> 89600, 32 times those of -wide-flr3-ev5), nothing else: at the
+# continuity weight times 0.3, 2 times the steps had given 0.004902 (-f16-ms03) from 0.005075 (-f8-ms03).
+# Row:
+#   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Sshape --solvers ts \
+#       --config training/configs/tuned/rlasa2-spd-Sshape-ambient-ts-wide-flr3-f32-ms02-ev5.yaml --out results/tuned-spd-wide-29.csv
+model:
+  hidden: 128
+  depth: 2
+  features: 16
+  feature_hidden: 128
+  icnn_hidden: 128
+  icnn_depth: 2
+  alpha: 0.1
+  eps: 0.001
+  rehu_d: 0.1
+  manek_kolter: false
+solver: ts
+method: euler
+stride: 10
+direct: false
+direct_steps: 1200
+lyapunov_rollouts: 1
+lyapunov_projection: 10.0
+lyapunov_alive: 1.0
+dtype: float64
+standardize: scalar
+pin_start: true
+tangent:
+  steps: 263
+  lr: 0.021832536302154194
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 1
+  lambda_ms: 1.0
+  time_share: 0.1
+  eval_every: 50
+shoot_g:
+  steps: 4788
+  lr: 0.0007060643863912408
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 2
+  shot_max: 18
+  lambda_ms: 0.008900873172178704
+  time_share: 0.3
+  eval_every: 50
+lyapunov:
+  steps: 2200
+  lr: 0.10173313300942077
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 4
+  shot_max: 40
+  lambda_ms: 1.0
+  time_share: 0.15
+  eval_every: 50
+shoot_f:
+  steps: 89600
+  lr: 0.00010005992879620761
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 2
+  shot_max: 35
+  lambda_ms: 0.02074562220461975
+  time_share: 0.45
+  eval_every: 5
