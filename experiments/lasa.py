@@ -113,11 +113,11 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
 
     from snmode_drake.evaluate import load_dataset
     from training.commands import git_commit, machine, save_result
-    from training.config import default_config, load_config
+    from training.config import resolve_config
     from training.trainer import Trainer
 
     ds = load_dataset(dataset)
-    cfg = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
+    cfg = resolve_config(args.config, ds.manifold)
     cfg = cfg.replace(solver=solver, direct=strategy == "direct")
     trainer = Trainer(ds, cfg, seed=seed, max_time=args.max_time, progress=args.progress)
     result = trainer.run()

@@ -1149,11 +1149,11 @@ def cmd_profile(args) -> int:
         return 0
     from snmode_drake.evaluate import load_dataset
     from training.commands import git_commit, machine
-    from training.config import ConfigError, default_config, load_config
+    from training.config import ConfigError, resolve_config
 
     ds = load_dataset(dataset, str(root))
     try:
-        cfg = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
+        cfg = resolve_config(args.config, ds.manifold)
     except (ConfigError, ValueError) as e:
         raise UsageError(str(e)) from None
     steps = {"shoot_f": args.steps, "shoot_g": args.steps, "lyapunov": args.steps_lyapunov}

@@ -178,27 +178,27 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     if not rows:
         return []
     out = ["## Tuned configs (`snmode tune`) on the solver comparison", ""]
-    if any(_config_of(r) for r in rows):  # the legend of the config names
-        out += [
-            "A config named `*-std-pin.yaml` is the tuned config of the same name without the "
-            "suffix, with `standardize: scalar` and `pin_start: true` added, and `*-pin.yaml` "
-            "the same with `pin_start: true` alone (neither retuned); a `*-retuned.yaml` config "
-            "is `snmode tune` run again around one of these, and a `*-from-mm3.yaml` config is "
-            "`snmode tune` on its shape around Multi_Models_3's retuned config. Each config's "
-            "header names its study, base config and record. A `*-wide.yaml` config is not "
-            "tuned: it is the shape's best config before it with 128-unit networks instead of "
-            "64, four times the steps of stages 1b, 2 and 3, a third of the learning rates of "
-            "stages 1a, 1b and 3, and "
-            "ten times stage 2's projection weight; its header names the config it came from. "
-            "Suffixes after these change one thing each, against the config named without "
-            "them: `-gN` and `-fN` N times the steps of stage 1b and of stage 3, `-flrN` N "
-            "times stage 3's learning rate, `-pN` stage 2's projection weight N, `-evN` stage "
-            "3 evaluated every N steps, `-dN` N hidden layers in the base network, `-ms3`, "
-            "`-ms03`, `-ms02`, `-ms01` and `-ms003` stage 3's continuity weight (`lambda_ms`) "
-            "times 3, 0.3, 0.2, 0.1 and 0.03, `-lf001` stage 3's learning rate decayed to 0.01 "
-            "of itself instead of 0.1 (`lr_final`).",
-            "",
-        ]
+    # the legend of the config names (every tuned row names its --config)
+    out += [
+        "A config named `*-std-pin.yaml` is the tuned config of the same name without the "
+        "suffix, with `standardize: scalar` and `pin_start: true` added, and `*-pin.yaml` "
+        "the same with `pin_start: true` alone (neither retuned); a `*-retuned.yaml` config "
+        "is `snmode tune` run again around one of these, and a `*-from-mm3.yaml` config is "
+        "`snmode tune` on its shape around Multi_Models_3's retuned config. Each config's "
+        "header names its study, base config and record. A `*-wide.yaml` config is not "
+        "tuned: it is the shape's best config before it with 128-unit networks instead of "
+        "64, four times the steps of stages 1b, 2 and 3, a third of the learning rates of "
+        "stages 1a, 1b and 3, and "
+        "ten times stage 2's projection weight; its header names the config it came from. "
+        "Suffixes after these change one thing each, against the config named without "
+        "them: `-gN` and `-fN` N times the steps of stage 1b and of stage 3, `-flrN` N "
+        "times stage 3's learning rate, `-pN` stage 2's projection weight N, `-evN` stage "
+        "3 evaluated every N steps, `-dN` N hidden layers in the base network, `-ms3`, "
+        "`-ms03`, `-ms02`, `-ms01` and `-ms003` stage 3's continuity weight (`lambda_ms`) "
+        "times 3, 0.3, 0.2, 0.1 and 0.03, `-lf001` stage 3's learning rate decayed to 0.01 "
+        "of itself instead of 0.1 (`lr_final`).",
+        "",
+    ]
     out += [
         "| dataset | solver | tuned RMSE | default RMSE | paper best | met | time (s) | config |"
     ]

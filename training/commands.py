@@ -118,7 +118,7 @@ def machine() -> str:
 def prepare(args: argparse.Namespace):
     """Dataset and config from the command line; ValueError (ConfigError) on bad input."""
     from snmode_drake.evaluate import load_dataset
-    from training.config import config_from_dict, default_config, load_config
+    from training.config import apply_sets, config_from_dict, resolve_config
 
     sets = getattr(args, "set", None) or []
     if args.max_time is not None and not args.max_time > 0:
@@ -129,13 +129,10 @@ def prepare(args: argparse.Namespace):
         raise ValueError("--init and --direct: --init fine-tunes a model (stage 3 alone from it)")
     ds = load_dataset(args.dataset, getattr(args, "root", None), getattr(args, "manifold", None))
     start = load_start_model(init, ds) if init is not None else None
-    if args.config:
-        cfg = load_config(args.config, ds.manifold)
-    elif start is not None and start.provenance.get("train_config"):
-        cfg = config_from_dict(start.provenance["train_config"], ds.manifold)
+    if not args.config and start is not None and start.provenance.get("train_config"):
+        cfg = apply_sets(config_from_dict(start.provenance["train_config"], ds.manifold), sets)
     else:
-        cfg = default_config(ds.manifold)
-    cfg = apply_sets(cfg, sets)
+        cfg = resolve_config(args.config, ds.manifold, sets)
     if start is not None:
         # the architecture is the model file's; fine-tuning is stage 3 whatever the config says
         cfg = cfg.replace(model=start.config, direct=False)
@@ -182,20 +179,6 @@ def load_start_model(path: str, ds):
             "equilibrium is fixed by construction; a model for another goal cannot be tuned to it)"
         )
     return model
-
-
-def apply_sets(cfg, sets: list[str]):
-    """``cfg`` with the ``--set KEY=VALUE`` arguments applied; ConfigError naming the one that
-    cannot be (an unknown key, a value of the wrong type)."""
-    from training.config import ConfigError, apply_overrides, parse_assignments
-
-    if not sets:
-        return cfg
-    try:
-        return apply_overrides(cfg, parse_assignments(sets))
-    except ConfigError as e:
-        msg = str(e)
-        raise ConfigError(msg if msg.startswith("--set") else f"--set {msg}") from None
 
 
 def stage_rmse_text(stage_rmse: dict[str, float]) -> str:
@@ -413,7 +396,7 @@ def run_config(args: argparse.Namespace) -> int:
     """``snmode config``: the training config that ``snmode train`` would use, as YAML, on
     stdout or written atomically to ``--out`` (which must not exist unless ``--force``)."""
     from snmode_drake.evaluate import load_dataset
-    from training.config import ConfigError, default_config, dump_config, load_config
+    from training.config import ConfigError, dump_config, resolve_config
 
     try:
         out = None
@@ -427,11 +410,9 @@ def run_config(args: argparse.Namespace) -> int:
             manifold = load_dataset(args.dataset, args.root, args.manifold).manifold
         else:
             manifold = args.manifold
-        cfg = load_config(args.config, manifold) if args.config else default_config(manifold)
-        cfg = apply_sets(cfg, args.set or [])
-    except (ConfigError, ValueError, KeyError, FileNotFoundError) as e:
-        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
-        print(f"snmode config: {msg}", file=sys.stderr)
+        cfg = resolve_config(args.config, manifold, args.set or [])
+    except (ConfigError, ValueError, FileNotFoundError) as e:
+        print(f"snmode config: {e}", file=sys.stderr)
         return 2
     header = "\n".join([*(args.header or []), f"made with: {config_command(args)}"])
     text = dump_config(cfg, out, header=header)

@@ -302,6 +302,30 @@ def parse_assignments(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
     return out
 
 
+def apply_sets(cfg: TrainConfig, sets: list[str] | tuple[str, ...]) -> TrainConfig:
+    """``cfg`` with the ``--set KEY=VALUE`` arguments applied; ConfigError naming the one that
+    cannot be (an unknown key, a value of the wrong type)."""
+    if not sets:
+        return cfg
+    try:
+        return apply_overrides(cfg, parse_assignments(sets))
+    except ConfigError as e:
+        msg = str(e)
+        raise ConfigError(msg if msg.startswith("--set") else f"--set {msg}") from None
+
+
+def resolve_config(
+    path: str | Path | None,
+    manifold: Manifold | str | None = None,
+    sets: list[str] | tuple[str, ...] = (),
+) -> TrainConfig:
+    """The config a command runs with: the YAML file ``path`` over the defaults for
+    ``manifold`` (the defaults alone without a file), then the ``--set`` arguments ``sets``;
+    ConfigError naming the problem."""
+    cfg = load_config(path, manifold) if path else default_config(manifold)
+    return apply_sets(cfg, sets)
+
+
 def _coerce(obj, key: str, value):
     """YAML reads ``1e-3`` as a string and ``3`` as an int where a float is meant: accept
     numbers given either way for float fields."""

@@ -93,7 +93,7 @@ import numpy as np
 import optuna
 
 from snmode_drake.fileio import write_atomic
-from training.commands import apply_sets, check_writable, sigterm_as_interrupt
+from training.commands import check_writable, sigterm_as_interrupt
 from training.config import STAGES, ConfigError, TrainConfig, config_from_dict, dump_config
 
 if TYPE_CHECKING:
@@ -246,7 +246,7 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
     """Check the command line and build the `TuneJob`; ValueError (ConfigError) naming the
     problem on bad input."""
     from snmode_drake.evaluate import load_dataset
-    from training.config import default_config, load_config
+    from training.config import resolve_config
     from training.trainer import Trainer
 
     if args.trials < 0:  # 0: write what the study holds, run nothing
@@ -260,9 +260,8 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
     if record is not None:
         _check_output("--record", record, (".json",), "the study's record")
     ds = load_dataset(args.dataset, args.root, args.manifold)
-    base = load_config(args.config, ds.manifold) if args.config else default_config(ds.manifold)
     sets = tuple(getattr(args, "set", None) or ())
-    base = apply_sets(base, list(sets))
+    base = resolve_config(args.config, ds.manifold, sets)
     changes = {k: v for k, v in (("solver", args.solver), ("method", args.method)) if v}
     base = base.replace(**changes) if changes else base
     Trainer(ds, base, seed=args.seed, progress=False)  # the data suit the base config

@@ -12,6 +12,7 @@ from training.config import (
     default_config,
     load_config,
     parse_assignments,
+    resolve_config,
 )
 
 TUNED = Path(__file__).resolve().parents[2] / "training" / "configs" / "tuned"
@@ -42,6 +43,21 @@ def test_parse_assignments_nests_stage_fields_and_reads_yaml_scalars():
 def test_parse_assignments_names_a_malformed_argument(items, message):
     with pytest.raises(ConfigError, match=message):
         parse_assignments(items)
+
+
+def test_resolve_config_is_the_file_over_the_defaults_then_the_sets(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("stride: 4\nshoot_f:\n  steps: 9\n")
+    assert resolve_config(None, "SPD2") == default_config("SPD2")
+    got = resolve_config(path, "SPD2", ["shoot_f.steps=11"])
+    assert got == default_config("SPD2").replace(
+        stride=4,
+        shoot_f=default_config("SPD2").shoot_f.__class__(
+            **{**default_config("SPD2").shoot_f.__dict__, "steps": 11}
+        ),
+    )
+    with pytest.raises(ConfigError, match="--set stride: "):
+        resolve_config(path, "SPD2", ["stride=-1"])
 
 
 def test_config_prints_the_manifold_defaults_with_the_sets_applied(capsys):
