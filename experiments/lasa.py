@@ -18,6 +18,13 @@ run split across days resumes where it stopped; ``--force`` retrains. The CSV is
 atomically after every job; Ctrl-C or SIGTERM stops the running job (its row is not written)
 with exit status 130. ``experiments/report.py`` turns the CSVs into ``results/README.md``.
 
+``--fine-tune STEPS`` fine-tunes each three-stage model as ``snmode train --init MODEL --set
+shoot_f.steps=STEPS`` does: STEPS steps on the reproduction loss (the RMSE itself) at stage 3's
+learning rate, the model kept the best of them and of the start. The three-stage model is written
+as without it, the fine-tuned one beside it (``-ft<STEPS>``, its provenance naming the first);
+the row is the fine-tuned model's, with ``rmse_before_fine_tune``, the total time and the
+fine-tuning's own (``fine_tune`` in ``stage_times_s``).
+
 ``floor`` trains nothing: for the comparison's five shapes of each family it computes
 `snmode_drake.metrics.separation_floor` of the demonstrations for each ``--growth`` (the least
 RMSE of any field whose solutions separate by at most that factor of their starts' distance)
@@ -56,6 +63,8 @@ FIELDS = [
     "rmse_relative",
     "mean_goal_distance",
     "rmse_per_demo",
+    "fine_tune_steps",
+    "rmse_before_fine_tune",
     "time_s",
     "stage_times_s",
     "nonfinite_steps",
@@ -105,7 +114,13 @@ def write_rows(path: Path, rows: list[dict], fields: Sequence[str] = FIELDS, **o
 
 
 def key(row: dict) -> tuple:
-    return (row["dataset"], row["solver"], row["strategy"], str(row["seed"]))
+    return (
+        row["dataset"],
+        row["solver"],
+        row["strategy"],
+        str(row["seed"]),
+        str(row.get("fine_tune_steps") or ""),
+    )
 
 
 def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
@@ -129,6 +144,27 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
     command = " ".join(["python", Path(sys.argv[0]).as_posix(), *sys.argv[1:]])
     prov_args = argparse.Namespace(seed=seed, max_time=args.max_time)
     save_result(models / name, prov_args, ds, cfg, result, command)
+    first = result
+    steps = getattr(args, "fine_tune", None)
+    if steps:
+        import dataclasses
+
+        first_file = models / name
+        shoot_f = dataclasses.replace(cfg.shoot_f, steps=steps)
+        cfg = cfg.replace(shoot_f=shoot_f, direct=False)  # from the model, whatever trained it
+        result = Trainer(
+            ds, cfg, seed=seed, progress=args.progress, model=first.model, fine_tune=True
+        ).run()
+        if result.interrupted:
+            raise KeyboardInterrupt
+        name = f"{first_file.stem}-ft{steps}.npz"
+        prov_args = argparse.Namespace(
+            seed=seed, max_time=args.max_time, init=str(first_file), fine_tune_loss="rmse"
+        )
+        save_result(models / name, prov_args, ds, cfg, result, command)
+    stage_times = dict(first.stage_times)
+    if steps:
+        stage_times["fine_tune"] = result.elapsed
     scale = float(np.mean(ds.goal_distances()))
     return {
         "experiment": experiment,
@@ -140,11 +176,13 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         "rmse_relative": f"{result.rmse / scale:.6g}",
         "mean_goal_distance": f"{scale:.6g}",
         "rmse_per_demo": json.dumps([round(v, 6) for v in result.rmse_per_demo]),
-        "time_s": f"{result.elapsed:.2f}",
-        "stage_times_s": json.dumps({k: round(v, 2) for k, v in result.stage_times.items()}),
-        "nonfinite_steps": result.nonfinite_steps,
-        "diverged": result.diverged or "",
-        "time_cut": json.dumps(result.time_cut) if result.time_cut else "",
+        "fine_tune_steps": steps or "",
+        "rmse_before_fine_tune": f"{first.rmse:.6g}" if steps else "",
+        "time_s": f"{first.elapsed + (result.elapsed if steps else 0.0):.2f}",
+        "stage_times_s": json.dumps({k: round(v, 2) for k, v in stage_times.items()}),
+        "nonfinite_steps": first.nonfinite_steps + (result.nonfinite_steps if steps else 0),
+        "diverged": first.diverged or (result.diverged if steps else None) or "",
+        "time_cut": json.dumps(first.time_cut) if first.time_cut else "",
         "model": repo_relative(models / name),
         "commit": git_commit() or "",
         "machine": machine(),
@@ -316,6 +354,14 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--strategies", default="three-stage,direct", help="strategies of `strategies` jobs"
     )
+    ap.add_argument(
+        "--fine-tune",
+        type=int,
+        default=None,
+        metavar="STEPS",
+        help="then fine-tune each model for STEPS steps on the reproduction loss (as snmode "
+        "train --init); the row is the fine-tuned model's",
+    )
     ap.add_argument("--force", action="store_true", help="retrain jobs already in the CSV")
     ap.add_argument("--progress", action="store_true", help="tqdm bars per stage")
     ap.add_argument(
@@ -356,6 +402,8 @@ def main(argv=None) -> int:
         if args.out and not Path(args.out).parent.is_dir():
             ap.error(f"--out {args.out}: folder {Path(args.out).parent} not found")
         return floor(args)
+    if args.fine_tune is not None and args.fine_tune < 1:
+        ap.error(f"--fine-tune: a positive number of steps, got {args.fine_tune}")
     from training.commands import sigterm_as_interrupt
 
     out = Path(args.out) if args.out else RESULTS / f"{args.experiment}.csv"
@@ -368,7 +416,7 @@ def main(argv=None) -> int:
         ap.error(str(e))
     todo = [j for j in every if j[0] in keep]
     for i, (dataset, solver, strategy, seed) in enumerate(todo):
-        k = (dataset, solver, strategy, str(seed))
+        k = (dataset, solver, strategy, str(seed), str(args.fine_tune or ""))
         if k in done and not args.force:
             continue
         print(f"[{i + 1}/{len(todo)}] {dataset} {solver} {strategy} seed {seed}", flush=True)
@@ -382,7 +430,12 @@ def main(argv=None) -> int:
         write_rows(out, rows)
         print(
             f"    RMSE {float(row['rmse']):.4g} (relative {float(row['rmse_relative']):.3g}), "
-            f"{float(row['time_s']):.1f} s",
+            f"{float(row['time_s']):.1f} s"
+            + (
+                f" (before fine-tuning {float(row['rmse_before_fine_tune']):.4g})"
+                if args.fine_tune
+                else ""
+            ),
             flush=True,
         )
     print(f"{out}: {len(rows)} rows")

@@ -369,6 +369,14 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         "architecture and, without --config, its training config; the result is never worse "
         "than MODEL",
     )
+    p.add_argument(
+        "--fine-tune-loss",
+        choices=("rmse", "shooting"),
+        default=None,
+        help="with --init: what fine-tuning minimises; rmse (default): the reproduction loss "
+        "that snmode eval reports, one solution per demo from its first sample over the whole "
+        "demo; shooting: stage 3's multiple shooting, as in the config",
+    )
     p.add_argument("--out", required=True, help="model file to write (.npz)")
     p.add_argument("--root", default=None, help=ROOT_HELP)
     p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")

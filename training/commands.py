@@ -127,6 +127,8 @@ def prepare(args: argparse.Namespace):
     init = getattr(args, "init", None)
     if init is not None and getattr(args, "direct", False):
         raise ValueError("--init and --direct: --init fine-tunes a model (stage 3 alone from it)")
+    if init is None and getattr(args, "fine_tune_loss", None) is not None:
+        raise ValueError("--fine-tune-loss: only with --init (what fine-tuning a model minimises)")
     ds = load_dataset(args.dataset, getattr(args, "root", None), getattr(args, "manifold", None))
     start = load_start_model(init, ds) if init is not None else None
     if not args.config and start is not None and start.provenance.get("train_config"):
@@ -213,7 +215,11 @@ def provenance(args, ds, cfg, result, command: str) -> dict:
         "diverged": result.diverged,
         "nonfinite_steps": result.nonfinite_steps,
         "time_cut": result.time_cut,
-        **({"init": init_record(args.init, result)} if getattr(args, "init", None) else {}),
+        **(
+            {"init": init_record(args.init, result, fine_tune_loss(args))}
+            if getattr(args, "init", None)
+            else {}
+        ),
         "curves": training_curves(result.history),
     }
 
@@ -246,7 +252,7 @@ def training_curves(history: list[dict], points: int = CURVE_POINTS) -> dict:
     return curves
 
 
-def init_record(path: str, result) -> dict:
+def init_record(path: str, result, loss: str) -> dict:
     """What a fine-tuned model's provenance says of the model it started from."""
     from snmode_drake.modelfile import read_model_file
 
@@ -255,8 +261,14 @@ def init_record(path: str, result) -> dict:
         "path": str(path),
         "sha256": file_sha256(path),
         "start_rmse": result.start_rmse,
+        "loss": loss,
         **{k: prov[k] for k in ("command", "commit", "rmse", "seed", "elapsed_s") if k in prov},
     }
+
+
+def fine_tune_loss(args: argparse.Namespace) -> str:
+    """What ``--init`` fine-tuning minimises: ``--fine-tune-loss``, by default the RMSE."""
+    return getattr(args, "fine_tune_loss", None) or "rmse"
 
 
 def file_sha256(path: str) -> str:
@@ -296,6 +308,7 @@ def run_train(args: argparse.Namespace) -> int:
             threads=getattr(args, "threads", 1),
             model=start[0] if start else None,
             fine_tune=bool(start),
+            fine_tune_loss=fine_tune_loss(args),
         )
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"snmode train: {e}", file=sys.stderr)
@@ -304,7 +317,8 @@ def run_train(args: argparse.Namespace) -> int:
     command = command or _reconstruct(args)
     mode = "direct" if cfg.direct else "three-stage"
     if start:
-        mode = f"fine-tuning {args.init} ({cfg.shoot_f.steps} stage-3 steps)"
+        loss = "reproduction loss" if fine_tune_loss(args) == "rmse" else "multiple shooting"
+        mode = f"fine-tuning {args.init} ({cfg.shoot_f.steps} steps, {loss})"
     print(
         f"training {ds.name} on {ds.manifold.name}: {ds.n_demos} demos x {ds.n_samples} samples, "
         f"solver {cfg.solver}/{cfg.method}, stride {cfg.stride}, "
@@ -363,6 +377,7 @@ def _reconstruct(args: argparse.Namespace) -> str:
         ("--method", getattr(args, "method", None)),
         ("--config", args.config),
         ("--init", getattr(args, "init", None)),
+        ("--fine-tune-loss", getattr(args, "fine_tune_loss", None)),
         ("--seed", args.seed),
         ("--max-time", args.max_time),
         ("--out", args.out),

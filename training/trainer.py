@@ -10,7 +10,12 @@ Stages (`training.config` has their settings):
     shooting; a full-length evaluation every ``eval_every`` steps keeps the best model.
 
 Direct training is stage 3 alone from the random initialisation; fine-tuning (``fine_tune``) is
-stage 3 alone from a given model, which is the best model until an evaluation beats it.
+stage 3's steps from a given model, which is the best model until an evaluation beats it. Its loss
+(``fine_tune_loss``) is by default the reproduction loss, the evaluation's own: one solution per
+demo from its first sample over the whole grid, its mean squared distance to the demo (the squared
+RMSE). Stage 3's multiple shooting (``"shooting"``) is a different objective: at a short shot length
+or a weak continuity penalty its optimum is not the model of least RMSE, and a model kept as the
+best of stage 3's evaluations lost its fit when trained on from there.
 
 Multiple shooting (eq. multishoot-loss): each demo is cut into ``K`` consecutive fragments of
 ``n`` steps (at a random phase each step, so that every sample is used). Each fragment's initial
@@ -56,6 +61,8 @@ LINALG_ERRORS = (np.linalg.LinAlgError, torch.linalg.LinAlgError)
 GRAD_CLIP = 100.0
 #: the field evaluated at the end of each stage before stage 3 (`TrainResult.stage_rmse`)
 STAGE_FIELD = {"tangent": "g", "shoot_g": "g", "lyapunov": "f"}
+#: what fine-tuning minimises (`Trainer`'s ``fine_tune_loss``)
+FINE_TUNE_LOSSES = ("rmse", "shooting")
 
 
 class TrainingDiverged(RuntimeError):
@@ -144,6 +151,8 @@ class Trainer:
         model: continue from (a copy of) this model instead of a fresh one.
         fine_tune: run stage 3 alone (the config's ``shoot_f``) from ``model``, which counts
             as the best model until an evaluation beats it: the result is never worse than it.
+        fine_tune_loss: what fine-tuning minimises: ``"rmse"`` (default) the reproduction loss
+            (`reproduction_loss`), ``"shooting"`` stage 3's multiple shooting.
         threads: torch intra-op threads while training (default 1: the tensors are small, and
             on a loaded 2-core machine more threads made a batched SPD(2) step 16 times slower,
             19 s against 1.2 s; None leaves torch's setting).
@@ -161,11 +170,16 @@ class Trainer:
         model: SNMODE | None = None,
         threads: int | None = 1,
         fine_tune: bool = False,
+        fine_tune_loss: str = "rmse",
     ):
         if fine_tune and model is None:
             raise ValueError("fine_tune: needs the model to start from")
         if fine_tune and config.direct:
             raise ValueError("fine_tune: stage 3 from a given model, not direct training")
+        if fine_tune_loss not in FINE_TUNE_LOSSES:
+            raise ValueError(
+                f"fine_tune_loss: one of {', '.join(FINE_TUNE_LOSSES)}, got {fine_tune_loss!r}"
+            )
         if max_time is not None and not (max_time > 0 and math.isfinite(max_time)):
             raise ValueError(f"max_time: must be a positive number of seconds, got {max_time!r}")
         # SPD data train at unit scale and the model is folded back exactly (training.scaling)
@@ -180,6 +194,7 @@ class Trainer:
         self.dtype = torch.float64 if config.dtype == "float64" else torch.float32
         self.threads = threads
         self.fine_tune = fine_tune
+        self.fine_tune_loss = fine_tune_loss
         self.start_rmse: float | None = None
         torch.manual_seed(self.seed)
         self.gen = torch.Generator().manual_seed(self.seed)
@@ -253,6 +268,13 @@ class Trainer:
             gap = m.dist(sol[:, :-1, -1], x0[:, 1:])
             loss = loss + self.cfg.stage(self._stage).lambda_ms * gap.mean()
         return loss
+
+    def reproduction_loss(self, idx: torch.Tensor) -> torch.Tensor:
+        """Mean squared distance between the demos ``idx`` and the solutions of ``f`` from their
+        first samples over the whole grid: the square of `evaluate`'s RMSE on those demos."""
+        d = self.data
+        sol = self._solve(self._field("f"), d.demos[idx, 0], d.times).movedim(0, 1)
+        return self.m.sqdist(sol, d.demos[idx]).mean()
 
     def lyapunov_loss(self, traj: torch.Tensor) -> torch.Tensor:
         """``mean ReLU(V(x_i) - exp(-alpha t_i) V(x_0))`` over trajectories ``(B, N, *ps)``
@@ -377,7 +399,8 @@ class Trainer:
         params = self._params(name)
         groups = [{"params": params, "weight_decay": st.weight_decay}]
         delta = None
-        if name in ("shoot_g", "shoot_f"):
+        reproduce = self.fine_tune and self.fine_tune_loss == "rmse"
+        if name in ("shoot_g", "shoot_f") and not reproduce:
             delta = torch.zeros_like(d.demos, requires_grad=True)
             groups.append({"params": [delta], "weight_decay": 0.0})
         opt = torch.optim.AdamW(groups, lr=st.lr)
@@ -418,6 +441,8 @@ class Trainer:
                         # demos and solutions of g alike (batch 0: all of them)
                         sel = draw_indices(self.gen, len(trajs), 2 * st.batch)
                         loss = self.lyapunov_loss(trajs[sel])
+                    elif reproduce:
+                        loss = self.reproduction_loss(idx)
                     else:
                         frac = step / max(1, st.steps - 1)
                         shot = int(round(st.shot_min + (st.shot_max - st.shot_min) * frac))

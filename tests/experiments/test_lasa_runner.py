@@ -1,5 +1,6 @@
 """The experiment runner: one tiny job end to end, resuming, and the report built from its CSV."""
 
+import json
 import os
 import signal
 import subprocess
@@ -249,3 +250,38 @@ def test_floor_unknown_preset_writes_nothing(tmp_path, capsys):
     argv = ["floor", "--families", "rlasa2-spd:bogus", "--only", "CShape", "--out", str(out)]
     assert lasa.main(argv) == 2
     assert "unknown preset 'bogus'" in capsys.readouterr().err and not out.exists()
+
+
+def test_fine_tune_rows_are_the_fine_tuned_models(tmp_path, capsys):
+    from experiments import lasa
+    from snmode_drake.runtime import load_model
+
+    cfg = tmp_path / "tiny.yaml"
+    dump_config(tiny_config("S3", steps=5).replace(stride=20), cfg)
+    out, models = tmp_path / "finetune.csv", tmp_path / "models"
+    argv = ["comparison", "--families", "rlasa-s3", "--solvers", "exp", "--only", "WShape"]
+    argv += ["--config", str(cfg), "--out", str(out), "--models", str(models)]
+    assert lasa.main([*argv, "--fine-tune", "6"]) == 0
+    (row,) = read_rows(out)
+    assert row["fine_tune_steps"] == "6"
+    assert float(row["rmse"]) <= float(row["rmse_before_fine_tune"])  # the start is kept
+    first = models / "rlasa-s3-WShape-exp-three-stage-s0-tiny.npz"
+    assert Path(row["model"]).name == "rlasa-s3-WShape-exp-three-stage-s0-tiny-ft6.npz"
+    prov = load_model(row["model"]).provenance
+    assert prov["init"]["path"] == str(first) and prov["init"]["loss"] == "rmse"
+    assert float(row["rmse_before_fine_tune"]) == pytest.approx(prov["init"]["rmse"], rel=1e-5)
+    assert float(row["rmse"]) == pytest.approx(prov["rmse"], rel=1e-5)
+    assert prov["train_config"]["shoot_f"]["steps"] == 6
+    times = json.loads(row["stage_times_s"])
+    assert list(times) == ["tangent", "shoot_g", "lyapunov", "shoot_f", "fine_tune"]
+    assert float(row["time_s"]) >= sum(times.values()) - 0.05
+    assert "before fine-tuning" in capsys.readouterr().out
+    # the same job without fine-tuning is another row of the same file
+    assert lasa.main(argv) == 0
+    rows = read_rows(out)
+    assert [r["fine_tune_steps"] for r in rows] == ["6", ""]
+    with pytest.raises(SystemExit) as e:
+        lasa.main([*argv, "--fine-tune", "0"])
+    assert e.value.code == 2 and "--fine-tune: a positive number of steps, got 0" in (
+        capsys.readouterr().err
+    )

@@ -98,6 +98,7 @@ def test_init_fine_tunes_a_model_and_records_what_it_started_from(files, tmp_pat
     assert init["path"] == str(first) and init["sha256"] == file_sha256(first)
     assert init["rmse"] == before["rmse"] and init["seed"] == 3
     assert init["start_rmse"] == after["start_rmse"]
+    assert init["loss"] == "rmse"  # the default: the reproduction loss
     assert "--init" in prov["command"]
     assert main(["verify", str(tuned), "--points", "2000"]) == 0
     png = tmp_path / "curve.png"  # the start drawn beside stage 3's evaluations
@@ -110,10 +111,12 @@ def test_init_fine_tunes_a_directly_trained_model(files, tmp_path, capsys):
     first, tuned = tmp_path / "direct.npz", tmp_path / "tuned.npz"
     argv = ["train", "--dataset", str(data), "--quiet"]
     assert main([*argv, "--config", str(cfg), "--direct", "--out", str(first)]) == 0
-    assert main([*argv, "--init", str(first), "--out", str(tuned)]) == 0  # its config's direct
+    shooting = ["--fine-tune-loss", "shooting"]
+    assert main([*argv, "--init", str(first), *shooting, "--out", str(tuned)]) == 0  # direct
     prov = load_model(tuned).provenance
     assert prov["direct"] is False and list(prov["stage_times_s"]) == ["shoot_f"]
     assert prov["rmse"] <= prov["init"]["rmse"]
+    assert prov["init"]["loss"] == "shooting" and "--fine-tune-loss shooting" in prov["command"]
 
 
 def test_init_refuses_a_model_for_another_manifold_or_goal(files, tmp_path, capsys):
@@ -134,6 +137,8 @@ def test_init_refuses_a_model_for_another_manifold_or_goal(files, tmp_path, caps
     assert "its equilibrium is" in capsys.readouterr().err
     assert main([*argv, "--dataset", str(data), "--init", str(model), "--direct"]) == 2
     assert "--init and --direct" in capsys.readouterr().err
+    assert main([*argv, "--dataset", str(data), "--fine-tune-loss", "rmse"]) == 2
+    assert "--fine-tune-loss: only with --init" in capsys.readouterr().err
     assert main([*argv, "--dataset", str(data), "--init", str(tmp_path / "none.npz")]) == 2
     assert "none.npz: not found" in capsys.readouterr().err
     assert main([*argv, "--dataset", str(data), "--init", str(cfg)]) == 2

@@ -57,6 +57,55 @@ def test_direct_training_runs_stage_3_only(s3_data):
     assert result.stage_rmse == {"shoot_f": result.rmse}
 
 
+@pytest.mark.parametrize("spec", ["S3", "SPD2"])
+def test_fine_tuning_minimises_the_rmse_that_evaluate_reports(spec):
+    """The default fine-tuning loss is the square of `evaluate`'s RMSE on the batch, so each
+    step's loss is the RMSE of the model it starts from squared, and the RMSE falls."""
+    ds = small_dataset(spec)
+    cfg = tiny_config(spec, steps=30)
+    start = Trainer(ds, cfg, seed=0, progress=False).run().model
+    shoot_f = dataclasses.replace(cfg.shoot_f, steps=20, lr=1e-3, eval_every=1)
+    tr = Trainer(
+        ds, cfg.replace(shoot_f=shoot_f), seed=0, progress=False, model=start, fine_tune=True
+    )
+    rows, rmse = [], []
+    evaluate = tr.evaluate
+    tr.evaluate = lambda which="f": rmse.append(evaluate(which)) or rmse[-1]
+    tr.on_step = rows.append
+    result = tr.run()
+    assert result.start_rmse == pytest.approx(rmse[0][0], rel=1e-12)
+    # step k's loss is measured on the model that evaluation k - 1 scored (the start for k = 0)
+    for k, row in enumerate(rows):
+        assert row["loss"] == pytest.approx(rmse[k][0] ** 2, rel=1e-9), k
+        assert "shot" not in row
+    assert result.rmse < 0.9 * result.start_rmse, (result.start_rmse, result.rmse)
+    assert result.rmse == pytest.approx(min(r[0] for r in rmse), rel=1e-9)
+
+
+def test_fine_tuning_by_multiple_shooting_is_stage_3_from_the_model(s3_data):
+    cfg = tiny_config(steps=30)
+    start = Trainer(s3_data, cfg, seed=0, progress=False).run().model
+    rows = []
+    tr = Trainer(
+        s3_data,
+        cfg,
+        seed=0,
+        progress=False,
+        model=start,
+        fine_tune=True,
+        fine_tune_loss="shooting",
+        on_step=rows.append,
+    )
+    result = tr.run()
+    assert [r["shot"] for r in rows][:: len(rows) - 1] == [
+        cfg.shoot_f.shot_min,
+        cfg.shoot_f.shot_max,
+    ]
+    assert result.rmse <= result.start_rmse
+    with pytest.raises(ValueError, match="fine_tune_loss: one of rmse, shooting, got 'mse'"):
+        Trainer(s3_data, cfg, model=start, fine_tune=True, fine_tune_loss="mse")
+
+
 def test_each_stage_ends_with_the_rmse_of_the_field_it_trains(s3_data, monkeypatch):
     """g after stages 1a and 1b, the stable f after stage 2, and stage 3's best evaluation."""
     cfg = tiny_config(steps=30)
