@@ -59,6 +59,12 @@ def _rows(name: str) -> list[dict]:
     return [r for f in files for r in read_rows(f)]
 
 
+def _lasa_rows() -> list[dict]:
+    """Every row of the paper's LASA table: the comparison's, the tuned configs' and the
+    fine-tuned models'."""
+    return _rows("comparison") + _rows("tuned") + _rows("finetune")
+
+
 def _provenance(rows: list[dict]) -> str:
     commits = sorted({r["commit"] for r in rows if r["commit"]})
     machines = sorted({r["machine"] for r in rows})
@@ -222,6 +228,40 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     return out + ["", _provenance(rows), ""]
 
 
+def finetune_section(rows: list[dict]) -> list[str]:
+    """Comparison jobs whose three-stage model was then fine-tuned on the reproduction loss
+    (``experiments/lasa.py --fine-tune``): the RMSE before and after, against the paper."""
+    if not rows:
+        return []
+    out = [
+        "## Fine-tuning on the reproduction loss (`--fine-tune`)",
+        "",
+        "Each three-stage model fine-tuned as `snmode train --init MODEL --set "
+        "shoot_f.steps=N` does: N steps on the RMSE itself (one solution per demo from its "
+        "first sample over the whole demo) at stage 3's learning rate, the start kept unless "
+        "an evaluation beats it. Time is the three-stage training's and the fine-tuning's "
+        "together; the fine-tuning's own is in brackets.",
+        "",
+        "| dataset | solver | steps | RMSE before | RMSE after | change | paper best | met "
+        "| time (s) | config |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        before, after = float(r["rmse_before_fine_tune"]), float(r["rmse"])
+        paper = PAPER_BEST.get(_shape(r)) if _fam(r).startswith("rlasa2") else None
+        met = "—" if paper is None else ("yes" if after <= paper else "no")
+        own = json.loads(r["stage_times_s"]).get("fine_tune", 0.0)
+        config = _config_of(r)
+        out.append(
+            f"| {r['dataset']} | {r['solver']} | {r['fine_tune_steps']} | {before:.4g} | "
+            f"{after:.4g} | {100 * (after / before - 1):+.0f} % | "
+            f"{paper if paper is not None else '—'} | {met} | "
+            f"{float(r['time_s']):.0f} ({own:.0f}) | "
+            f"{f'`{Path(config).name}`' if config else 'default'} |"
+        )
+    return out + ["", _provenance(rows), ""]
+
+
 def best_per_shape(rows: list[dict]) -> list[str]:
     """The comparison-lasa targets, one row per dataset of the improved sets with a paper
     figure: the row of lowest RMSE among ``rows`` (the comparison's and the tuned configs'),
@@ -233,8 +273,9 @@ def best_per_shape(rows: list[dict]) -> list[str]:
     out = [
         "## Best per shape against the paper",
         "",
-        "The row of lowest RMSE for each shape of the paper's table among the comparison's rows "
-        "and the tuned configs' above, and whether it is at or below the paper's best.",
+        "The row of lowest RMSE for each shape of the paper's table among the comparison's rows, "
+        "the tuned configs' and the fine-tuned models' above, and whether it is at or below the "
+        "paper's best.",
         "",
         "| dataset | RMSE | paper best | met | solver | time (s) | config |",
         "|---|---|---|---|---|---|---|",
@@ -245,6 +286,8 @@ def best_per_shape(rows: list[dict]) -> list[str]:
         met.setdefault(_fam(r), []).append(rmse <= paper)
         config = _config_of(r)
         config = f"`{Path(config).name}`" if config else "default"
+        if r.get("fine_tune_steps"):
+            config += f" + {r['fine_tune_steps']} fine-tuning steps"
         out.append(
             f"| {name} | {rmse:.4g} | {paper} | {'yes' if rmse <= paper else 'no'} "
             f"| {r['solver']} | {float(r['time_s']):.0f} | {config} |"
@@ -641,8 +684,8 @@ def _lowest(rows, key: str) -> dict[str, float]:
 
 def lasa_floor_section(path: Path | None = None) -> list[str]:
     """The separation floor of the comparison's shapes (``python experiments/lasa.py floor``,
-    ``results/lasa-floor.json``) beside the lowest RMSE of the comparison and tuned rows and the
-    paper's best."""
+    ``results/lasa-floor.json``) beside the lowest RMSE of the comparison, tuned and fine-tuned
+    rows and the paper's best."""
     out, data = _floor_data(
         path,
         "lasa-floor.json",
@@ -651,13 +694,13 @@ def lasa_floor_section(path: Path | None = None) -> list[str]:
     )
     if data is None:
         return out
-    ours = _lowest(_rows("comparison") + _rows("tuned"), "dataset")
+    ours = _lowest(_lasa_rows(), "dataset")
     out += [
         "The least RMSE that any field whose solutions separate by at most `growth` times "
         "their starts' distance can reach on each shape's demos (`snmode_drake.metrics."
         "separation_floor`), the least growth at which that floor comes down to the paper's "
         "best for the shape (`least_growth`; paper figures apply to the improved sets only), "
-        "and the lowest RMSE of the comparison and tuned rows.",
+        "and the lowest RMSE of the comparison, tuned and fine-tuned rows.",
         "",
     ]
     items = [(r["dataset"], r) for r in data.get("floors", [])]
@@ -702,7 +745,8 @@ def main() -> int:
     ]
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))
-    lines += best_per_shape(_rows("comparison") + _rows("tuned"))
+    lines += finetune_section(_rows("finetune"))
+    lines += best_per_shape(_lasa_rows())
     lines += lasa_floor_section()
     lines += all30_section(_rows("all30"))
     lines += strategies_section(_rows("strategies"), _rows("comparison"))

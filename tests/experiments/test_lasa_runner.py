@@ -123,6 +123,53 @@ def test_best_per_shape_takes_the_lowest_rmse_of_the_improved_sets():
     assert report.best_per_shape([]) == []
 
 
+def test_fine_tuned_rows_have_their_section_and_count_in_the_best_per_shape():
+    from experiments import report
+
+    base = {
+        "solver": "exp",
+        "seed": "0",
+        "commit": "abc",
+        "machine": "vm",
+        "date": "2026-12-18T00:00:00+00:00",
+        "command": "python experiments/lasa.py comparison --fine-tune 400",
+    }
+    rows = [
+        dict(
+            base,
+            dataset="rlasa2-s3:GShape:legible",
+            rmse="0.06",
+            rmse_before_fine_tune="0.12",
+            fine_tune_steps="400",
+            time_s="170",
+            stage_times_s='{"shoot_f": 50, "fine_tune": 60}',
+        ),
+        dict(
+            base,
+            dataset="rlasa-s3:GShape",
+            rmse="0.05",
+            rmse_before_fine_tune="0.05",
+            fine_tune_steps="400",
+            time_s="100",
+            stage_times_s='{"fine_tune": 40}',
+        ),
+    ]
+    text = "\n".join(report.finetune_section(rows))
+    line = "| rlasa2-s3:GShape:legible | exp | 400 | 0.12 | 0.06 | -50 % | 0.11 | yes | 170 (60) |"
+    assert line + " default |" in text
+    assert "| rlasa-s3:GShape | exp | 400 | 0.05 | 0.05 | +0 % | — | — | 100 (40) |" in text
+    assert report.finetune_section([]) == []
+    comparison = dict(
+        base,
+        dataset="rlasa2-s3:GShape:legible",
+        rmse="0.12",
+        time_s="110",
+        command="python experiments/lasa.py comparison",
+    )
+    best = "\n".join(report.best_per_shape([comparison, *rows]))
+    assert "| rlasa2-s3:GShape:legible | 0.06 | 0.11 | yes | exp | 170 | default + 400 " in best
+
+
 def test_the_suffix_legend_explains_every_suffix_of_the_tuned_configs():
     # each one-change suffix in a tuned config's name (`-f16`, `-ms02`, `-lf001`, ...) is in the
     # hand-written legend of the tuned section, by itself or as its family (`-fN`)
