@@ -28,6 +28,11 @@ CURVE_STAGES = {
     "lyapunov": ("2 Lyapunov function", "tab:green"),
     "shoot_f": ("3 shooting (f)", "tab:red"),
 }
+#: stage 3's label in a fine-tuned model's curves, by the loss it was fine-tuned on
+FINE_TUNE_LABELS = {
+    "rmse": "fine-tuning: reproduction loss (RMSE^2)",
+    "shooting": "fine-tuning: shooting (f)",
+}
 
 
 def evaluate_model(
@@ -107,12 +112,20 @@ def plot_reproduction(rep: Reproduction, manifold, goal, out, *, title: str = ""
     return save_figure(fig, out)
 
 
-def plot_curves(curves: dict, out, *, title: str = "", start_rmse: float | None = None):
+def plot_curves(
+    curves: dict,
+    out,
+    *,
+    title: str = "",
+    start_rmse: float | None = None,
+    fine_tune_loss: str | None = None,
+):
     """The learning curves of a model file's provenance (``snmode train`` records them): the
     fitting loss of stages 1a, 1b and 3 (squared distances, the stages one after another),
     stage 2's loss on its own axis (it reaches 0 once V decays along every trajectory), and
     stage 3's reproduction RMSE against its step with the best so far, the model kept. A
-    fine-tuned model's ``start_rmse`` (its start's, the model to beat) is drawn as a line."""
+    fine-tuned model's ``start_rmse`` (its start's, the model to beat) is drawn as a line, and
+    its stage 3 is named by ``fine_tune_loss``, the loss it was fine-tuned on."""
     from matplotlib.figure import Figure
 
     from snmode_drake.datasets.plot import save_figure
@@ -123,6 +136,8 @@ def plot_curves(curves: dict, out, *, title: str = "", start_rmse: float | None 
     for name, (label, color) in CURVE_STAGES.items():
         if name not in curves:
             continue
+        if name == "shoot_f" and fine_tune_loss in FINE_TUNE_LABELS:
+            label = FINE_TUNE_LABELS[fine_tune_loss]
         x = offset + np.asarray(curves[name]["step"]) + 1
         loss = np.asarray(curves[name]["loss"], dtype=float)
         if name == "lyapunov":
@@ -215,8 +230,14 @@ def run_eval(args: argparse.Namespace) -> int:
         report["plot"] = args.plot
     if getattr(args, "curve", None):
         try:
-            start = model.provenance.get("init", {}).get("start_rmse")
-            plot_curves(curves, args.curve, title=f"{args.model} ({ds.name})", start_rmse=start)
+            init = model.provenance.get("init", {})
+            plot_curves(
+                curves,
+                args.curve,
+                title=f"{args.model} ({ds.name})",
+                start_rmse=init.get("start_rmse"),
+                fine_tune_loss=init.get("loss"),
+            )
         except (ValueError, OSError) as e:
             print(f"snmode eval: --curve: {e}", file=sys.stderr)
             return 2

@@ -326,3 +326,27 @@ def test_sigterm_as_interrupt_outside_the_main_thread_changes_nothing(sigterm_gu
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(1)  # the handler runs at the next bytecode; never this long
     assert not sigterm_guard
+
+
+@pytest.mark.parametrize(
+    ("loss", "label"),
+    [
+        ("rmse", "fine-tuning: reproduction loss (RMSE^2)"),
+        ("shooting", "fine-tuning: shooting (f)"),
+        (None, "3 shooting (f)"),
+    ],
+)
+def test_the_curve_names_the_loss_a_model_was_fine_tuned_on(loss, label, tmp_path, monkeypatch):
+    from snmode_drake.datasets import plot
+    from snmode_drake.evaluate import plot_curves
+
+    figures = []
+    monkeypatch.setattr(plot, "save_figure", lambda fig, out: figures.append(fig) or out)
+    curves = {
+        "shoot_f": {"step": [0, 1, 2], "loss": [0.3, 0.2, 0.1]},
+        "rmse": {"step": [0, 2], "rmse": [0.5, 0.4]},
+    }
+    plot_curves(curves, tmp_path / "c.png", start_rmse=0.45, fine_tune_loss=loss)
+    (fig,) = figures
+    legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert legend == [label]
