@@ -15,7 +15,8 @@ stage 3's steps from a given model, which is the best model until an evaluation 
 demo from its first sample over the whole grid, its mean squared distance to the demo (the squared
 RMSE). Stage 3's multiple shooting (``"shooting"``) is a different objective: at a short shot length
 or a weak continuity penalty its optimum is not the model of least RMSE, and a model kept as the
-best of stage 3's evaluations lost its fit when trained on from there.
+best of stage 3's evaluations lost its fit when trained on from there. Either way the learning
+rate rises linearly over the first ``FINE_TUNE_WARMUP`` of the steps before stage 3's cosine.
 
 Multiple shooting (eq. multishoot-loss): each demo is cut into ``K`` consecutive fragments of
 ``n`` steps (at a random phase each step, so that every sample is used). Each fragment's initial
@@ -63,6 +64,17 @@ GRAD_CLIP = 100.0
 STAGE_FIELD = {"tangent": "g", "shoot_g": "g", "lyapunov": "f"}
 #: what fine-tuning minimises (`Trainer`'s ``fine_tune_loss``)
 FINE_TUNE_LOSSES = ("rmse", "shooting")
+#: the share of a fine-tuning run over which its learning rate rises linearly to stage 3's:
+#: a fresh AdamW moves every weight by about the full rate at once, which threw a converged
+#: model off (BendedLine, 400 steps at 1e-3: 0.092 kept against 0.033 with this warm-up)
+FINE_TUNE_WARMUP = 0.1
+
+
+def lr_factor(step: int, steps: int, lr_final: float, warmup: int = 0) -> float:
+    """The learning rate of ``step`` (from 0) as a fraction of the stage's: a cosine from 1 to
+    ``lr_final`` over ``steps``, times a linear rise over the first ``warmup`` steps."""
+    cosine = lr_final + (1 - lr_final) * 0.5 * (1 + math.cos(math.pi * step / steps))
+    return cosine * min(1.0, (step + 1) / warmup) if warmup > 0 else cosine
 
 
 class TrainingDiverged(RuntimeError):
@@ -404,11 +416,9 @@ class Trainer:
             delta = torch.zeros_like(d.demos, requires_grad=True)
             groups.append({"params": [delta], "weight_decay": 0.0})
         opt = torch.optim.AdamW(groups, lr=st.lr)
+        warmup = math.ceil(FINE_TUNE_WARMUP * st.steps) if self.fine_tune else 0
         sched = torch.optim.lr_scheduler.LambdaLR(
-            opt,
-            lambda k: (
-                st.lr_final + (1 - st.lr_final) * 0.5 * (1 + math.cos(math.pi * k / st.steps))
-            ),
+            opt, lambda k: lr_factor(k, st.steps, st.lr_final, warmup)
         )
         trajs = None
         if name == "lyapunov":

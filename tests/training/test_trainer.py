@@ -82,6 +82,33 @@ def test_fine_tuning_minimises_the_rmse_that_evaluate_reports(spec):
     assert result.rmse == pytest.approx(min(r[0] for r in rmse), rel=1e-9)
 
 
+def test_the_learning_rate_warms_up_then_follows_the_cosine():
+    from training.trainer import lr_factor
+
+    assert [lr_factor(k, 100, 0.1) for k in (0, 50, 100)] == pytest.approx([1.0, 0.55, 0.1])
+    warm = [lr_factor(k, 100, 0.1, warmup=10) for k in range(100)]
+    assert warm[:3] == pytest.approx(
+        [0.1 * lr_factor(0, 100, 0.1), 0.2 * lr_factor(1, 100, 0.1), 0.3 * lr_factor(2, 100, 0.1)]
+    )
+    assert warm[9:] == [lr_factor(k, 100, 0.1) for k in range(9, 100)]  # then the cosine alone
+
+
+def test_only_fine_tuning_warms_its_learning_rate_up(s3_data, monkeypatch):
+    from training import trainer
+
+    seen = []
+    real = trainer.lr_factor
+    monkeypatch.setattr(
+        trainer, "lr_factor", lambda k, n, f, warmup=0: seen.append(warmup) or real(k, n, f, warmup)
+    )
+    cfg = tiny_config(steps=20)
+    start = Trainer(s3_data, cfg, seed=0, progress=False).run().model
+    assert set(seen) == {0}  # the three stages: the cosine alone
+    seen.clear()
+    Trainer(s3_data, cfg, seed=0, progress=False, model=start, fine_tune=True).run()
+    assert set(seen) == {math.ceil(trainer.FINE_TUNE_WARMUP * 20)}
+
+
 def test_fine_tuning_by_multiple_shooting_is_stage_3_from_the_model(s3_data):
     cfg = tiny_config(steps=30)
     start = Trainer(s3_data, cfg, seed=0, progress=False).run().model
