@@ -364,10 +364,10 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         "--init",
         default=None,
         metavar="MODEL",
-        help="fine-tune MODEL (a model file for the dataset's goal): stage 3 alone (the "
-        "config's shoot_f; e.g. --set shoot_f.steps=5000) from its weights, with its "
-        "architecture and, without --config, its training config; the result is never worse "
-        "than MODEL",
+        help="fine-tune MODEL (a model file for the dataset's goal): the config's shoot_f steps "
+        "(e.g. --set shoot_f.steps=1000) from its weights, on the loss of --fine-tune-loss, "
+        "with its architecture and, without --config, its training config; the result is never "
+        "worse than MODEL",
     )
     p.add_argument(
         "--fine-tune-loss",
