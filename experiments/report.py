@@ -238,9 +238,10 @@ def finetune_section(rows: list[dict]) -> list[str]:
         "",
         "Each three-stage model fine-tuned as `snmode train --init MODEL --set "
         "shoot_f.steps=N` does: N steps on the RMSE itself (one solution per demo from its "
-        "first sample over the whole demo) at stage 3's learning rate, the start kept unless "
-        "an evaluation beats it. Time is the three-stage training's and the fine-tuning's "
-        "together; the fine-tuning's own is in brackets.",
+        "first sample over the whole demo) at stage 3's learning rate, risen to over the first "
+        "tenth of the steps, the start kept unless an evaluation beats it. Time is the "
+        "three-stage training's and the fine-tuning's together; the fine-tuning's own is in "
+        "brackets.",
         "",
         "| dataset | solver | steps | RMSE before | RMSE after | change | paper best | met "
         "| time (s) | config |",

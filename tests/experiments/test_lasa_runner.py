@@ -134,25 +134,21 @@ def test_fine_tuned_rows_have_their_section_and_count_in_the_best_per_shape():
         "date": "2026-12-18T00:00:00+00:00",
         "command": "python experiments/lasa.py comparison --fine-tune 400",
     }
+
+    def row(dataset, rmse, before, time_s, stage_times):
+        return dict(
+            base,
+            dataset=dataset,
+            rmse=rmse,
+            rmse_before_fine_tune=before,
+            fine_tune_steps="400",
+            time_s=time_s,
+            stage_times_s=stage_times,
+        )
+
     rows = [
-        dict(
-            base,
-            dataset="rlasa2-s3:GShape:legible",
-            rmse="0.06",
-            rmse_before_fine_tune="0.12",
-            fine_tune_steps="400",
-            time_s="170",
-            stage_times_s='{"shoot_f": 50, "fine_tune": 60}',
-        ),
-        dict(
-            base,
-            dataset="rlasa-s3:GShape",
-            rmse="0.05",
-            rmse_before_fine_tune="0.05",
-            fine_tune_steps="400",
-            time_s="100",
-            stage_times_s='{"fine_tune": 40}',
-        ),
+        row("rlasa2-s3:GShape:legible", "0.06", "0.12", "170", '{"shoot_f": 50, "fine_tune": 60}'),
+        row("rlasa-s3:GShape", "0.05", "0.05", "100", '{"fine_tune": 40}'),
     ]
     text = "\n".join(report.finetune_section(rows))
     line = "| rlasa2-s3:GShape:legible | exp | 400 | 0.12 | 0.06 | -50 % | 0.11 | yes | 170 (60) |"
