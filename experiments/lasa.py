@@ -2,6 +2,7 @@
 
     python experiments/lasa.py comparison [--families rlasa2-s3:legible,rlasa2-spd,rlasa-s3,...]
                                           [--solvers ts,exp,dc] [--seeds 0] [--max-time S]
+                                          [--config FILE] [--fine-tune STEPS]
     python experiments/lasa.py all30      [--families rlasa2-s3,rlasa2-spd] [--seeds 0]
     python experiments/lasa.py strategies [--seeds 0,1,2]      # three-stage vs direct, Exp, S^3
     python experiments/lasa.py grid       [--families ...]     # picture of all30's solutions
