@@ -5,6 +5,10 @@
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-s3:legible --only GShape --solvers exp \
 #       --config training/configs/tuned/rlasa2-s3-GShape-legible-exp.yaml --out results/tuned.csv
+# Fine-tuned for 600 steps on the reproduction loss after training (RMSE 0.1056 -> 0.05192), its row:
+#   python experiments/lasa.py comparison --families rlasa2-s3:legible --only GShape --solvers exp \
+#       --config training/configs/tuned/rlasa2-s3-GShape-legible-exp.yaml \
+#       --fine-tune 600 --out results/finetune-tuned-s3.csv
 model:
   hidden: 64
   depth: 2

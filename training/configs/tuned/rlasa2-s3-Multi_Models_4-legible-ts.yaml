@@ -6,6 +6,10 @@
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-s3:legible --only Multi_Models_4 --solvers ts \
 #       --config training/configs/tuned/rlasa2-s3-Multi_Models_4-legible-ts.yaml --force --out results/tuned.csv
+# Fine-tuned for 600 steps on the reproduction loss after training (RMSE 0.08479 -> 0.03159), its row:
+#   python experiments/lasa.py comparison --families rlasa2-s3:legible --only Multi_Models_4 --solvers ts \
+#       --config training/configs/tuned/rlasa2-s3-Multi_Models_4-legible-ts.yaml \
+#       --fine-tune 600 --out results/finetune-tuned-s3.csv
 model:
   hidden: 64
   depth: 2

@@ -6,6 +6,10 @@
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-s3:legible --only WShape --solvers exp \
 #       --config training/configs/tuned/rlasa2-s3-WShape-legible-exp.yaml --force --out results/tuned.csv
+# Fine-tuned for 600 steps on the reproduction loss after training (RMSE 0.05733 -> 0.04055), its row:
+#   python experiments/lasa.py comparison --families rlasa2-s3:legible --only WShape --solvers exp \
+#       --config training/configs/tuned/rlasa2-s3-WShape-legible-exp.yaml \
+#       --fine-tune 600 --out results/finetune-tuned-s3.csv
 model:
   hidden: 64
   depth: 2

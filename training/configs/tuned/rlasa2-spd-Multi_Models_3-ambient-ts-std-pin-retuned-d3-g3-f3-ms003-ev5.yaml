@@ -4,6 +4,10 @@
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Multi_Models_3 --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms003-ev5.yaml --out results/tuned-spd-wide-15.csv
+# Fine-tuned for 1000 steps on the reproduction loss after training (RMSE 0.001795 -> 0.001341), its row:
+#   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Multi_Models_3 --solvers ts \
+#       --config training/configs/tuned/rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms003-ev5.yaml \
+#       --fine-tune 1000 --out results/finetune-tuned-spd-mm3.csv
 model:
   hidden: 64
   depth: 3

@@ -10,6 +10,10 @@
 # Row:
 #   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Zshape --solvers ts \
 #       --config training/configs/tuned/rlasa2-spd-Zshape-ambient-ts-wide.yaml --out results/tuned-spd-wide.csv
+# Fine-tuned for 1000 steps on the reproduction loss after training (RMSE 0.00602 -> 0.004062), its row:
+#   python experiments/lasa.py comparison --families rlasa2-spd:ambient --only Zshape --solvers ts \
+#       --config training/configs/tuned/rlasa2-spd-Zshape-ambient-ts-wide.yaml \
+#       --fine-tune 1000 --out results/finetune-tuned-spd.csv
 model:
   hidden: 128
   depth: 2
