@@ -21,10 +21,11 @@ with exit status 130. ``experiments/report.py`` turns the CSVs into ``results/RE
 
 ``--fine-tune STEPS`` fine-tunes each three-stage model as ``snmode train --init MODEL --set
 shoot_f.steps=STEPS`` does: STEPS steps on the reproduction loss (the RMSE itself) at stage 3's
-learning rate, the model kept the best of them and of the start. The three-stage model is written
-as without it, the fine-tuned one beside it (``-ft<STEPS>``, its provenance naming the first);
-the row is the fine-tuned model's, with ``rmse_before_fine_tune``, the total time and the
-fine-tuning's own (``fine_tune`` in ``stage_times_s``).
+learning rate (warmed up over the first tenth), the model kept the best of them and of the
+start. The three-stage model is written as without it, the fine-tuned one beside it
+(``-ft<STEPS>``, its provenance naming the first); the row is the fine-tuned model's, with
+``rmse_before_fine_tune``, the total time and the fine-tuning's own (``fine_tune`` in
+``stage_times_s``).
 
 ``floor`` trains nothing: for the comparison's five shapes of each family it computes
 `snmode_drake.metrics.separation_floor` of the demonstrations for each ``--growth`` (the least
