@@ -154,14 +154,18 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         first_file = models / name
         shoot_f = dataclasses.replace(cfg.shoot_f, steps=steps)
         cfg = cfg.replace(shoot_f=shoot_f, direct=False)  # from the model, whatever trained it
-        result = Trainer(
+        tuner = Trainer(
             ds, cfg, seed=seed, progress=args.progress, model=first.model, fine_tune=True
-        ).run()
+        )
+        result = tuner.run()
         if result.interrupted:
             raise KeyboardInterrupt
         name = f"{first_file.stem}-ft{steps}.npz"
         prov_args = argparse.Namespace(
-            seed=seed, max_time=args.max_time, init=str(first_file), fine_tune_loss="rmse"
+            seed=seed,
+            max_time=args.max_time,
+            init=str(first_file),
+            fine_tune_loss=tuner.fine_tune_loss,
         )
         save_result(models / name, prov_args, ds, cfg, result, command)
     stage_times = dict(first.stage_times)

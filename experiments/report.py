@@ -94,6 +94,22 @@ def _config_of(r: dict) -> str | None:
     return words[words.index("--config") + 1] if "--config" in words else None
 
 
+def _paper_of(family: str, shape: str) -> float | None:
+    """The paper's best RMSE for ``shape`` (its figures are for the improved sets only)."""
+    return PAPER_BEST.get(shape) if family.startswith("rlasa2") else None
+
+
+def _met(rmse: float | None, paper: float | None) -> str:
+    """The "met" cell: at or below the paper's best, or "—" where either is missing."""
+    return "—" if paper is None or rmse is None else ("yes" if rmse <= paper else "no")
+
+
+def _config_name(r: dict) -> str:
+    """The file name of a row's ``--config`` in backquotes, or "default"."""
+    config = _config_of(r)
+    return f"`{Path(config).name}`" if config else "default"
+
+
 def _best_rows(rows, key: str) -> dict[str, dict]:
     """The row of lowest RMSE of ``rows`` per value of ``key`` (the first of equal ones), in the
     order the values first appear."""
@@ -138,8 +154,8 @@ def comparison_section(rows: list[dict]) -> list[str]:
                 times += [float(r["time_s"]) for r in rs]
                 cells.append(f"{v:.3g} ({rel:.2f})")
                 best = v if best is None else min(best, v)
-            paper = PAPER_BEST.get(shape) if fam.startswith("rlasa2") else None
-            met = "—" if paper is None or best is None else ("yes" if best <= paper else "no")
+            paper = _paper_of(fam, shape)
+            met = _met(best, paper)
             t = f"{statistics.median(times):.0f}" if times else "—"
             out.append(
                 f"| {shape} | {' | '.join(cells)} | {best:.3g} | "
@@ -215,9 +231,9 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
             for c in comparison
             if (c["dataset"], c["solver"], c["seed"]) == (r["dataset"], r["solver"], r["seed"])
         ]
-        paper = PAPER_BEST.get(_shape(r)) if _fam(r).startswith("rlasa2") else None
+        paper = _paper_of(_fam(r), _shape(r))
         rmse = float(r["rmse"])
-        met = "—" if paper is None else ("yes" if rmse <= paper else "no")
+        met = _met(rmse, paper)
         config = _config_of(r) or "—"
         out.append(
             f"| {r['dataset']} | {r['solver']} | {rmse:.4g} | "
@@ -249,23 +265,21 @@ def finetune_section(rows: list[dict]) -> list[str]:
     ]
     for r in rows:
         before, after = float(r["rmse_before_fine_tune"]), float(r["rmse"])
-        paper = PAPER_BEST.get(_shape(r)) if _fam(r).startswith("rlasa2") else None
-        met = "—" if paper is None else ("yes" if after <= paper else "no")
+        paper = _paper_of(_fam(r), _shape(r))
         own = json.loads(r["stage_times_s"]).get("fine_tune", 0.0)
-        config = _config_of(r)
         out.append(
             f"| {r['dataset']} | {r['solver']} | {r['fine_tune_steps']} | {before:.4g} | "
             f"{after:.4g} | {100 * (after / before - 1):+.0f} % | "
-            f"{paper if paper is not None else '—'} | {met} | "
-            f"{float(r['time_s']):.0f} ({own:.0f}) | "
-            f"{f'`{Path(config).name}`' if config else 'default'} |"
+            f"{paper if paper is not None else '—'} | {_met(after, paper)} | "
+            f"{float(r['time_s']):.0f} ({own:.0f}) | {_config_name(r)} |"
         )
     return out + ["", _provenance(rows), ""]
 
 
 def best_per_shape(rows: list[dict]) -> list[str]:
     """The comparison-lasa targets, one row per dataset of the improved sets with a paper
-    figure: the row of lowest RMSE among ``rows`` (the comparison's and the tuned configs'),
+    figure: the row of lowest RMSE among ``rows`` (the comparison's, the tuned configs' and the
+    fine-tuned models'),
     its solver, config and time, against the paper's best for the shape."""
     paper_rows = [r for r in rows if _fam(r).startswith("rlasa2") and _shape(r) in PAPER_BEST]
     best = _best_rows(paper_rows, "dataset")
@@ -285,12 +299,11 @@ def best_per_shape(rows: list[dict]) -> list[str]:
     for name, r in best.items():
         rmse, paper = float(r["rmse"]), PAPER_BEST[_shape(r)]
         met.setdefault(_fam(r), []).append(rmse <= paper)
-        config = _config_of(r)
-        config = f"`{Path(config).name}`" if config else "default"
+        config = _config_name(r)
         if r.get("fine_tune_steps"):
             config += f" + {r['fine_tune_steps']} fine-tuning steps"
         out.append(
-            f"| {name} | {rmse:.4g} | {paper} | {'yes' if rmse <= paper else 'no'} "
+            f"| {name} | {rmse:.4g} | {paper} | {_met(rmse, paper)} "
             f"| {r['solver']} | {float(r['time_s']):.0f} | {config} |"
         )
     counts = "; ".join(f"{fam}: {sum(m)} of {len(m)}" for fam, m in met.items())

@@ -66,7 +66,8 @@ STAGE_FIELD = {"tangent": "g", "shoot_g": "g", "lyapunov": "f"}
 FINE_TUNE_LOSSES = ("rmse", "shooting")
 #: the share of a fine-tuning run over which its learning rate rises linearly to stage 3's:
 #: a fresh AdamW moves every weight by about the full rate at once, which threw a converged
-#: model off (BendedLine, 400 steps at 1e-3: 0.092 kept against 0.033 with this warm-up)
+#: model off (BendedLine, `lasa.py comparison --families rlasa2-s3:legible --solvers exp
+#: --fine-tune 400`: the start's 0.092 kept at 165385e, before the warm-up; 0.03315 with it)
 FINE_TUNE_WARMUP = 0.1
 
 

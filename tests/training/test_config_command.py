@@ -1,5 +1,6 @@
 """`snmode config`: the config that `snmode train` would use, as YAML, and `--set` over it."""
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -50,12 +51,9 @@ def test_resolve_config_is_the_file_over_the_defaults_then_the_sets(tmp_path):
     path.write_text("stride: 4\nshoot_f:\n  steps: 9\n")
     assert resolve_config(None, "SPD2") == default_config("SPD2")
     got = resolve_config(path, "SPD2", ["shoot_f.steps=11"])
-    assert got == default_config("SPD2").replace(
-        stride=4,
-        shoot_f=default_config("SPD2").shoot_f.__class__(
-            **{**default_config("SPD2").shoot_f.__dict__, "steps": 11}
-        ),
-    )
+    defaults = default_config("SPD2")
+    shoot_f = dataclasses.replace(defaults.shoot_f, steps=11)  # the --set over the file's 9
+    assert got == defaults.replace(stride=4, shoot_f=shoot_f)
     with pytest.raises(ConfigError, match="--set stride: "):
         resolve_config(path, "SPD2", ["stride=-1"])
 
