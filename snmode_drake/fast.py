@@ -5,7 +5,9 @@ vectors of 4–128 numbers, and their fixed cost (~50 µs) is the whole time. Wi
 ``numba`` dependency (``pip install 'snmode-drake[fast]'``) `Model.f_single` runs this kernel
 instead: the same arithmetic as `snmode_drake.runtime._SinglePoint` as explicit loops, compiled
 once per machine (cached) and called in a few microseconds. Without numba, `available()` is
-False and the numpy path is used.
+False and the numpy path is used. The kernel checks its input's width and finiteness itself
+(ValueError), so no call reads past the end of ``x``; `Model.f_single` checks shape and dtype
+before it.
 """
 
 from __future__ import annotations
@@ -120,6 +122,11 @@ def _kernel(
     cut_tol2,
 ):
     m = x.shape[0]
+    if m != xe.shape[0]:  # the caller checks; never index past x
+        raise ValueError("x: wrong width for this model")
+    for i in range(m):
+        if not math.isfinite(x[i]):
+            raise ValueError("x: contains non-finite values (nan or inf)")
     t = _trunk(x, Wt, bt)
     hout = _hnet(t, h1, hidden_W, hidden_b, n_hidden, Bo, bo)
     r = hout - h_e

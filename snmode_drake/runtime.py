@@ -71,6 +71,16 @@ def _softplus(x):
     return get_ops(x).softplus(x)
 
 
+#: the message of the ValueError `Model.f_single` raises for a non-finite input (the compiled
+#: kernel in `snmode_drake.fast` raises the same)
+NON_FINITE_MESSAGE = "x: contains non-finite values (nan or inf)"
+
+
+def _check_finite(x: np.ndarray) -> None:
+    if not np.isfinite(x).all():
+        raise ValueError(NON_FINITE_MESSAGE)
+
+
 class Model:
     """A deployed sNMODE (numpy, float64). See `load_model`.
 
@@ -192,13 +202,46 @@ class Model:
         return self.evaluate(x)["f"]
 
     def f_single(self, x: np.ndarray) -> np.ndarray:
-        """``f`` at one point, the control-loop entry: a float64 vector of the ambient size in,
-        one out, with no checks (use `prepare` first). On products of R^n and S^n (ICNN depth
-        2) this is a dedicated path: compiled (`snmode_drake.fast`) where numba is installed,
-        else ~70 numpy calls on vectors; elsewhere it is `f`."""
+        """``f`` at one point, the control-loop entry: one point of ``point_shape`` in (for
+        products of R^n and S^n a vector of the ambient size), its tangent vector out (float64,
+        same shape). The input is checked at every call, compiled path included: its shape must
+        be exactly ``point_shape``, its dtype real (bool, integer or float; converted to
+        float64), its entries finite; anything else raises ValueError naming the problem. It is
+        not checked to lie on the manifold (use `prepare` first). On products of R^n and S^n
+        (ICNN depth 2) this is a dedicated path: compiled (`snmode_drake.fast`) where numba is
+        installed, else ~70 numpy calls on vectors; elsewhere it is `f`."""
+        x = self._single_input(x)
         if self._single is None:
+            _check_finite(x)
             return self.f(x)
-        return self._single(x)
+        return self._single(x)  # both single-point paths check finiteness themselves
+
+    def _single_input(self, x) -> np.ndarray:
+        """``x`` as a C-contiguous float64 array of exactly ``point_shape``, or ValueError
+        (finiteness is checked by the path that evaluates). A C-contiguous float64 ndarray of
+        the right shape passes through without a copy."""
+        shape = self.manifold.point_shape
+        if not (
+            type(x) is np.ndarray
+            and x.dtype == np.float64
+            and x.shape == shape
+            and x.flags.c_contiguous
+        ):
+            try:
+                a = np.asarray(x)
+            except (TypeError, ValueError) as e:  # ragged sequences
+                raise ValueError(f"x: not an array of numbers ({e})") from None
+            if a.dtype.kind not in "biuf":
+                raise ValueError(
+                    f"x: expected real numbers (float64), got an array of dtype {a.dtype}"
+                )
+            if a.shape != shape:
+                raise ValueError(
+                    f"x: expected one point of {self.manifold.name}, an array of shape "
+                    f"{shape}, got shape {a.shape}"
+                )
+            x = np.ascontiguousarray(a, dtype=np.float64)
+        return x
 
     def V(self, x) -> np.ndarray:
         """The Lyapunov function (batch shape)."""
@@ -243,7 +286,7 @@ class Model:
         x = np.array(x, dtype=np.float64)
         m.check_shape(x, "x")
         if not np.all(np.isfinite(x)):
-            raise ValueError("x: contains non-finite values (nan or inf)")
+            raise ValueError(NON_FINITE_MESSAGE)
         for c, s in self._sphere_parts():
             q = x[..., s]
             n = np.linalg.norm(q, axis=-1, keepdims=True)
@@ -326,6 +369,7 @@ class _SinglePoint:
         return float(self.u @ z1 + P[-1]), t, aH, p0, p1
 
     def __call__(self, x):
+        _check_finite(x)
         c, t, aH, p0, p1 = self._convex(x)
         r = self._h(t) - self.h_e
         # grad of C(F(x)): the hand-written backward, on vectors

@@ -144,3 +144,45 @@ def test_single_point_path_falls_back_where_unsupported(tmp_path):
         assert rt._single is None
         x = m.random_point(rng=6)
         np.testing.assert_array_equal(rt.f_single(x), rt.f(x))
+
+
+def _single_paths(rt):
+    """The single-point paths a model has here: compiled (where numba is installed), numpy."""
+    paths = {"numpy": rt._single_numpy}
+    if rt._single is not rt._single_numpy:
+        paths["compiled"] = rt._single
+    return paths
+
+
+@pytest.mark.parametrize("spec", ["S3", "R3xS3"])
+def test_f_single_refuses_every_malformed_input_on_every_path(spec, tmp_path):
+    """Fuzz: wrong widths, ranks, dtypes and non-finite values raise ValueError on the
+    compiled and the numpy path alike (no garbage, no read past the end); good inputs of
+    other real dtypes, layouts and containers give the float64 vector's answer."""
+    rt = snmode_drake.load_model(fitted(spec, steps=5, seed=1).save(tmp_path / "m.npz"))
+    n = rt.manifold.ambient_size
+    x = rt.prepare(rt.manifold.random_point(rng=2))
+    rng = np.random.default_rng(0)
+    for name, path in _single_paths(rt).items():
+        rt._single = path
+        want = rt.f_single(x)
+        bad = [np.zeros(w) for w in range(0, 2 * n + 2) if w != n]
+        bad += [rng.standard_normal(w) * 10.0 ** rng.integers(-3, 4) for w in (1, n - 1, n + 1)]
+        bad += [x[None], x[:, None], np.float64(1.0), np.stack([x, x]), np.zeros((n, n))]
+        bad += [x.astype(np.complex128), x.astype(object), np.array(["a"] * n), [x[:2], x]]
+        for i in range(n):
+            for v in (np.nan, np.inf, -np.inf):
+                y = x.copy()
+                y[i] = v
+                bad.append(y)
+        for b in bad:
+            with pytest.raises(ValueError, match="^x: "):
+                rt.f_single(b)
+        strided = np.empty(2 * n)
+        strided[::2] = x
+        readonly = x.copy()
+        readonly.flags.writeable = False
+        for good in (x.tolist(), tuple(x), strided[::2], readonly, x.astype(np.float32)):
+            tol = 1e-5 if getattr(good, "dtype", None) == np.float32 else 0.0
+            np.testing.assert_allclose(rt.f_single(good), want, rtol=0, atol=tol, err_msg=name)
+        assert np.array_equal(rt.f_single(x), want), name  # nothing was corrupted
