@@ -12,17 +12,19 @@ A family may carry a dataset preset (``rlasa2-s3:legible`` -> ``rlasa2-s3:GShape
 Each job trains one model with `training.trainer.Trainer` (the defaults of `training/config.py`
 unless ``--config``), writes it to ``results/models/`` (not committed; 140 kB each) and appends
 one row to ``results/<experiment>.csv``: dataset, solver, strategy, seed, RMSE (the paper's
-loss, also relative to the dataset's mean distance to the goal), training time per stage (and
-the stages ``--max-time`` stopped early, ``time_cut``),
+loss with the model's own discretisation, also relative to the dataset's mean distance to the
+goal), ``rmse_flow`` (the continuous flow's: RK4 at every sample, by the numpy runtime),
+training time per stage (and the stages ``--max-time`` stopped early, ``time_cut``),
 commit, machine, date and the command. A job whose row is already in the CSV is skipped, so a
 run split across days resumes where it stopped; ``--force`` retrains. The CSV is rewritten
 atomically after every job; Ctrl-C or SIGTERM stops the running job (its row is not written)
 with exit status 130. ``experiments/report.py`` turns the CSVs into ``results/README.md``.
 
-``--fine-tune STEPS`` fine-tunes each three-stage model as ``snmode train --init MODEL --set
-shoot_f.steps=STEPS`` does: STEPS steps on the reproduction loss (the RMSE itself) at stage 3's
-learning rate (warmed up over the first tenth), the model kept the best of them and of the
-start. The three-stage model is written as without it, the fine-tuned one beside it
+``--fine-tune STEPS`` fine-tunes each trained model as ``snmode train --init MODEL --set
+reproduce.steps=STEPS --set reproduce.lr=<stage 3's>`` does: STEPS steps of stage 4 on the
+reproduction loss (the RMSE itself) at stage 3's learning rate (warmed up over the first
+tenth), the model kept the best of them and of the start. The trained model is written as
+without it, the fine-tuned one beside it
 (``-ft<STEPS>``, its provenance naming the first); the row is the fine-tuned model's, with
 ``rmse_before_fine_tune``, the total time and the fine-tuning's own (``fine_tune`` in
 ``stage_times_s``).
@@ -62,6 +64,7 @@ FIELDS = [
     "strategy",
     "seed",
     "rmse",
+    "rmse_flow",
     "rmse_relative",
     "mean_goal_distance",
     "rmse_per_demo",
@@ -152,8 +155,8 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         import dataclasses
 
         first_file = models / name
-        shoot_f = dataclasses.replace(cfg.shoot_f, steps=steps)
-        cfg = cfg.replace(shoot_f=shoot_f, direct=False)  # from the model, whatever trained it
+        reproduce = dataclasses.replace(cfg.reproduce, steps=steps, lr=cfg.shoot_f.lr)
+        cfg = cfg.replace(reproduce=reproduce, direct=False)  # from the model, whatever trained it
         tuner = Trainer(
             ds, cfg, seed=seed, progress=args.progress, model=first.model, fine_tune=True
         )
@@ -171,6 +174,7 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
     stage_times = dict(first.stage_times)
     if steps:
         stage_times["fine_tune"] = result.elapsed
+    flow = flow_rmse(models / name, ds)
     scale = float(np.mean(ds.goal_distances()))
     return {
         "experiment": experiment,
@@ -179,6 +183,7 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         "strategy": strategy,
         "seed": seed,
         "rmse": f"{result.rmse:.6g}",
+        "rmse_flow": f"{flow:.6g}",
         "rmse_relative": f"{result.rmse / scale:.6g}",
         "mean_goal_distance": f"{scale:.6g}",
         "rmse_per_demo": json.dumps([round(v, 6) for v in result.rmse_per_demo]),
@@ -195,6 +200,19 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "command": command,
     }
+
+
+def flow_rmse(path: Path, ds) -> float:
+    """The RMSE of the continuous flow (`snmode_drake.metrics.flow_reproduction`) of the model
+    file ``path`` on ``ds``, by the numpy runtime, as a controller follows it."""
+    from snmode_drake.metrics import flow_reproduction
+    from snmode_drake.runtime import load_model
+
+    model = load_model(path)
+    solver = model.provenance.get("solver", "exp")
+    return flow_reproduction(
+        model.f, model.manifold, ds.demos, ds.times, solver=solver, x_ref=model.x_e
+    ).rmse
 
 
 def config_tag(config) -> str:

@@ -364,8 +364,9 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         "--init",
         default=None,
         metavar="MODEL",
-        help="fine-tune MODEL (a model file for the dataset's goal): the config's shoot_f steps "
-        "(e.g. --set shoot_f.steps=1000) from its weights, on the loss of --fine-tune-loss, "
+        help="fine-tune MODEL (a model file for the dataset's goal): stage 4, the config's "
+        "reproduce steps (e.g. --set reproduce.steps=1000), from its weights (with "
+        "--fine-tune-loss shooting: stage 3, the shoot_f steps), "
         "with its architecture and, without --config, its training config; the result is never "
         "worse than MODEL",
     )
@@ -373,9 +374,9 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         "--fine-tune-loss",
         choices=("rmse", "shooting"),
         default=None,
-        help="with --init: what fine-tuning minimises; rmse (default): the reproduction loss "
-        "that snmode eval reports, one solution per demo from its first sample over the whole "
-        "demo; shooting: stage 3's multiple shooting, as in the config",
+        help="with --init: what fine-tuning minimises; rmse (default): stage 4's reproduction "
+        "loss, the square of the RMSE that snmode eval reports (one solution per demo from its "
+        "first sample over the whole demo); shooting: stage 3's multiple shooting",
     )
     p.add_argument("--out", required=True, help="model file to write (.npz)")
     p.add_argument("--root", default=None, help=ROOT_HELP)

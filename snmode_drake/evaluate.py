@@ -27,8 +27,9 @@ CURVE_STAGES = {
     "shoot_g": ("1b shooting (g)", "tab:orange"),
     "lyapunov": ("2 Lyapunov function", "tab:green"),
     "shoot_f": ("3 shooting (f)", "tab:red"),
+    "reproduce": ("4 reproduction loss (f, RMSE^2)", "tab:purple"),
 }
-#: stage 3's label in a fine-tuned model's curves, by the loss it was fine-tuned on
+#: the fine-tuning stage's label in a fine-tuned model's curves, by the loss it was fine-tuned on
 FINE_TUNE_LABELS = {
     "rmse": "fine-tuning: reproduction loss (RMSE^2)",
     "shooting": "fine-tuning: shooting (f)",
@@ -123,9 +124,9 @@ def plot_curves(
     """The learning curves of a model file's provenance (``snmode train`` records them): the
     fitting loss of stages 1a, 1b and 3 (squared distances, the stages one after another),
     stage 2's loss on its own axis (it reaches 0 once V decays along every trajectory), and
-    stage 3's reproduction RMSE against its step with the best so far, the model kept. A
-    fine-tuned model's ``start_rmse`` (its start's, the model to beat) is drawn as a line, and
-    its stage 3 is named by ``fine_tune_loss``, the loss it was fine-tuned on."""
+    the reproduction RMSE of stages 3 and 4 against their steps with the best so far, the model
+    kept. A fine-tuned model's ``start_rmse`` (its start's, the model to beat) is drawn as a
+    line, and its stage is named by ``fine_tune_loss``, the loss it was fine-tuned on."""
     from matplotlib.figure import Figure
 
     from snmode_drake.datasets.plot import save_figure
@@ -136,7 +137,7 @@ def plot_curves(
     for name, (label, color) in CURVE_STAGES.items():
         if name not in curves:
             continue
-        if name == "shoot_f" and fine_tune_loss in FINE_TUNE_LABELS:
+        if name in ("shoot_f", "reproduce") and fine_tune_loss in FINE_TUNE_LABELS:
             label = FINE_TUNE_LABELS[fine_tune_loss]
         x = offset + np.asarray(curves[name]["step"]) + 1
         loss = np.asarray(curves[name]["loss"], dtype=float)
@@ -169,7 +170,7 @@ def plot_curves(
         rmse_ax.plot(step, kept, lw=1.5, label="best so far (kept)")
         rmse_ax.set_title(f"kept {kept[-1]:.4g}", fontsize=8)
         rmse_ax.legend(fontsize=7, frameon=False)
-    rmse_ax.set_xlabel("stage 3 step")
+    rmse_ax.set_xlabel("step from the start of stage 3 (then stage 4)")
     rmse_ax.set_ylabel("reproduction RMSE")
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()

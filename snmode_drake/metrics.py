@@ -79,6 +79,28 @@ def reproduction(
     return Reproduction(t, sol, d, err, float(np.sqrt(np.mean(err**2))), per)
 
 
+#: the continuous flow's reproduction (`flow_reproduction`): RK4 at every sample of the demos'
+#: grid, which is what a controller that follows the field at its control rate sees
+FLOW_METHOD = "rk4"
+FLOW_STRIDE = 1
+
+
+def flow_reproduction(field, manifold, demos, times, *, solver: str = "exp", x_ref=None):
+    """`reproduction` of the continuous flow of ``field``: RK4 on the full-rate grid
+    (`FLOW_METHOD`, `FLOW_STRIDE`), whatever discretisation the field was trained with; the
+    RMSE that counts for a robot, beside the training discretisation's."""
+    return reproduction(
+        field,
+        manifold,
+        demos,
+        times,
+        solver=solver,
+        method=FLOW_METHOD,
+        x_ref=x_ref,
+        stride=FLOW_STRIDE,
+    )
+
+
 @dataclass(frozen=True)
 class SeparationFloor:
     """`separation_floor`'s answer: the least errors ``errors`` (``(n_demos, len(times))``)

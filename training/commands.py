@@ -126,7 +126,7 @@ def prepare(args: argparse.Namespace):
     check_writable(args.out)
     init = getattr(args, "init", None)
     if init is not None and getattr(args, "direct", False):
-        raise ValueError("--init and --direct: --init fine-tunes a model (stage 3 alone from it)")
+        raise ValueError("--init and --direct: --init fine-tunes a model (stage 4 alone from it)")
     if init is None and getattr(args, "fine_tune_loss", None) is not None:
         raise ValueError("--fine-tune-loss: only with --init (what fine-tuning a model minimises)")
     ds = load_dataset(args.dataset, getattr(args, "root", None), getattr(args, "manifold", None))
@@ -136,7 +136,8 @@ def prepare(args: argparse.Namespace):
     else:
         cfg = resolve_config(args.config, ds.manifold, sets)
     if start is not None:
-        # the architecture is the model file's; fine-tuning is stage 3 whatever the config says
+        # the architecture is the model file's; fine-tuning is stage 4 (or 3) whatever the
+        # config says
         cfg = cfg.replace(model=start.config, direct=False)
     changes = {}
     if args.solver is not None:
@@ -228,8 +229,8 @@ def training_curves(history: list[dict], points: int = CURVE_POINTS) -> dict:
     """The run's learning curves, small enough for the model file (`snmode eval --curve` draws
     them): per stage the mean loss over at most ``points`` equal stretches of its steps
     (``{"step": [last step of each], "loss": [...]}``), and under ``"rmse"`` the best
-    full-length evaluation of stage 3 in each stretch of its evaluations; six significant
-    digits each."""
+    reproduction RMSE of stages 3 and 4 in each stretch of their evaluations, its step counted
+    from the start of stage 3; six significant digits each."""
     import numpy as np
 
     curves: dict[str, dict[str, list]] = {}
@@ -241,7 +242,12 @@ def training_curves(history: list[dict], points: int = CURVE_POINTS) -> dict:
             steps.append(int(rows[part[-1]]["step"]))
             losses.append(float(f"{np.mean(vals):.6g}"))
         curves[stage] = {"step": steps, "loss": losses}
-    evals = [r for r in history if "rmse" in r and np.isfinite(r["rmse"])]
+    stage_3 = sum(r["stage"] == "shoot_f" for r in history)
+    evals = [
+        {**r, "step": r["step"] + (stage_3 if r["stage"] == "reproduce" else 0)}
+        for r in history
+        if "rmse" in r and np.isfinite(r["rmse"])
+    ]
     if evals:
         steps, best = [], []
         for part in np.array_split(np.arange(len(evals)), min(points, len(evals))):
@@ -318,7 +324,8 @@ def run_train(args: argparse.Namespace) -> int:
     mode = "direct" if cfg.direct else "three-stage"
     if start:
         loss = "reproduction loss" if fine_tune_loss(args) == "rmse" else "multiple shooting"
-        mode = f"fine-tuning {args.init} ({cfg.shoot_f.steps} steps, {loss})"
+        stage = cfg.reproduce if fine_tune_loss(args) == "rmse" else cfg.shoot_f
+        mode = f"fine-tuning {args.init} ({stage.steps} steps, {loss})"
     print(
         f"training {ds.name} on {ds.manifold.name}: {ds.n_demos} demos x {ds.n_samples} samples, "
         f"solver {cfg.solver}/{cfg.method}, stride {cfg.stride}, "

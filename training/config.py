@@ -5,15 +5,17 @@ block per stage::
 
     model:   {hidden: 64, depth: 2, features: 16, alpha: 0.1, eps: 0.001, ...}
     solver: exp          # ts | exp | dc
-    method: euler        # euler | midpoint | rk4 (the paper uses Euler)
+    method: midpoint     # euler | midpoint | rk4: stage 4, the evaluation, the model's record
+    shooting_method: euler  # the shooting stages' (1b, 3) and stage 2's solutions of g
     stride: 10           # train and evaluate on every stride-th sample (and the last)
     direct: false        # true: stage 3 alone from random initialisation
-    standardize: none    # none | scalar | coordinate: networks read centred, scaled inputs
-    pin_start: false     # true: the fragment at a demo's first sample starts there
-    tangent:   {steps: 300, lr: 0.01}                 # stage 1a
-    shoot_g:   {steps: 300, lr: 0.003, shot_min: 4, shot_max: 40, lambda_ms: 1.0}  # 1b
-    lyapunov:  {steps: 200, lr: 0.003}                # stage 2
-    shoot_f:   {steps: 300, lr: 0.001, shot_min: 10, shot_max: 80, lambda_ms: 1.0}  # 3
+    standardize: scalar  # none | scalar | coordinate: networks read centred, scaled inputs
+    pin_start: true      # true: the fragment at a demo's first sample starts there
+    tangent:   {steps: 400, lr: 0.01}                 # stage 1a
+    shoot_g:   {steps: 400, lr: 0.003, shot_min: 4, shot_max: 40, lambda_ms: 1.0}  # 1b
+    lyapunov:  {steps: 300, lr: 0.003}                # stage 2
+    shoot_f:   {steps: 400, lr: 0.001, shot_min: 10, shot_max: 100, lambda_ms: 1.0}  # 3
+    reproduce: {steps: 600, lr: 0.001}                # stage 4: the reproduction loss
 
 `default_config(manifold)` gives the documented defaults per manifold; `load_config(path,
 manifold)` starts from them and applies a YAML file; unknown keys and invalid values raise
@@ -98,12 +100,13 @@ class StageConfig:
 
 
 STANDARDIZE = ("none", "scalar", "coordinate")
-STAGES = ("tangent", "shoot_g", "lyapunov", "shoot_f")
+STAGES = ("tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce")
 STAGE_TITLES = {
     "tangent": "1a tangents",
     "shoot_g": "1b shooting g",
     "lyapunov": "2 Lyapunov",
     "shoot_f": "3 shooting f",
+    "reproduce": "4 reproduction",
 }
 
 
@@ -113,6 +116,8 @@ def _default_stages() -> dict[str, StageConfig]:
         "shoot_g": StageConfig(steps=400, lr=3e-3, shot_min=4, shot_max=40, time_share=0.3),
         "lyapunov": StageConfig(steps=300, lr=3e-3, time_share=0.15),
         "shoot_f": StageConfig(steps=400, lr=1e-3, shot_min=10, shot_max=100, time_share=0.45),
+        # shot_min / shot_max / lambda_ms are not read: one solution per demo over the grid
+        "reproduce": StageConfig(steps=600, lr=1e-3, shot_min=1, shot_max=1, time_share=2.0),
     }
 
 
@@ -122,7 +127,13 @@ class TrainConfig:
 
     Attributes:
         model: the sNMODE architecture and stability parameters.
-        solver / method: how solutions are computed in training and evaluation.
+        solver: the manifold ODE solver (TS, Exp or DC) of every stage and the evaluation.
+        method: the integrator of stage 4 (``reproduce``), of every evaluation (the RMSE that
+            keeps the best model and that the result reports) and of the model file's record
+            (``snmode eval``): ``midpoint`` by default, close to the continuous flow the robot
+            follows, where Euler's error at the training stride was learned into the field.
+        shooting_method: the integrator of the shooting stages (1b, 3) and of stage 2's
+            solutions of ``g`` (``euler``, the paper's, by default: the cheap stages).
         stride: use every ``stride``-th sample (and the last) of the demonstrations; the
             solver takes one step per strided sample.
         direct: train stage 3 alone from random initialisation (``direct_steps`` steps).
@@ -136,19 +147,23 @@ class TrainConfig:
             gradient, V is ``eps d^2`` alone and stage 2 cannot shape it (0: off).
         dtype: ``float64`` (default; the runtime's arithmetic) or ``float32``.
         standardize: let the networks read the demos' flat coordinates centred and scaled
-            (`training.scaling.input_standardization`): ``none`` (default), ``scalar`` (one
+            (`training.scaling.input_standardization`): ``none``, ``scalar`` (default: one
             scale, the demos' root-mean-square standard deviation) or ``coordinate`` (each
             coordinate's own, floored at a tenth of the scalar one). A parametrisation of the
             first layers, folded into ordinary weights in the trained model.
-        pin_start: in multiple shooting, the fragment that begins at a demo's first sample
-            starts there instead of at a learned initial value (the others keep theirs): the
-            reproduction is solved from that sample.
-        tangent / shoot_g / lyapunov / shoot_f: the stages (`StageConfig`).
+        pin_start: (default true) in multiple shooting, the fragment that begins at a demo's
+            first sample starts there instead of at a learned initial value (the others keep
+            theirs): the reproduction is solved from that sample.
+        tangent / shoot_g / lyapunov / shoot_f / reproduce: the stages (`StageConfig`); stage
+            4 (``reproduce``) starts from stage 3's best model and minimises the reproduction
+            loss, the square of the RMSE the evaluation reports, with a warm-up of its learning
+            rate (`training.trainer.Trainer`).
     """
 
     model: SNMODEConfig = field(default_factory=SNMODEConfig)
     solver: str = "exp"
-    method: str = "euler"
+    method: str = "midpoint"
+    shooting_method: str = "euler"
     stride: int = 10
     direct: bool = False
     direct_steps: int = 1200
@@ -156,20 +171,23 @@ class TrainConfig:
     lyapunov_projection: float = 1.0
     lyapunov_alive: float = 1.0
     dtype: str = "float64"
-    standardize: str = "none"
-    pin_start: bool = False
+    standardize: str = "scalar"
+    pin_start: bool = True
     tangent: StageConfig = field(default_factory=lambda: _default_stages()["tangent"])
     shoot_g: StageConfig = field(default_factory=lambda: _default_stages()["shoot_g"])
     lyapunov: StageConfig = field(default_factory=lambda: _default_stages()["lyapunov"])
     shoot_f: StageConfig = field(default_factory=lambda: _default_stages()["shoot_f"])
+    reproduce: StageConfig = field(default_factory=lambda: _default_stages()["reproduce"])
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
             raise ConfigError(f"solver: unknown solver {self.solver!r}; choose one of {SOLVERS}")
-        if self.method not in METHODS:
-            raise ConfigError(
-                f"method: unknown method {self.method!r}; choose one of {tuple(METHODS)}"
-            )
+        for name in ("method", "shooting_method"):
+            if getattr(self, name) not in METHODS:
+                raise ConfigError(
+                    f"{name}: unknown method {getattr(self, name)!r}; choose one of "
+                    f"{tuple(METHODS)}"
+                )
         for name in ("stride", "direct_steps", "lyapunov_rollouts"):
             v = getattr(self, name)
             low = 1 if name == "stride" else 0

@@ -8,15 +8,22 @@ Stages (`training.config` has their settings):
     the demonstrations and solutions of ``g``: ``ReLU(V(x_i) - exp(-alpha t_i) V(x_0))``.
 3.  ``shoot_f``: fine-tune every parameter of the assembled stable field ``f`` by multiple
     shooting; a full-length evaluation every ``eval_every`` steps keeps the best model.
+4.  ``reproduce``: from stage 3's best model, minimise the reproduction loss, the evaluation's
+    own: one solution per demo from its first sample over the whole grid, its mean squared
+    distance to the demo (the squared RMSE). Stage 3's multiple shooting is a different
+    objective: at a short shot length or a weak continuity penalty its optimum is not the model
+    of least RMSE. Each step's loss is the RMSE of the model before the step, so (with every
+    demo in the batch) every step's model is a candidate for the best, at no extra solve.
+
+The shooting stages solve with the config's ``shooting_method`` (Euler by default, as the
+paper); stage 4 and every evaluation with its ``method`` (midpoint by default): a model trained
+and judged with Euler at the training stride learns Euler's error into its field, and its
+continuous flow, which the robot follows, then misses the demos by more than its RMSE says.
 
 Direct training is stage 3 alone from the random initialisation; fine-tuning (``fine_tune``) is
-stage 3's steps from a given model, which is the best model until an evaluation beats it. Its loss
-(``fine_tune_loss``) is by default the reproduction loss, the evaluation's own: one solution per
-demo from its first sample over the whole grid, its mean squared distance to the demo (the squared
-RMSE). Stage 3's multiple shooting (``"shooting"``) is a different objective: at a short shot length
-or a weak continuity penalty its optimum is not the model of least RMSE, and a model kept as the
-best of stage 3's evaluations lost its fit when trained on from there. Either way the learning
-rate rises linearly over the first ``FINE_TUNE_WARMUP`` of the steps before stage 3's cosine.
+stage 4 alone from a given model (``fine_tune_loss="shooting"``: stage 3 alone), which is the
+best model until a step or an evaluation beats it. Stage 4 and any fine-tuning raise the
+learning rate linearly over the first ``FINE_TUNE_WARMUP`` of their steps before the cosine.
 
 Multiple shooting (eq. multishoot-loss): each demo is cut into ``K`` consecutive fragments of
 ``n`` steps (at a random phase each step, so that every sample is used). Each fragment's initial
@@ -64,9 +71,9 @@ GRAD_CLIP = 100.0
 STAGE_FIELD = {"tangent": "g", "shoot_g": "g", "lyapunov": "f"}
 #: what fine-tuning minimises (`Trainer`'s ``fine_tune_loss``)
 FINE_TUNE_LOSSES = ("rmse", "shooting")
-#: the share of a fine-tuning run over which its learning rate rises linearly to stage 3's:
-#: a fresh AdamW moves every weight by about the full rate at once, which threw a converged
-#: model off (BendedLine, `lasa.py comparison --families rlasa2-s3:legible --solvers exp
+#: the share of stage 4 and of a fine-tuning run over which the learning rate rises linearly
+#: to the stage's: a fresh AdamW moves every weight by about the full rate at once, which threw
+#: a converged model off (BendedLine, `lasa.py comparison --families rlasa2-s3:legible --solvers exp
 #: --fine-tune 400`: the start's 0.092 kept at 165385e, before the warm-up; 0.03315 with it)
 FINE_TUNE_WARMUP = 0.1
 
@@ -162,10 +169,12 @@ class Trainer:
         progress: show tqdm progress bars.
         on_step: called with each history row (stage, step, loss, elapsed, ...).
         model: continue from (a copy of) this model instead of a fresh one.
-        fine_tune: run stage 3 alone (the config's ``shoot_f``) from ``model``, which counts
-            as the best model until an evaluation beats it: the result is never worse than it.
+        fine_tune: run stage 4 alone (the config's ``reproduce``) from ``model``, which counts
+            as the best model until a step or an evaluation beats it: the result is never worse
+            than it.
         fine_tune_loss: what fine-tuning minimises: ``"rmse"`` (default) the reproduction loss
-            (`reproduction_loss`), ``"shooting"`` stage 3's multiple shooting.
+            (`reproduction_loss`, stage 4), ``"shooting"`` stage 3's multiple shooting (the
+            config's ``shoot_f``).
         threads: torch intra-op threads while training (default 1: the tensors are small, and
             on a loaded 2-core machine more threads made a batched SPD(2) step 16 times slower,
             19 s against 1.2 s; None leaves torch's setting).
@@ -235,14 +244,16 @@ class Trainer:
     def _field(self, which: str):
         return self.model.field(which)
 
-    def _solve(self, fn, x0, t):
+    def _solve(self, fn, x0, t, method: str | None = None):
+        """Solutions of ``fn`` from ``x0`` over ``t`` by the config's solver and ``method``
+        (default: the config's ``method``, the evaluation's)."""
         return odeint(
             fn,
             x0,
             t,
             self.m,
             solver=self.cfg.solver,
-            method=self.cfg.method,
+            method=method or self.cfg.method,
             x_ref=self.model.x_e,
             check=False,
         )
@@ -274,7 +285,7 @@ class Trainer:
             dx = torch.cat([torch.zeros_like(dx[:, :1]), dx[:, 1:]], dim=1)
         x0 = m.exp(xs, m.proj(xs, dx))
         t = d.times[: n + 1]
-        sol = self._solve(self._field(which), x0, t)  # (n+1, B, K, *ps)
+        sol = self._solve(self._field(which), x0, t, self.cfg.shooting_method)  # (n+1, B, K, *ps)
         sol = sol.movedim(0, 2)
         loss = m.sqdist(sol, seg).mean()
         if K > 1 and self.cfg.stage(self._stage).lambda_ms > 0:
@@ -339,7 +350,8 @@ class Trainer:
     def run(self) -> TrainResult:
         cfg = self.cfg
         if self.fine_tune:
-            plan = [("shoot_f", cfg.shoot_f)]
+            name = "reproduce" if self.fine_tune_loss == "rmse" else "shoot_f"
+            plan = [(name, cfg.stage(name))]
         elif cfg.direct:
             direct = dataclasses.replace(cfg.shoot_f, steps=cfg.direct_steps)
             plan = [("shoot_f", direct)]
@@ -364,8 +376,10 @@ class Trainer:
                 deadline = None if budget is None else t_stage + budget + carry
                 self._run_stage(name, stage, deadline)
                 self.stage_times[name] = time.perf_counter() - t_stage
-                if name in STAGE_FIELD:  # shoot_f's is its best evaluation, the result's RMSE
+                if name in STAGE_FIELD:
                     self.stage_rmse[name] = self.evaluate(STAGE_FIELD[name])[0]
+                elif self.best is not None:  # shoot_f, reproduce: the best model so far
+                    self.stage_rmse[name] = self.best[0]
                 if budget is not None:  # the evaluation counts against the next stage's time
                     carry = max(0.0, budget + carry - (time.perf_counter() - t_stage))
         except KeyboardInterrupt:
@@ -388,7 +402,7 @@ class Trainer:
             stage_times=self.stage_times,
             stage_rmse={
                 **self.stage_rmse,
-                **({"shoot_f": rmse} if "shoot_f" in self.stage_times else {}),
+                **({plan[-1][0]: rmse} if plan[-1][0] in self.stage_times else {}),
             },
             history=self.history,
             interrupted=interrupted,
@@ -412,12 +426,17 @@ class Trainer:
         params = self._params(name)
         groups = [{"params": params, "weight_decay": st.weight_decay}]
         delta = None
-        reproduce = self.fine_tune and self.fine_tune_loss == "rmse"
-        if name in ("shoot_g", "shoot_f") and not reproduce:
+        reproduce = name == "reproduce"
+        if reproduce and self.best is not None:  # from stage 3's best model
+            self.model.load_state_dict(self.best[1])
+        # with every demo in each step's batch, a step's loss is the squared RMSE of the
+        # model it starts from: each step's model is a candidate for the best
+        every_step = reproduce and (st.batch <= 0 or st.batch >= d.n_demos)
+        if name in ("shoot_g", "shoot_f"):
             delta = torch.zeros_like(d.demos, requires_grad=True)
             groups.append({"params": [delta], "weight_decay": 0.0})
         opt = torch.optim.AdamW(groups, lr=st.lr)
-        warmup = math.ceil(FINE_TUNE_WARMUP * st.steps) if self.fine_tune else 0
+        warmup = math.ceil(FINE_TUNE_WARMUP * st.steps) if self.fine_tune or reproduce else 0
         sched = torch.optim.lr_scheduler.LambdaLR(
             opt, lambda k: lr_factor(k, st.steps, st.lr_final, warmup)
         )
@@ -477,6 +496,8 @@ class Trainer:
                         )
                     continue
                 bad = 0
+                if every_step and (self.best is None or math.sqrt(value) < self.best[0]):
+                    self.best = (math.sqrt(value), copy.deepcopy(self.model.state_dict()))
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(params, GRAD_CLIP)
@@ -490,7 +511,11 @@ class Trainer:
                 }
                 if shot is not None:
                     row["shot"] = shot
-                if name == "shoot_f" and ((step + 1) % st.eval_every == 0 or step == st.steps - 1):
+                if every_step:
+                    row["rmse"] = math.sqrt(value)  # of the model before this step
+                elif name in ("shoot_f", "reproduce") and (
+                    (step + 1) % st.eval_every == 0 or step == st.steps - 1
+                ):
                     rmse, _ = self.evaluate("f")
                     row["rmse"] = rmse
                     if math.isfinite(rmse) and (self.best is None or rmse < self.best[0]):
@@ -507,12 +532,24 @@ class Trainer:
                 bar.set_postfix(post, refresh=False)
         finally:
             bar.close()
-        if name == "shoot_f" and (
-            self.best is None or not self.history or "rmse" not in self.history[-1]
-        ):
+        if name in ("shoot_f", "reproduce") and (
+            every_step or self.best is None or not self.history or "rmse" not in self.history[-1]
+        ):  # the model after the last step
             rmse, _ = self.evaluate("f")
             if math.isfinite(rmse) and (self.best is None or rmse < self.best[0]):
                 self.best = (rmse, copy.deepcopy(self.model.state_dict()))
+            if every_step and self.history and self.history[-1]["stage"] == name:
+                # in the record (the learning curves) as one more step's, past the last
+                last = self.history[-1]
+                self.history.append(
+                    {
+                        "stage": name,
+                        "step": last["step"] + 1,
+                        "loss": rmse**2,
+                        "rmse": rmse,
+                        "elapsed": time.perf_counter() - self._t0,
+                    }
+                )
 
     @torch.no_grad()
     def _lyapunov_trajectories(self) -> torch.Tensor:
@@ -527,7 +564,8 @@ class Trainer:
                 v = m.random_tangent(x0.cpu().numpy(), rng=rng, scale=0.1)
                 start = m.exp(x0, torch.as_tensor(v, dtype=x0.dtype))
             try:
-                sol = self._solve(self._field("g"), start, d.times).movedim(0, 1)
+                sol = self._solve(self._field("g"), start, d.times, self.cfg.shooting_method)
+                sol = sol.movedim(0, 1)
             except LINALG_ERRORS:  # left SPD: skipped, as a non-finite solution is
                 continue
             if torch.isfinite(sol).all():

@@ -13,6 +13,7 @@ pytest.importorskip("torch")
 
 from experiments import report  # noqa: E402
 from experiments.lasa import dataset_name, read_rows, select, split_name  # noqa: E402
+from snmode_drake.evaluate import load_dataset  # noqa: E402
 from training.config import dump_config  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -314,9 +315,13 @@ def test_fine_tune_rows_are_the_fine_tuned_models(tmp_path, capsys):
     assert prov["init"]["path"] == str(first) and prov["init"]["loss"] == "rmse"
     assert float(row["rmse_before_fine_tune"]) == pytest.approx(prov["init"]["rmse"], rel=1e-5)
     assert float(row["rmse"]) == pytest.approx(prov["rmse"], rel=1e-5)
-    assert prov["train_config"]["shoot_f"]["steps"] == 6
+    assert prov["train_config"]["reproduce"]["steps"] == 6
+    assert prov["train_config"]["reproduce"]["lr"] == prov["train_config"]["shoot_f"]["lr"]
     times = json.loads(row["stage_times_s"])
-    assert list(times) == ["tangent", "shoot_g", "lyapunov", "shoot_f", "fine_tune"]
+    assert list(times) == ["tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce", "fine_tune"]
+    # the continuous flow's RMSE (RK4 at every sample) beside the discretisation's
+    flow = lasa.flow_rmse(Path(row["model"]), load_dataset("rlasa-s3:WShape"))
+    assert float(row["rmse_flow"]) == pytest.approx(flow, rel=1e-5) and flow != float(row["rmse"])
     assert float(row["time_s"]) >= sum(times.values()) - 0.05
     assert "before fine-tuning" in capsys.readouterr().out
     # the same job without fine-tuning is another row of the same file

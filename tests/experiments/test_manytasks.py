@@ -212,7 +212,8 @@ def test_job_function_writes_a_row_with_the_columns(tmp_path):
     assert float(row["rmse_paper_units"]) == pytest.approx(np.hypot(100 * pos, ori), rel=1e-5)
     assert row["_check"] < 1e-9
     assert row["time_cut"] == "" and row["max_time"] == ""
-    assert set(json.loads(row["stage_times_s"])) == {"tangent", "shoot_g", "lyapunov", "shoot_f"}
+    stages = {"tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce"}
+    assert set(json.loads(row["stage_times_s"])) == stages
     assert float(row["peak_rss_mib"]) >= float(row["rss_before_training_mib"]) > 0
     assert row["peak_rss_source"] == "in-process VmHWM"
     assert Path(row["model"]).is_file()

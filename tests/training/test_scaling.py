@@ -41,7 +41,8 @@ def test_spd_training_at_unit_scale_matches_the_runtime(tmp_path):
     c = spd_scale(big)
     assert c == np.exp(np.linalg.slogdet(big.goal)[1] / 2)
     np.testing.assert_allclose(np.linalg.det(scaled_dataset(big, c).goal), 1.0)
-    result = Trainer(big, tiny_config("SPD2", steps=10), seed=0, progress=False).run()
+    cfg = tiny_config("SPD2", steps=10)
+    result = Trainer(big, cfg, seed=0, progress=False).run()
     np.testing.assert_allclose(result.model.x_e.numpy(), big.goal)
     # the exported model on the data's scale reproduces the training's own evaluation
     from snmode_drake.metrics import reproduction
@@ -53,7 +54,7 @@ def test_spd_training_at_unit_scale_matches_the_runtime(tmp_path):
             big.demos,
             big.times,
             solver="ts",
-            method="euler",
+            method=cfg.method,
             x_ref=big.goal,
             stride=1,
         )
@@ -94,12 +95,13 @@ def test_standardised_training_exports_ordinary_weights(mode, tmp_path):
     cfg = tiny_config("SPD2", steps=10).replace(standardize=mode)
     result = Trainer(big, cfg, seed=0, progress=False).run()
     assert not result.model.standardized
-    plain = Trainer(big, tiny_config("SPD2", steps=10), seed=0, progress=False).run()
+    plain_cfg = cfg.replace(standardize="none")
+    plain = Trainer(big, plain_cfg, seed=0, progress=False).run()
     assert result.rmse != plain.rmse  # the parametrisation changed the training
     path = result.model.save(tmp_path / "m.npz")
     rt = load_model(path)
     rep = reproduction(
-        rt.f, "SPD2", big.demos, big.times, solver="ts", method="euler", x_ref=big.goal, stride=1
+        rt.f, "SPD2", big.demos, big.times, solver="ts", method=cfg.method, x_ref=big.goal, stride=1
     )
     assert abs(rep.rmse - result.rmse) < 1e-9 * max(1.0, result.rmse)
 

@@ -41,10 +41,11 @@ def test_train_verify_eval(files, tmp_path, capsys):
     assert prov["train_config"]["shoot_f"]["steps"] == 15
     assert prov["time_cut"] == {} and summary["time_cut"] == {}  # no --max-time: no stage cut
     assert "snmode train --dataset" in prov["command"]
-    stages = ["tangent", "shoot_g", "lyapunov", "shoot_f"]
+    stages = ["tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce"]
     assert list(summary["stage_rmse"]) == stages
     assert prov["stage_rmse"] == summary["stage_rmse"]  # the model file sorts its keys
-    assert prov["stage_rmse"]["shoot_f"] == summary["rmse"]
+    assert prov["stage_rmse"]["reproduce"] == summary["rmse"] <= prov["stage_rmse"]["shoot_f"]
+    assert prov["method"] == "midpoint" and prov["train_config"]["shooting_method"] == "euler"
     assert main(["verify", str(out), "--points", "2000"]) == 0
     capsys.readouterr()
     plot = tmp_path / "eval.png"
@@ -82,16 +83,16 @@ def test_init_fine_tunes_a_model_and_records_what_it_started_from(files, tmp_pat
     assert main([*argv, "--config", str(cfg), "--seed", "3", "--out", str(first)]) == 0
     before = json.loads(capsys.readouterr().out)
     tuned = tmp_path / "tuned.npz"
-    # no --config: the first model's training config, with stage 3's steps changed
+    # no --config: the first model's training config, with stage 4's steps changed
     assert (
-        main([*argv, "--init", str(first), "--set", "shoot_f.steps=40", "--out", str(tuned)]) == 0
+        main([*argv, "--init", str(first), "--set", "reproduce.steps=40", "--out", str(tuned)]) == 0
     )
     after = json.loads(capsys.readouterr().out)
     assert after["start_rmse"] == pytest.approx(before["rmse"], rel=1e-6)
     assert after["rmse"] <= after["start_rmse"]  # the start is the model to beat
-    assert list(after["stage_times_s"]) == ["shoot_f"]  # stage 3 alone
+    assert list(after["stage_times_s"]) == ["reproduce"]  # stage 4 alone
     prov = load_model(tuned).provenance
-    assert prov["train_config"]["shoot_f"]["steps"] == 40
+    assert prov["train_config"]["reproduce"]["steps"] == 40
     assert prov["train_config"]["tangent"]["steps"] == 15  # the first model's config
     assert prov["train_config"]["model"] == load_model(first).provenance["train_config"]["model"]
     init = prov["init"]
@@ -101,7 +102,7 @@ def test_init_fine_tunes_a_model_and_records_what_it_started_from(files, tmp_pat
     assert init["loss"] == "rmse"  # the default: the reproduction loss
     assert "--init" in prov["command"]
     assert main(["verify", str(tuned), "--points", "2000"]) == 0
-    png = tmp_path / "curve.png"  # the start drawn beside stage 3's evaluations
+    png = tmp_path / "curve.png"  # the start drawn beside stage 4's steps
     assert main(["eval", str(tuned), "--dataset", str(data), "--curve", str(png)]) == 0
     assert png.stat().st_size > 20_000
 
@@ -155,9 +156,11 @@ def test_the_model_file_keeps_the_learning_curves_and_eval_draws_them(files, tmp
     assert main([*argv, "--out", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)
     curves = load_model(out).provenance["curves"]
-    assert set(curves) == {"tangent", "shoot_g", "lyapunov", "shoot_f", "rmse"}
+    assert set(curves) == {"tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce", "rmse"}
     assert curves["shoot_f"]["step"] == list(range(15))  # 15 steps: one stretch each
-    assert curves["rmse"]["step"] == [9, 14]  # evaluated every 10 steps and at the end
+    # stage 3 evaluated every 10 steps and at the end, stage 4 at every step (counted on) and
+    # after its last
+    assert curves["rmse"]["step"] == [9, 14, *range(15, 31)]
     assert min(curves["rmse"]["rmse"]) == pytest.approx(summary["rmse"], rel=1e-5)
     png = tmp_path / "curve.png"
     assert main(["eval", str(out), "--dataset", str(data), "--curve", str(png)]) == 0
@@ -201,7 +204,7 @@ def test_train_prints_the_rmse_at_the_end_of_each_stage(files, tmp_path, capsys)
     line = next(x for x in out.splitlines() if x.startswith("RMSE at the end of each stage: "))
     assert re.fullmatch(
         r"RMSE at the end of each stage: tangent \(g\) \S+, shoot_g \(g\) \S+, "
-        r"lyapunov \(f\) \S+, shoot_f \(f\) \S+",
+        r"lyapunov \(f\) \S+, shoot_f \(f\) \S+, reproduce \(f\) \S+",
         line,
     )
     rmse = float(re.search(r"^RMSE (\S+) \(per demo", out, re.M).group(1))
@@ -217,7 +220,7 @@ def test_a_stage_stopped_by_max_time_is_named_and_recorded(files, tmp_path, caps
     assert main([*argv, "--max-time", "2", "--quiet"]) == 0
     err = capsys.readouterr().err
     cut = load_model(out).provenance["time_cut"]
-    assert set(cut) == {"tangent", "shoot_g", "lyapunov", "shoot_f"}
+    assert set(cut) == {"tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce"}
     assert all(0 <= n < of == 100000 for n, of in cut.values())
     assert f"--max-time 2 s stopped stage tangent after {cut['tangent'][0]} of 100000 steps" in err
 

@@ -18,14 +18,14 @@ def _stage_losses(tr: Trainer, name: str) -> list[float]:
 
 
 @pytest.mark.parametrize("spec", ["S3", "SPD2", "R3xS3"])
-@pytest.mark.parametrize("stage", ["tangent", "shoot_g", "lyapunov", "shoot_f"])
+@pytest.mark.parametrize("stage", ["tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce"])
 def test_each_stage_reduces_its_loss(spec, stage):
     """Each stage alone, from the random initialisation, with a fixed shot length so that its
     losses are comparable from step to step."""
     ds = small_dataset(spec)
     cfg = tiny_config(spec, steps=40)
     stages = {}
-    for name in ("tangent", "shoot_g", "lyapunov", "shoot_f"):
+    for name in ("tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce"):
         st = cfg.stage(name)
         stages[name] = dataclasses.replace(
             st, steps=40 if name == stage else 0, shot_min=4, shot_max=4
@@ -59,27 +59,64 @@ def test_direct_training_runs_stage_3_only(s3_data):
 
 @pytest.mark.parametrize("spec", ["S3", "SPD2"])
 def test_fine_tuning_minimises_the_rmse_that_evaluate_reports(spec):
-    """The default fine-tuning loss is the square of `evaluate`'s RMSE on the batch, so each
-    step's loss is the RMSE of the model it starts from squared, and the RMSE falls."""
+    """The default fine-tuning loss (stage 4's) is the square of `evaluate`'s RMSE, so each
+    step's loss is the squared RMSE of the model it starts from (evaluated independently after
+    the step before), and the RMSE falls; the best of them is the result."""
     ds = small_dataset(spec)
     cfg = tiny_config(spec, steps=30)
-    start = Trainer(ds, cfg, seed=0, progress=False).run().model
-    shoot_f = dataclasses.replace(cfg.shoot_f, steps=20, lr=1e-3, eval_every=1)
+    three = cfg.replace(reproduce=dataclasses.replace(cfg.reproduce, steps=0))
+    start = Trainer(ds, three, seed=0, progress=False).run().model  # stages 1-3
+    reproduce = dataclasses.replace(cfg.reproduce, steps=20, lr=1e-3)
     tr = Trainer(
-        ds, cfg.replace(shoot_f=shoot_f), seed=0, progress=False, model=start, fine_tune=True
+        ds, cfg.replace(reproduce=reproduce), seed=0, progress=False, model=start, fine_tune=True
     )
-    rows, rmse = [], []
-    evaluate = tr.evaluate
-    tr.evaluate = lambda which="f": rmse.append(evaluate(which)) or rmse[-1]
+    rows, after = [], []
+    tr.on_step = lambda row: rows.append(row) or after.append(tr.evaluate("f")[0])
+    result = tr.run()
+    before = [result.start_rmse, *after[:-1]]  # the model each step starts from
+    assert len(rows) == 20
+    for k, row in enumerate(rows):
+        assert row["loss"] == pytest.approx(before[k] ** 2, rel=1e-9), k
+        assert row["rmse"] == pytest.approx(before[k], rel=1e-9) and "shot" not in row
+    assert result.rmse < 0.9 * result.start_rmse, (result.start_rmse, result.rmse)
+    assert result.rmse == pytest.approx(min([*before, after[-1]]), rel=1e-9)
+
+
+def test_a_partial_batch_in_stage_4_keeps_the_best_evaluation(s3_data):
+    """With fewer demos per step than there are, a step's loss is not the RMSE: every
+    ``eval_every`` steps an evaluation scores the model, and the best of them is kept."""
+    cfg = tiny_config(steps=10)
+    reproduce = dataclasses.replace(cfg.reproduce, steps=12, eval_every=4, batch=1)
+    rows = []
+    result = Trainer(
+        s3_data, cfg.replace(reproduce=reproduce), seed=0, progress=False, on_step=rows.append
+    ).run()
+    four = [r for r in rows if r["stage"] == "reproduce"]
+    assert [r["step"] for r in four if "rmse" in r] == [3, 7, 11]
+    assert result.rmse <= min(r["rmse"] for r in rows if "rmse" in r) * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("spec", ["S3", "SPD2"])
+def test_stage_4_starts_from_stage_3s_best_and_keeps_the_best_step(spec):
+    """With every demo in the batch, each step's loss is the squared RMSE of the model before
+    it: the result is the best of stage 3's evaluations and of all stage 4's steps, and the
+    model returned scores the RMSE it reports."""
+    ds = small_dataset(spec)
+    cfg = tiny_config(spec, steps=20)
+    tr = Trainer(ds, cfg, seed=0, progress=False)
+    rows = []
     tr.on_step = rows.append
     result = tr.run()
-    assert result.start_rmse == pytest.approx(rmse[0][0], rel=1e-12)
-    # step k's loss is measured on the model that evaluation k - 1 scored (the start for k = 0)
-    for k, row in enumerate(rows):
-        assert row["loss"] == pytest.approx(rmse[k][0] ** 2, rel=1e-9), k
-        assert "shot" not in row
-    assert result.rmse < 0.9 * result.start_rmse, (result.start_rmse, result.rmse)
-    assert result.rmse == pytest.approx(min(r[0] for r in rmse), rel=1e-9)
+    three = [r["rmse"] for r in rows if r["stage"] == "shoot_f" and "rmse" in r]
+    four = [r for r in rows if r["stage"] == "reproduce"]
+    assert len(four) == 20 and all(r["rmse"] == pytest.approx(r["loss"] ** 0.5) for r in four)
+    # stage 4's first step is measured on stage 3's best model
+    assert four[0]["rmse"] == pytest.approx(min(three), rel=1e-9)
+    assert result.stage_rmse["shoot_f"] == pytest.approx(min(three), rel=1e-12)
+    assert result.rmse <= min(r["rmse"] for r in four) * (1 + 1e-9)
+    assert result.rmse < result.stage_rmse["shoot_f"]
+    again = Trainer(ds, cfg, seed=0, progress=False, model=result.model)
+    assert again.evaluate("f")[0] == pytest.approx(result.rmse, rel=1e-9)
 
 
 def test_the_learning_rate_warms_up_then_follows_the_cosine():
@@ -93,7 +130,7 @@ def test_the_learning_rate_warms_up_then_follows_the_cosine():
     assert warm[9:] == [lr_factor(k, 100, 0.1) for k in range(9, 100)]  # then the cosine alone
 
 
-def test_only_fine_tuning_warms_its_learning_rate_up(s3_data, monkeypatch):
+def test_only_stage_4_and_fine_tuning_warm_their_learning_rate_up(s3_data, monkeypatch):
     from training import trainer
 
     seen = []
@@ -102,8 +139,12 @@ def test_only_fine_tuning_warms_its_learning_rate_up(s3_data, monkeypatch):
         trainer, "lr_factor", lambda k, n, f, warmup=0: seen.append(warmup) or real(k, n, f, warmup)
     )
     cfg = tiny_config(steps=20)
+    warm = math.ceil(trainer.FINE_TUNE_WARMUP * 20)
     start = Trainer(s3_data, cfg, seed=0, progress=False).run().model
-    assert set(seen) == {0}  # the three stages: the cosine alone
+    assert set(seen) == {0, warm}  # stages 1-3: the cosine alone; stage 4 warms up
+    seen.clear()
+    Trainer(s3_data, cfg.replace(reproduce=cfg.reproduce.__class__(steps=0)), progress=False).run()
+    assert set(seen) == {0}
     seen.clear()
     Trainer(s3_data, cfg, seed=0, progress=False, model=start, fine_tune=True).run()
     assert set(seen) == {math.ceil(trainer.FINE_TUNE_WARMUP * 20)}
@@ -134,7 +175,8 @@ def test_fine_tuning_by_multiple_shooting_is_stage_3_from_the_model(s3_data):
 
 
 def test_each_stage_ends_with_the_rmse_of_the_field_it_trains(s3_data, monkeypatch):
-    """g after stages 1a and 1b, the stable f after stage 2, and stage 3's best evaluation."""
+    """g after stages 1a and 1b, the stable f after stage 2, the best model after stages 3
+    and 4."""
     cfg = tiny_config(steps=30)
     tr = Trainer(s3_data, cfg, seed=0, progress=False)
     seen = []
@@ -146,12 +188,12 @@ def test_each_stage_ends_with_the_rmse_of_the_field_it_trains(s3_data, monkeypat
 
     monkeypatch.setattr(tr, "_run_stage", run_and_evaluate)
     result = tr.run()
-    assert list(result.stage_rmse) == ["tangent", "shoot_g", "lyapunov", "shoot_f"]
-    (_, g1a, _), (_, g1b, _), (_, g2, f2), _ = seen
+    assert list(result.stage_rmse) == ["tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce"]
+    (_, g1a, _), (_, g1b, _), (_, g2, f2), _, _ = seen
     assert result.stage_rmse["tangent"] == g1a and result.stage_rmse["shoot_g"] == g1b
     assert result.stage_rmse["lyapunov"] == f2 and g2 == g1b  # stage 2 leaves g as it is
     assert f2 != g2  # the projection is active here, so the test tells f from g
-    assert result.stage_rmse["shoot_f"] == result.rmse
+    assert result.stage_rmse["reproduce"] == result.rmse <= result.stage_rmse["shoot_f"]
     assert all(math.isfinite(v) for v in result.stage_rmse.values())
 
 
@@ -182,7 +224,7 @@ def test_time_budget_is_respected(s3_data):
     cfg = tiny_config(steps=100000)
     result = Trainer(s3_data, cfg, seed=0, progress=False, max_time=2.0).run()
     assert result.elapsed < 6.0
-    assert set(result.stage_times) == {"tangent", "shoot_g", "lyapunov", "shoot_f"}
+    assert set(result.stage_times) == {"tangent", "shoot_g", "lyapunov", "shoot_f", "reproduce"}
     # each stage stopped by its share of the budget says after how many of its steps
     assert set(result.time_cut) == set(result.stage_times)
     assert all(0 <= n < of == 100000 for n, of in result.time_cut.values())
@@ -206,7 +248,12 @@ def test_stage_2_terms_keep_v_alive_and_f_close_to_g():
     mean |f - g| 0.064 against 0.003)."""
     ds = rising_dataset()
     base = tiny_config("S3", steps=60)
-    base = base.replace(shoot_f=dataclasses.replace(base.shoot_f, steps=0))
+    base = base.replace(  # as measured: raw inputs, no stage 3 or 4
+        standardize="none",
+        pin_start=False,
+        shoot_f=dataclasses.replace(base.shoot_f, steps=0),
+        reproduce=dataclasses.replace(base.reproduce, steps=0),
+    )
     out = {}
     for name, cfg in {
         "paper": base.replace(lyapunov_projection=0.0, lyapunov_alive=0.0),
@@ -229,7 +276,7 @@ def test_stage_2_fits_v_on_the_demos_and_on_solutions_of_g(s3_data, batch, monke
     of g from their starts: with batch 0 every step sees all of them, with batch b a random
     2 b of them, solutions of g included."""
     cfg = tiny_config(steps=12)
-    stages = {n: dataclasses.replace(cfg.stage(n), steps=0) for n in ("shoot_f",)}
+    stages = {n: dataclasses.replace(cfg.stage(n), steps=0) for n in ("shoot_f", "reproduce")}
     lyap = dataclasses.replace(cfg.stage("lyapunov"), batch=batch)
     cfg = cfg.replace(**stages, lyapunov=lyap, lyapunov_rollouts=1)
     tr = Trainer(s3_data, cfg, seed=0, progress=False)
@@ -280,7 +327,10 @@ def test_an_evaluation_whose_solution_leaves_spd_scores_nan(s3_data, fail, where
     in the distance to the demos) when they leave SPD: that evaluation has no finite RMSE,
     and training goes on instead of ending with the traceback (a tuning study ended so)."""
     cfg = tiny_config(steps=4)
-    cfg = cfg.replace(shoot_f=dataclasses.replace(cfg.shoot_f, eval_every=1))
+    cfg = cfg.replace(
+        shoot_f=dataclasses.replace(cfg.shoot_f, eval_every=1),
+        reproduce=dataclasses.replace(cfg.reproduce, steps=0),
+    )
     tr = Trainer(s3_data, cfg, seed=0, progress=False)
     owner = tr if where == "solve" else tr.m
     name = "_solve" if where == "solve" else "dist"

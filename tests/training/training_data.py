@@ -32,6 +32,7 @@ def tiny_config(spec: str = "S3", steps: int = 30):
         shoot_g=stage,
         lyapunov=stage,
         shoot_f=stage,
+        reproduce=stage,
         direct_steps=steps,
     )
 

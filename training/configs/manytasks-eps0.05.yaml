@@ -11,3 +11,10 @@
 # With eps 1e-3 the same sweep reached t = 1.2 of the 275 s horizon in 4 minutes (the stiff
 # layer at the edge of the ReHU zone), so eps 0.05 is ~20x less stiff, not yet enough.
 model: {eps: 0.05}
+# The defaults before stage 4 (reproduce), pinned so that this file trains as it did
+# when its model and rows were made: Euler throughout, raw inputs, learned first fragments.
+method: euler
+shooting_method: euler
+standardize: none
+pin_start: false
+reproduce: {steps: 0}

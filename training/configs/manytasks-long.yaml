@@ -9,3 +9,10 @@ tangent: {steps: 900}
 shoot_g: {steps: 1200}
 lyapunov: {steps: 600}
 shoot_f: {steps: 1200}
+# The defaults before stage 4 (reproduce), pinned so that this file trains as it did
+# when its model and rows were made: Euler throughout, raw inputs, learned first fragments.
+method: euler
+shooting_method: euler
+standardize: none
+pin_start: false
+reproduce: {steps: 0}

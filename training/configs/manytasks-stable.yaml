@@ -25,3 +25,10 @@
 # Per k (`multi --ks 2,3,4,5,6,7,8 --config ... --out results/manytasks-stable.csv`) the RMSE is
 # within 0.02 of the defaults' (results/README.md).
 model: {eps: 0.5, rehu_d: 1.0}
+# The defaults before stage 4 (reproduce), pinned so that this file trains as it did
+# when its model and rows were made: Euler throughout, raw inputs, learned first fragments.
+method: euler
+shooting_method: euler
+standardize: none
+pin_start: false
+reproduce: {steps: 0}

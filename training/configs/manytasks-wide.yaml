@@ -13,3 +13,10 @@
 # at 0.073 or more there, and the paper's 0.05 needs a field that pulls some pair of the demos'
 # starts more than 2.1 times further apart.
 model: {hidden: 128, depth: 3, features: 32, feature_hidden: 128, icnn_hidden: 128}
+# The defaults before stage 4 (reproduce), pinned so that this file trains as it did
+# when its model and rows were made: Euler throughout, raw inputs, learned first fragments.
+method: euler
+shooting_method: euler
+standardize: none
+pin_start: false
+reproduce: {steps: 0}

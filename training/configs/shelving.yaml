@@ -12,3 +12,10 @@
 # 100/100). At commit 6967131, before stage 2 used the solutions of g: 85/100 against 99/100.
 lyapunov_projection: 0.0
 lyapunov_alive: 0.0
+# The defaults before stage 4 (reproduce), pinned so that this file trains as it did
+# when its model and rows were made: Euler throughout, raw inputs, learned first fragments.
+method: euler
+shooting_method: euler
+standardize: none
+pin_start: false
+reproduce: {steps: 0}

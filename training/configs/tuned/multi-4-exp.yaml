@@ -24,6 +24,7 @@ model:
   manek_kolter: false
 solver: exp
 method: euler
+shooting_method: euler
 stride: 10
 direct: false
 direct_steps: 1200
@@ -31,6 +32,8 @@ lyapunov_rollouts: 1
 lyapunov_projection: 1.0
 lyapunov_alive: 1.0
 dtype: float64
+standardize: none
+pin_start: false
 tangent:
   steps: 539
   lr: 0.012520653814999465
@@ -74,4 +77,15 @@ shoot_f:
   shot_max: 72
   lambda_ms: 7.098936257405906
   time_share: 0.45
+  eval_every: 50
+reproduce:
+  steps: 0
+  lr: 0.001
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 1
+  lambda_ms: 1.0
+  time_share: 2.0
   eval_every: 50

@@ -20,6 +20,7 @@ model:
   manek_kolter: false
 solver: ts
 method: euler
+shooting_method: euler
 stride: 10
 direct: false
 direct_steps: 1200
@@ -72,4 +73,15 @@ shoot_f:
   shot_max: 89
   lambda_ms: 0.04669099507897425
   time_share: 0.45
+  eval_every: 50
+reproduce:
+  steps: 0
+  lr: 0.001
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 1
+  lambda_ms: 1.0
+  time_share: 2.0
   eval_every: 50

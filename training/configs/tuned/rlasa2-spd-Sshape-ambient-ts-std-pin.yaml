@@ -15,6 +15,7 @@ model:
   manek_kolter: false
 solver: ts
 method: euler
+shooting_method: euler
 stride: 10
 direct: false
 direct_steps: 1200
@@ -22,6 +23,8 @@ lyapunov_rollouts: 1
 lyapunov_projection: 1.0
 lyapunov_alive: 1.0
 dtype: float64
+standardize: scalar
+pin_start: true
 tangent:
   steps: 294
   lr: 0.016148055919154133
@@ -66,5 +69,14 @@ shoot_f:
   lambda_ms: 0.2361460571389542
   time_share: 0.45
   eval_every: 50
-standardize: scalar
-pin_start: true
+reproduce:
+  steps: 0
+  lr: 0.001
+  weight_decay: 0.0001
+  lr_final: 0.1
+  batch: 0
+  shot_min: 1
+  shot_max: 1
+  lambda_ms: 1.0
+  time_share: 2.0
+  eval_every: 50
