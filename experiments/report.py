@@ -48,6 +48,8 @@ FAMILY_NOTES = {
     "the text.",
 }
 PAPER_STRATEGIES = {"three-stage": (135.0, 0.11), "direct": (364.0, 0.14)}
+#: the GMM baseline's measured figures (`../shared/baselines/README.md` says how they were made)
+SDSRM_CSV = ROOT.parent / "shared" / "baselines" / "sdsrm.csv"
 
 
 def _rows(name: str) -> list[dict]:
@@ -118,6 +120,84 @@ def _best_rows(rows, key: str) -> dict[str, dict]:
         if r[key] not in best or float(r["rmse"]) < float(best[r[key]]["rmse"]):
             best[r[key]] = r
     return best
+
+
+def sdsrm_rows(path: Path | None = None) -> dict[tuple[str, str], dict]:
+    """SDS-RM's rows by ``(dataset, variant)`` (empty where the file is missing)."""
+    import csv
+
+    path = SDSRM_CSV if path is None else path
+    if not path.is_file():
+        return {}
+    with path.open(newline="") as fh:
+        return {(r["dataset"], r["variant"]): r for r in csv.DictReader(fh)}
+
+
+def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
+    """The default recipe (no config, seed 0) against SDS-RM on the same data: our RMSE with
+    the model's own discretisation and with the continuous flow, SDS-RM's on the stride-10
+    grid and at every sample; the targets count the flows (ours ``rmse_flow`` against its
+    ``rmse_full``)."""
+    out = ["## The default recipe against SDS-RM (issue 25)", ""]
+    if not rows:
+        return out + [
+            "_Missing: run `python experiments/lasa.py comparison --families "
+            "rlasa-s3,rlasa2-s3:legible,rlasa2-s3 --solvers exp --out results/default-s3.csv` "
+            "and the SPD families with `--solvers ts --out results/default-spd.csv`._",
+            "",
+        ]
+    sdsrm = sdsrm_rows() if sdsrm is None else sdsrm
+    out += [
+        "One config for every row, the default of `training/config.py` (`snmode train "
+        "--dataset NAME` with nothing else), seed 0, no selection: one trial per row. "
+        "`rmse` is the model's own discretisation (its solver, midpoint steps on every 10th "
+        "sample), `flow` its continuous flow (RK4 at every sample, by the numpy runtime), "
+        "what the robot follows. SDS-RM: `../shared/baselines/sdsrm.csv` (best of 6-20 GMM "
+        "fits per shape), `grid` on every 10th sample, `full` at every sample; for the "
+        "`:ambient` SPD rows also its stronger `scale20` variant. `beats` compares the flows: "
+        "ours `flow` at or below SDS-RM's `full` (and, for `:ambient`, below `scale20`'s too "
+        "and the paper's best).",
+        "",
+        "| dataset | rmse | flow | SDS-RM grid | SDS-RM full | SDS-RM scale20 full | paper best "
+        "| beats | time (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    wins = total = 0
+    times = []
+    for r in rows:
+        fam, shape = _fam(r), _shape(r)
+        base = sdsrm.get((r["dataset"], "script"))
+        s20 = sdsrm.get((r["dataset"], "scale20"))
+        paper = _paper_of(fam, shape)
+        flow = float(r["rmse_flow"]) if r.get("rmse_flow") else None
+        targets = [float(base["rmse_full"])] if base else []
+        if fam.endswith(":ambient"):
+            targets += [float(s20["rmse_full"])] if s20 else []
+            targets += [paper] if paper is not None else []
+        beats = "—"
+        if flow is not None and targets:
+            total += 1
+            ok = flow <= min(targets)
+            wins += ok
+            beats = "yes" if ok else f"no ({flow / min(targets):.2f}x)"
+        times.append(float(r["time_s"]))
+        out.append(
+            f"| {r['dataset']} | {float(r['rmse']):.4g} | "
+            f"{'—' if flow is None else f'{flow:.4g}'} | "
+            f"{base['rmse_grid10'] if base else '—'} | {base['rmse_full'] if base else '—'} | "
+            f"{s20['rmse_full'] if s20 else '—'} | {'—' if paper is None else paper} | "
+            f"{beats} | {float(r['time_s']):.0f} |"
+        )
+    out += [
+        "",
+        f"At or below every target: {wins} of {total}. Training time per model: median "
+        f"{statistics.median(times):.0f} s, slowest {max(times):.0f} s (two runs side by side "
+        f"on the machine named; the paper's median {PAPER_MEDIAN_TIME:.0f} s was on 24 cores).",
+        "",
+        _provenance(rows),
+        "",
+    ]
+    return out
 
 
 def comparison_section(rows: list[dict]) -> list[str]:
@@ -757,6 +837,7 @@ def main() -> int:
         "the machine named (a shared 2-core CPU unless stated), so they vary from run to run.",
         "",
     ]
+    lines += default_section(_rows("default"))
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))
     lines += finetune_section(_rows("finetune"))

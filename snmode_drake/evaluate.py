@@ -3,7 +3,8 @@
 The solution started at each demo's first point is computed by the model's own solver, method
 and stride (from its training provenance; overridable) on the demo's time grid, and compared
 with the demo by the manifold distance (`snmode_drake.metrics`). Prints the RMSE over all
-demos and per demo (absolute, and relative to the dataset's mean distance to the goal); with
+demos and per demo (absolute, and relative to the dataset's mean distance to the goal), and
+the RMSE of the continuous flow (RK4 at every sample, `metrics.flow_reproduction`); with
 ``--plot FILE`` draws demos (blue) against solutions (orange) in the dataset pictures' views,
 and ``--curve FILE`` the learning curves that ``snmode train`` recorded in the model file.
 Exit status 2 on bad input.
@@ -17,7 +18,7 @@ import sys
 
 import numpy as np
 
-from snmode_drake.metrics import Reproduction, reproduction
+from snmode_drake.metrics import FLOW_METHOD, Reproduction, flow_reproduction, reproduction
 
 DEMO_COLOR = "tab:blue"
 SOLUTION_COLOR = "tab:orange"
@@ -200,6 +201,9 @@ def run_eval(args: argparse.Namespace) -> int:
         rep, settings = evaluate_model(
             model, ds, solver=args.solver, method=args.method, stride=args.stride
         )
+        flow = flow_reproduction(
+            model.f, model.manifold, ds.demos, ds.times, solver=settings["solver"], x_ref=model.x_e
+        )
     except np.linalg.LinAlgError as e:  # a ValueError, but the model's fault, not the input's
         print(
             f"snmode eval: a solution of {args.model} left {ds.manifold.name} ({e}): the model "
@@ -217,6 +221,7 @@ def run_eval(args: argparse.Namespace) -> int:
         **settings,
         "samples": int(len(rep.times)),
         "rmse": rep.rmse,
+        "rmse_flow": flow.rmse,
         "rmse_relative": rep.rmse / scale,
         "mean_goal_distance": scale,
         "rmse_per_demo": [float(v) for v in rep.rmse_per_demo],
@@ -256,6 +261,10 @@ def run_eval(args: argparse.Namespace) -> int:
     )
     for i, v in enumerate(rep.rmse_per_demo):
         print(f"  demo {i}: RMSE {v:.4g}, final distance {rep.errors[i, -1]:.4g}")
+    print(
+        f"continuous flow (solver {settings['solver']}/{FLOW_METHOD}, every sample): RMSE "
+        f"{flow.rmse:.4g}, what a controller following the field sees"
+    )
     if args.plot:
         print(f"wrote {args.plot}")
     if getattr(args, "curve", None):

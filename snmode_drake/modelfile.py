@@ -14,6 +14,12 @@ training demonstrations (``demos``: ``(n_demos, n_samples, *point_shape)``, ``de
     x_e             the equilibrium, as nested lists
     arrays          {name: shape} of every array but __meta__
     provenance      {dataset, solver, config, seed, date, final_loss, ...} (free-form)
+    checksum        {"algorithm": "sha256", "value": hex} over every array (name, dtype, shape,
+                    bytes) and the rest of the metadata (`content_checksum`); files written
+                    before it existed have none and load with ``ModelFile.checksum`` None
+
+Reading checks the checksum where there is one, so an edited file (``alpha`` changed in the
+JSON, a weight changed in place) is refused, and the config's values (`check_config`).
 
 Writing goes to a temporary file that replaces the target only when complete: a failed or
 interrupted save never leaves a half-written model behind.
@@ -42,14 +48,71 @@ class ModelFileError(ValueError):
 
 @dataclass
 class ModelFile:
-    """The content of a model file: metadata and float64 (or saved dtype) arrays."""
+    """The content of a model file: metadata and float64 (or saved dtype) arrays;
+    ``checksum`` is the verified SHA-256 (hex) or None for a file written before checksums."""
 
     meta: dict
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    checksum: str | None = None
 
     @property
     def variant(self) -> str:
         return self.meta["variant"]
+
+
+def content_checksum(meta: dict, arrays: dict[str, np.ndarray]) -> str:
+    """SHA-256 (hex) over ``arrays`` (sorted by name: name, dtype, shape, C-order bytes) and
+    ``meta`` without its ``checksum`` entry (canonical JSON: sorted keys, no spaces)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for k in sorted(arrays):
+        v = np.ascontiguousarray(arrays[k])
+        h.update(json.dumps([k, v.dtype.str, list(v.shape)]).encode("utf-8"))
+        h.update(v.tobytes())
+    rest = {k: v for k, v in meta.items() if k != "checksum"}
+    h.update(json.dumps(rest, sort_keys=True, separators=(",", ":")).encode("utf-8"))
+    return h.hexdigest()
+
+
+#: (key, lower bound, bound excluded) of the config values a model file must satisfy
+_CONFIG_RULES = (
+    ("hidden", 1, False),
+    ("depth", 1, False),
+    ("features", 1, False),
+    ("feature_hidden", 1, False),
+    ("icnn_hidden", 1, False),
+    ("icnn_depth", 1, False),
+    ("alpha", 0.0, False),
+    ("eps", 0.0, True),
+    ("rehu_d", 0.0, True),
+)
+
+
+def check_config(config, where: str = "config") -> None:
+    """Raise ModelFileError naming the entry unless ``config`` has the architecture sizes as
+    positive integers, ``alpha >= 0`` and ``eps``, ``rehu_d > 0`` as finite numbers (the
+    rules of `snmode_drake.nmode.SNMODEConfig`), and ``manek_kolter`` a boolean."""
+    import math
+
+    if not isinstance(config, dict):
+        raise ModelFileError(f"{where}: expected a mapping, got {type(config).__name__}")
+    for key, lo, strict in _CONFIG_RULES:
+        if key not in config:
+            raise ModelFileError(f"{where}: lacks {key!r}")
+        v = config[key]
+        if isinstance(lo, int) and not isinstance(lo, bool):
+            if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+                raise ModelFileError(f"{where}.{key}: must be a positive integer, got {v!r}")
+            continue
+        number = isinstance(v, int | float) and not isinstance(v, bool)
+        if not number or not math.isfinite(v) or v < lo or (strict and v == lo):
+            rel = ">" if strict else ">="
+            raise ModelFileError(f"{where}.{key}: must be a finite number {rel} {lo}, got {v!r}")
+    if not isinstance(config.get("manek_kolter"), bool):
+        raise ModelFileError(
+            f"{where}.manek_kolter: must be true or false, got {config.get('manek_kolter')!r}"
+        )
 
 
 def _umask() -> int:
@@ -76,6 +139,7 @@ def write_model_file(path: str | os.PathLike, meta: dict, arrays: dict[str, np.n
         format_version=FORMAT_VERSION,
         arrays={k: list(v.shape) for k, v in arrays.items()},
     )
+    meta["checksum"] = {"algorithm": "sha256", "value": content_checksum(meta, arrays)}
     blob = np.frombuffer(json.dumps(meta, indent=1, sort_keys=True).encode("utf-8"), np.uint8)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -91,11 +155,24 @@ def write_model_file(path: str | os.PathLike, meta: dict, arrays: dict[str, np.n
 
 def read_model_file(path: str | os.PathLike) -> ModelFile:
     """Read and check a model file. Raises FileNotFoundError or ModelFileError (naming the
-    problem: not a model file, truncated/corrupted, unknown format version, arrays that
-    disagree with the metadata)."""
+    problem: not a zip archive, truncated/corrupted, unknown format version, arrays that
+    disagree with the metadata, a checksum that does not match the content, config values out
+    of range)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"model file not found: {path}")
+    if not zipfile.is_zipfile(path):
+        with path.open("rb") as fh:
+            head = fh.read(16)
+        if head.startswith(b"PK\x03\x04"):
+            raise ModelFileError(
+                f"{path}: not a readable model file: a zip archive without its directory "
+                "(truncated or corrupted?)"
+            )
+        raise ModelFileError(
+            f"{path}: not a model file: a model file is an .npz (zip) archive, this one is not "
+            f"(it starts with {head!r})"
+        )
     try:
         with np.load(path, allow_pickle=False) as npz:
             arrays = {k: npz[k] for k in npz.files}
@@ -147,4 +224,16 @@ def read_model_file(path: str | os.PathLike) -> ModelFile:
         raise ModelFileError(
             f"{path}: the equilibrium x_e in the arrays disagrees with the metadata"
         )
-    return ModelFile(meta=meta, arrays=arrays)
+    checksum = None
+    if "checksum" in meta:
+        rec = meta["checksum"]
+        if not isinstance(rec, dict) or rec.get("algorithm") != "sha256":
+            raise ModelFileError(f"{path}: unknown checksum record {rec!r:.80}")
+        checksum = content_checksum(meta, arrays)
+        if checksum != rec.get("value"):
+            raise ModelFileError(
+                f"{path}: checksum mismatch: the metadata or the arrays were changed after the "
+                "file was written (retrain, or save the model again to accept the change)"
+            )
+    check_config(meta["config"], f"{path}: config")
+    return ModelFile(meta=meta, arrays=arrays, checksum=checksum)

@@ -86,7 +86,8 @@ class Model:
 
     Attributes:
         manifold, x_e, alpha, eps, variant (``"snmode"`` or ``"manek_kolter"``), config (dict),
-        provenance (dict), demos / demo_times (arrays or None), path.
+        provenance (dict), demos / demo_times (arrays or None), path, checksum (the file's
+        verified SHA-256, None for a file written before checksums).
     """
 
     def __init__(self, content: ModelFile, path: str | None = None):
@@ -125,6 +126,8 @@ class Model:
         self.eps = float(cfg["eps"])
         self.variant = meta["variant"]
         self.provenance = dict(meta.get("provenance", {}))
+        #: the file's verified SHA-256 (`snmode_drake.modelfile`), None for an older file
+        self.checksum = content.checksum
         self.demos = arr.get("demos")
         self.demo_times = arr.get("demo_times")
         if self.demos is not None:

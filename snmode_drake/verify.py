@@ -136,6 +136,7 @@ def verify(
             "fd_step": FD_STEP,
             "fd_tol": FD_TOL,
         },
+        "checksum": model.checksum,
         "passed": all(ok for ok, _ in checks.values()),
     }
 
@@ -147,6 +148,12 @@ def format_report(r: dict) -> str:
         f"model {r['model']}: {r['manifold']}, variant {r['variant']}, alpha = {r['alpha']:g}, "
         f"eps = {r['eps']:g}",
         f"{r['points']} points ({groups}); {r['on cut locus (excluded)']} on the cut locus",
+        "file checksum: "
+        + (
+            f"SHA-256 matches ({r['checksum'][:16]}...)"
+            if r.get("checksum")
+            else "none (a file written before checksums; saving it again adds one)"
+        ),
         "",
         f"  {'condition':<30}{'value':>14}   result",
     ]
@@ -173,7 +180,8 @@ def run_verify(args) -> int:
     from snmode_drake.runtime import load_model
 
     if args.points < 1:
-        raise SystemExit("snmode verify: --points must be >= 1")
+        print(f"snmode verify: --points must be >= 1, got {args.points}", file=sys.stderr)
+        return 2
     try:
         model = load_model(args.model, allow_unstable=True)
     except (FileNotFoundError, ModelFileError) as e:

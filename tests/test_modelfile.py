@@ -11,7 +11,12 @@ import torch
 
 import snmode_drake
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.modelfile import ModelFileError, read_model_file, write_model_file
+from snmode_drake.modelfile import (
+    ModelFileError,
+    content_checksum,
+    read_model_file,
+    write_model_file,
+)
 from snmode_drake.nmode import SNMODE, SNMODEConfig
 
 
@@ -68,7 +73,7 @@ def test_truncated_and_corrupted_files(saved, tmp_path):
         snmode_drake.load_model(trunc)
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip file at all")
-    with pytest.raises(ModelFileError, match="truncated or corrupted"):
+    with pytest.raises(ModelFileError, match=r"not a model file: .* not \(it starts with b'not"):
         snmode_drake.load_model(junk)
     plain = tmp_path / "plain.npz"
     np.savez(plain, a=np.zeros(3))
@@ -76,13 +81,17 @@ def test_truncated_and_corrupted_files(saved, tmp_path):
         snmode_drake.load_model(plain)
 
 
-def rewrite(path, out, edit_meta=None, edit_arrays=None):
+def rewrite(path, out, edit_meta=None, edit_arrays=None, resign=True):
+    """``path`` written again to ``out`` with the edits, its checksum made anew (``resign``)
+    so that the later checks are reached, or kept (an edit the checksum must catch)."""
     content = read_model_file(path)
     meta, arrays = content.meta, dict(content.arrays)
     if edit_meta:
         edit_meta(meta)
     if edit_arrays:
         edit_arrays(arrays)
+    if resign:
+        meta["checksum"]["value"] = content_checksum(meta, arrays)
     blob = np.frombuffer(json.dumps(meta).encode(), np.uint8)
     np.savez(out, **arrays, __meta__=blob)
     return out
@@ -158,3 +167,49 @@ def test_failed_writes_leave_nothing_behind(tmp_path):
         model.save(target, demos=np.ones((2, 3, 4)))
     assert target.read_bytes() == before  # the old file is untouched
     assert zipfile.is_zipfile(target)
+
+
+def test_a_checksum_catches_edits_of_the_metadata_and_of_the_arrays(saved, tmp_path):
+    _, path = saved
+    content = read_model_file(path)
+    assert content.meta["checksum"]["algorithm"] == "sha256"
+    assert (
+        content.checksum
+        == content.meta["checksum"]["value"]
+        == content_checksum(content.meta, content.arrays)
+    )
+    assert snmode_drake.load_model(path).checksum == content.checksum
+
+    def faster(meta):
+        meta["config"]["alpha"] = 10.0
+
+    def nudge(a):
+        a["h.layers.1.weight"] = a["h.layers.1.weight"] + 1e-12
+
+    for name, edit in (("alpha", {"edit_meta": faster}), ("weight", {"edit_arrays": nudge})):
+        bad = rewrite(path, tmp_path / f"{name}.npz", resign=False, **edit)
+        with pytest.raises(ModelFileError, match="checksum mismatch"):
+            snmode_drake.load_model(bad)
+    # a file written before checksums loads, and says it has none
+    old = rewrite(path, tmp_path / "old.npz", edit_meta=lambda m: m.pop("checksum"), resign=False)
+    assert read_model_file(old).checksum is None
+    assert snmode_drake.load_model(old).checksum is None
+
+
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("eps", -0.001, "eps: must be a finite number > 0"),
+        ("eps", 0.0, "eps: must be a finite number > 0"),
+        ("alpha", -0.1, "alpha: must be a finite number >= 0"),
+        ("rehu_d", 0.0, "rehu_d: must be a finite number > 0"),
+        ("alpha", "fast", "alpha: must be a finite number >= 0"),
+        ("hidden", 0, "hidden: must be a positive integer"),
+        ("manek_kolter", 1, "manek_kolter: must be true or false"),
+    ],
+)
+def test_config_values_out_of_range_are_refused_at_load(saved, tmp_path, key, value, message):
+    _, path = saved
+    bad = rewrite(path, tmp_path / "bad.npz", edit_meta=lambda m: m["config"].update({key: value}))
+    with pytest.raises(ModelFileError, match=f"config.{message}"):
+        snmode_drake.load_model(bad)

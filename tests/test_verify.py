@@ -53,6 +53,8 @@ def test_verify_passes_on_a_fitted_model(files, capsys):
     assert main(["verify", str(files[0]), "--points", "20000"]) == 0
     out = capsys.readouterr().out
     assert "certificate: PASS" in out and "demos 40" in out
+    checksum = read_model_file(files[0]).checksum
+    assert f"file checksum: SHA-256 matches ({checksum[:16]}...)" in out
     for name in (
         "V(x_e) = 0",
         "f(x_e) = 0",
@@ -70,6 +72,7 @@ def test_verify_json_report(files, capsys):
     assert r["passed"] and r["points"] == 5000 + 1000 + 600 + 40
     assert all(c["passed"] for c in r["checks"].values())
     assert r["checks"]["f(x_e) = 0"]["value"] == 0.0
+    assert r["checksum"] == read_model_file(files[0]).checksum
     assert len(r["worst (L_f V + alpha V)"]) == 5
 
 
@@ -84,6 +87,11 @@ def test_verify_fails_on_a_manek_kolter_model(files, capsys):
 def test_verify_reports_a_tampered_file(files, capsys):
     assert main(["verify", str(files[2])]) == 2
     assert "x_e in the arrays disagrees with the metadata" in capsys.readouterr().err
+
+
+def test_verify_refuses_no_points_as_bad_input(files, capsys):
+    assert main(["verify", str(files[0]), "--points", "0"]) == 2
+    assert "--points must be >= 1, got 0" in capsys.readouterr().err
 
 
 def test_verify_missing_file(tmp_path, capsys):

@@ -166,9 +166,18 @@ class Dataset:
         g = np.broadcast_to(self.goal, last.shape)
         return np.asarray(self.manifold.dist(g, last), dtype=np.float64)
 
+    def path_lengths(self) -> np.ndarray:
+        """Each demo's geodesic length, the sum of the distances between consecutive samples,
+        shape ``(n_demos,)``: how far a field must carry a solution, against the distance to
+        the goal it starts at (a demo that winds around a sphere is many times longer)."""
+        step = self.manifold.dist(self.demos[:, :-1], self.demos[:, 1:])
+        return np.asarray(step, dtype=np.float64).sum(axis=1)
+
     def summary(self) -> dict[str, Any]:
-        """Name, manifold, sizes, duration, distances to the goal and the metadata (JSON-able)."""
+        """Name, manifold, sizes, duration, distances to the goal, path lengths and the
+        metadata (JSON-able)."""
         d = self.goal_distances()
+        lengths = self.path_lengths()
         out = {
             "name": self.name,
             "manifold": self.manifold.name,
@@ -180,6 +189,8 @@ class Dataset:
             "max_goal_distance": float(np.max(d)),
             "mean_goal_distance": float(np.mean(d)),
             "max_final_goal_distance": float(np.max(d[:, -1])),
+            "mean_path_length": float(np.mean(lengths)),
+            "max_path_length": float(np.max(lengths)),
         }
         if isinstance(self.manifold, Product):
             # Per factor, since a product distance mixes units (metres and radians).

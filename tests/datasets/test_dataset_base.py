@@ -127,6 +127,12 @@ def test_summary_figures():
     assert s["max_goal_distance"] == pytest.approx(d.max(), abs=1e-9)
     assert s["mean_goal_distance"] == pytest.approx(d.mean(), abs=1e-9)
     assert s["max_final_goal_distance"] == pytest.approx(0.0, abs=1e-9)
+    q = ds.demos
+    steps = np.arccos(np.clip(np.sum(q[:, 1:] * q[:, :-1], axis=-1), -1, 1))
+    np.testing.assert_allclose(ds.path_lengths(), steps.sum(axis=1), atol=1e-9)
+    assert s["mean_path_length"] == pytest.approx(steps.sum(axis=1).mean(), abs=1e-9)
+    assert s["max_path_length"] == pytest.approx(steps.sum(axis=1).max(), abs=1e-9)
+    assert s["max_path_length"] >= s["max_goal_distance"]  # a path is at least that long
     assert s["meta"] == {"source": "test"}
     json.dumps(s)
 

@@ -54,6 +54,15 @@ def test_train_verify_eval(files, tmp_path, capsys):
     # the numpy runtime reproduces the training's own evaluation
     assert report["rmse"] == pytest.approx(summary["rmse"], rel=1e-8)
     assert len(report["rmse_per_demo"]) == 3
+    # beside it the continuous flow's (RK4 at every sample), independently computed
+    from snmode_drake.evaluate import load_dataset
+    from snmode_drake.metrics import reproduction
+
+    ds = load_dataset(str(data))
+    flow = reproduction(
+        model.f, "S3", ds.demos, ds.times, solver="exp", method="rk4", x_ref=model.x_e, stride=1
+    )
+    assert report["rmse_flow"] == pytest.approx(flow.rmse, rel=1e-12)
     assert plot.stat().st_size > 10_000
 
 
