@@ -45,7 +45,7 @@ def evaluate_model(
     settings = {
         "solver": solver or prov.get("solver", "exp"),
         "method": method or prov.get("method", "euler"),
-        "stride": int(stride or prov.get("stride", 1)),
+        "stride": int(prov.get("stride", 1) if stride is None else stride),
     }
     if ds.manifold.name != model.manifold.name:
         raise ValueError(
@@ -194,6 +194,8 @@ def run_eval(args: argparse.Namespace) -> int:
                 f"--curve: {args.model} records no learning curves (a model file from an older "
                 "snmode train, or not trained by it)"
             )
+        if args.stride is not None and args.stride < 1:
+            raise ValueError(f"--stride: must be a positive integer, got {args.stride}")
     except (ModelFileError, ValueError, FileNotFoundError, NotImplementedError) as e:
         print(f"snmode eval: {e}", file=sys.stderr)
         return 2

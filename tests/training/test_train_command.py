@@ -362,3 +362,27 @@ def test_the_curve_names_the_loss_a_model_was_fine_tuned_on(loss, label, tmp_pat
     (fig,) = figures
     legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert legend == [label]
+
+
+def test_max_time_inf_is_no_limit_and_eval_refuses_stride_0(files, tmp_path, capsys):
+    data, cfg = files
+    out = tmp_path / "m.npz"
+    argv = ["train", "--dataset", str(data), "--config", str(cfg), "--quiet", "--json"]
+    assert main([*argv, "--max-time", "inf", "--out", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out)["time_cut"] == {}
+    assert load_model(out).provenance["max_time"] is None
+    assert main(["eval", str(out), "--dataset", str(data), "--stride", "0"]) == 2
+    assert "--stride: must be a positive integer, got 0" in capsys.readouterr().err
+
+
+def test_init_refuses_a_config_that_gives_fine_tuning_no_steps(files, tmp_path, capsys):
+    data, cfg = files
+    first, out = tmp_path / "first.npz", tmp_path / "out.npz"
+    argv = ["train", "--dataset", str(data), "--quiet"]
+    assert (
+        main([*argv, "--config", str(cfg), "--set", "reproduce.steps=0", "--out", str(first)]) == 0
+    )
+    capsys.readouterr()
+    assert main([*argv, "--init", str(first), "--out", str(out)]) == 2  # its config: 0 steps
+    assert "reproduce.steps is 0" in capsys.readouterr().err and not out.exists()
+    assert main([*argv, "--init", str(first), "--set", "reproduce.steps=3", "--out", str(out)]) == 0
