@@ -333,3 +333,38 @@ def test_fine_tune_rows_are_the_fine_tuned_models(tmp_path, capsys):
     assert e.value.code == 2 and "--fine-tune: a positive number of steps, got 0" in (
         capsys.readouterr().err
     )
+
+
+def test_the_default_section_compares_the_flows_with_sdsrm():
+    """Ours ``rmse_flow`` against SDS-RM's ``rmse_full``; for ``:ambient`` also against its
+    ``scale20`` variant and the paper's best; the count and the median time below."""
+    from experiments import report
+
+    base = {
+        "solver": "exp",
+        "seed": "0",
+        "commit": "abc",
+        "machine": "vm",
+        "date": "2026-12-21T00:00:00+00:00",
+        "command": "python experiments/lasa.py comparison --out results/default-s3.csv",
+    }
+    rows = [
+        dict(base, dataset="rlasa-s3:GShape", rmse="0.022", rmse_flow="0.0221", time_s="100"),
+        dict(base, dataset="rlasa-s3:NShape", rmse="0.03", rmse_flow="0.04", time_s="300"),
+        dict(
+            base, dataset="rlasa2-spd:CShape:ambient", rmse="0.01", rmse_flow="0.01", time_s="200"
+        ),
+    ]
+    sdsrm = {
+        ("rlasa-s3:GShape", "script"): {"rmse_grid10": "0.0221", "rmse_full": "0.0227"},
+        ("rlasa-s3:NShape", "script"): {"rmse_grid10": "0.0188", "rmse_full": "0.0193"},
+        ("rlasa2-spd:CShape:ambient", "script"): {"rmse_grid10": "0.0258", "rmse_full": "0.0261"},
+        ("rlasa2-spd:CShape:ambient", "scale20"): {"rmse_grid10": "0.0138", "rmse_full": "0.0136"},
+    }
+    text = "\n".join(report.default_section(rows, sdsrm))
+    assert "| rlasa-s3:GShape | 0.022 | 0.0221 | 0.0221 | 0.0227 | — | — | yes | 100 |" in text
+    assert "| rlasa-s3:NShape | 0.03 | 0.04 | 0.0188 | 0.0193 | — | — | no (2.07x) | 300 |" in text
+    # the ambient row's target is the least of SDS-RM full, scale20 full and the paper's 0.0064
+    assert "| 0.0136 | 0.0064 | no (1.56x) | 200 |" in text
+    assert "At or below every target: 1 of 3." in text and "median 200 s, slowest 300 s" in text
+    assert "_Missing" in "\n".join(report.default_section([], sdsrm))
