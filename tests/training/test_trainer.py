@@ -381,3 +381,47 @@ def test_pin_start_solves_the_first_fragment_from_the_demo_start(s3_data, pin):
     delta.grad = None
     tr.shooting_loss("g", idx, n, 2, delta).backward()
     assert float(delta.grad[:, 2].abs().max()) > 0
+
+
+def test_a_step_over_a_wall_in_stage_4_goes_back_to_the_best_at_half_the_rate(s3_data, monkeypatch):
+    """A step whose RMSE exceeds the best's by `REPRODUCE_ROLLBACK` restores the best weights
+    (the next step's loss is the best's again), clears the optimiser and halves the rate."""
+    from training import trainer as trainer_module
+
+    cfg = tiny_config(steps=8)
+    cfg = cfg.replace(reproduce=dataclasses.replace(cfg.reproduce, steps=8))
+    optimisers = []
+    real_adamw = torch.optim.AdamW
+    monkeypatch.setattr(
+        torch.optim,
+        "AdamW",
+        lambda *a, **kw: optimisers.append(real_adamw(*a, **kw)) or optimisers[-1],
+    )
+
+    def run(jump: bool):
+        tr = Trainer(s3_data, cfg, seed=0, progress=False)
+        real, calls, rows, rates = tr.reproduction_loss, [], [], []
+
+        def jumpy(idx):  # the fourth step of stage 4 sees a wall: 4 x its true loss
+            calls.append(1)
+            loss = real(idx)
+            return loss * 4.0 if jump and len(calls) == 4 else loss
+
+        monkeypatch.setattr(tr, "reproduction_loss", jumpy)
+        tr.on_step = lambda row: (
+            rows.append(row) or rates.append(optimisers[-1].param_groups[0]["lr"])
+            if row["stage"] == "reproduce"
+            else None
+        )
+        return tr.run(), rows, rates
+
+    result, four, lr = run(jump=True)
+    _, _, plain_lr = run(jump=False)
+    assert result.rollbacks == 1 and [r.get("rollback", False) for r in four].count(True) == 1
+    k = next(i for i, r in enumerate(four) if r.get("rollback"))
+    best_before = min(r["rmse"] for r in four[:k])
+    assert four[k]["rmse"] > trainer_module.REPRODUCE_ROLLBACK * best_before
+    assert four[k + 1]["rmse"] == pytest.approx(best_before, rel=1e-9)  # from the best again
+    assert result.rmse <= best_before
+    assert lr[:k] == plain_lr[:k]
+    np.testing.assert_allclose(lr[k + 1 :], 0.5 * np.array(plain_lr[k + 1 :]), rtol=1e-12)
