@@ -159,8 +159,8 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
         "and the paper's best).",
         "",
         "| dataset | rmse | flow | SDS-RM grid | SDS-RM full | SDS-RM scale20 full | paper best "
-        "| beats | time (s) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| beats | time (s) | commit |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     wins = total = 0
     times = []
@@ -186,7 +186,7 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
             f"{'—' if flow is None else f'{flow:.4g}'} | "
             f"{base['rmse_grid10'] if base else '—'} | {base['rmse_full'] if base else '—'} | "
             f"{s20['rmse_full'] if s20 else '—'} | {'—' if paper is None else paper} | "
-            f"{beats} | {float(r['time_s']):.0f} |"
+            f"{beats} | {float(r['time_s']):.0f} | {r['commit']} |"
         )
     out += [
         "",

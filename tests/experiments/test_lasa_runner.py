@@ -362,9 +362,9 @@ def test_the_default_section_compares_the_flows_with_sdsrm():
         ("rlasa2-spd:CShape:ambient", "scale20"): {"rmse_grid10": "0.0138", "rmse_full": "0.0136"},
     }
     text = "\n".join(report.default_section(rows, sdsrm))
-    assert "| rlasa-s3:GShape | 0.022 | 0.0221 | 0.0221 | 0.0227 | — | — | yes | 100 |" in text
+    assert "| rlasa-s3:GShape | 0.022 | 0.0221 | 0.0221 | 0.0227 | — | — | yes | 100 | abc" in text
     assert "| rlasa-s3:NShape | 0.03 | 0.04 | 0.0188 | 0.0193 | — | — | no (2.07x) | 300 |" in text
     # the ambient row's target is the least of SDS-RM full, scale20 full and the paper's 0.0064
-    assert "| 0.0136 | 0.0064 | no (1.56x) | 200 |" in text
+    assert "| 0.0136 | 0.0064 | no (1.56x) | 200 | abc |" in text
     assert "At or below every target: 1 of 3." in text and "median 200 s, slowest 300 s" in text
     assert "_Missing" in "\n".join(report.default_section([], sdsrm))
