@@ -13,9 +13,7 @@ Stages (`training.config` has their settings):
     distance to the demo (the squared RMSE). Stage 3's multiple shooting is a different
     objective: at a short shot length or a weak continuity penalty its optimum is not the model
     of least RMSE. Each step's loss is the RMSE of the model before the step, so (with every
-    demo in the batch) every step's model is a candidate for the best, at no extra solve, and
-    a step whose RMSE jumps past ``REPRODUCE_ROLLBACK`` times the best goes back to the best
-    model at half the learning rate.
+    demo in the batch) every step's model is a candidate for the best, at no extra solve.
 
 The shooting stages solve with the config's ``shooting_method`` (Euler by default, as the
 paper); stage 4 and every evaluation with its ``method`` (midpoint by default): a model trained
@@ -78,12 +76,6 @@ FINE_TUNE_LOSSES = ("rmse", "shooting")
 #: a converged model off (BendedLine, `lasa.py comparison --families rlasa2-s3:legible --solvers exp
 #: --fine-tune 400`: the start's 0.092 kept at 165385e, before the warm-up; 0.03315 with it)
 FINE_TUNE_WARMUP = 0.1
-#: in stage 4 (every demo in each batch), a step whose RMSE exceeds the best's by this factor
-#: sends the model back to the best weights, clears the optimiser's moments and halves the
-#: learning rate for the rest of the stage: the reproduction loss through a whole solution
-#: has steep walls, and one step over one threw a fit of 0.097 back to 0.20 for good
-#: (rlasa-s3:BendedLine, `lasa.py comparison --families rlasa-s3 --solvers exp` at e476b81)
-REPRODUCE_ROLLBACK = 1.5
 
 
 def lr_factor(step: int, steps: int, lr_final: float, warmup: int = 0) -> float:
@@ -121,8 +113,6 @@ class TrainResult:
     time_cut: dict[str, tuple[int, int]] = field(default_factory=dict)
     #: fine-tuning: the reproduction RMSE of the given model before stage 3 (None otherwise)
     start_rmse: float | None = None
-    #: stage 4's returns to the best model (`REPRODUCE_ROLLBACK`)
-    rollbacks: int = 0
 
     def time_cut_text(self) -> str:
         """The stages stopped early, e.g. ``"stage shoot_f after 512 of 774 steps"``."""
@@ -248,7 +238,6 @@ class Trainer:
         self.time_cut: dict[str, tuple[int, int]] = {}
         self.best: tuple[float, dict] | None = None
         self.nonfinite = 0
-        self.rollbacks = 0
         self._t0 = 0.0
 
     # --- fields and losses --------------------------------------------------------------
@@ -421,7 +410,6 @@ class Trainer:
             nonfinite_steps=self.nonfinite,
             time_cut=dict(self.time_cut),
             start_rmse=self.start_rmse,
-            rollbacks=self.rollbacks,
         )
 
     def _params(self, name: str):
@@ -449,9 +437,8 @@ class Trainer:
             groups.append({"params": [delta], "weight_decay": 0.0})
         opt = torch.optim.AdamW(groups, lr=st.lr)
         warmup = math.ceil(FINE_TUNE_WARMUP * st.steps) if self.fine_tune or reproduce else 0
-        slow = [1.0]  # halved at each rollback (stage 4)
         sched = torch.optim.lr_scheduler.LambdaLR(
-            opt, lambda k: slow[0] * lr_factor(k, st.steps, st.lr_final, warmup)
+            opt, lambda k: lr_factor(k, st.steps, st.lr_final, warmup)
         )
         trajs = None
         if name == "lyapunov":
@@ -509,30 +496,6 @@ class Trainer:
                         )
                     continue
                 bad = 0
-                if (
-                    every_step
-                    and self.best is not None
-                    and math.sqrt(value) > REPRODUCE_ROLLBACK * self.best[0]
-                ):  # over a wall: back to the best model, slower
-                    self.model.load_state_dict(self.best[1])
-                    opt.state.clear()
-                    slow[0] *= 0.5
-                    sched.step()  # the schedule follows the stage's steps, at half the rate
-                    self.rollbacks += 1
-                    opt.zero_grad(set_to_none=True)
-                    row = {
-                        "stage": name,
-                        "step": step,
-                        "loss": value,
-                        "rmse": math.sqrt(value),
-                        "rollback": True,
-                        "elapsed": time.perf_counter() - self._t0,
-                    }
-                    self.history.append(row)
-                    if self.on_step is not None:
-                        self.on_step(row)
-                    bar.update(1)
-                    continue
                 if every_step and (self.best is None or math.sqrt(value) < self.best[0]):
                     self.best = (math.sqrt(value), copy.deepcopy(self.model.state_dict()))
                 opt.zero_grad(set_to_none=True)
