@@ -135,10 +135,19 @@ def test_lie_derivative_identity(model, which):
         # h = 1e-4). The order is read between 3e-3 and 3e-4, where truncation dominates: at
         # 1e-4 V's rounding noise (~1e-13 at V ~ 2, over 2h) was 3e-10 of a 4.8e-10 error on
         # one CPU (AMD EPYC, (R3xS3)^3); between 3e-3 and 3e-4 the ratio is 98-100 here
+        # V is only C^1 where the ReHU's argument z = C(F(x)) - C(F(x_e)) crosses 0 or d (by
+        # construction), and the O(h^2) order needs V smooth over [-h, h]: the points whose z
+        # crosses a breakpoint within the widest step are left out of the central check (a
+        # trained S^3 model on one machine had such a point, z = -0.0104 with a steep C).
+        d = model.config.rehu_d
+        zs = torch.stack([model.convex_gap(m.exp(x, s * 3e-3 * v)) for s in (-1.0, 0.0, 1.0)])
+        smooth = ((zs > 0).all(0) | (zs <= 0).all(0)) & ((zs > d).all(0) | (zs <= d).all(0))
+        assert smooth.sum() >= 0.9 * len(x), int(smooth.sum())
         central_errs = []
         for h in (3e-3, 3e-4, 1e-4):
             central = (model.V(m.exp(x, h * v)) - model.V(m.exp(x, -h * v))) / (2 * h)
-            central_errs.append(((central - lie).abs() / (1 + lie.abs())).max().item())
+            rel = (central - lie).abs() / (1 + lie.abs())
+            central_errs.append(rel[smooth].max().item())
     assert errs[-1] < 1e-3, errs
     assert errs[0] / errs[1] > 5 and errs[1] / errs[2] > 5, errs  # O(t) convergence
     assert central_errs[2] < 1e-5 and central_errs[0] / central_errs[1] > 30, central_errs
