@@ -141,12 +141,6 @@ def prepare(args: argparse.Namespace):
         # the architecture is the model file's; fine-tuning is stage 4 (or 3) whatever the
         # config says
         cfg = cfg.replace(model=start.config, direct=False)
-        name = "reproduce" if fine_tune_loss(args) == "rmse" else "shoot_f"
-        if cfg.stage(name).steps == 0:
-            raise ValueError(
-                f"--init: the config gives fine-tuning no steps ({name}.steps is 0, as in a "
-                f"config from before stage 4); set them, e.g. --set {name}.steps=600"
-            )
     changes = {}
     if args.solver is not None:
         changes["solver"] = args.solver

@@ -202,6 +202,12 @@ class Trainer:
             raise ValueError(
                 f"fine_tune_loss: one of {', '.join(FINE_TUNE_LOSSES)}, got {fine_tune_loss!r}"
             )
+        stage = "reproduce" if fine_tune_loss == "rmse" else "shoot_f"
+        if fine_tune and config.stage(stage).steps == 0:
+            raise ValueError(
+                f"fine-tuning: the config gives it no steps ({stage}.steps is 0, as in a "
+                f"config from before stage 4); set them, e.g. --set {stage}.steps=600"
+            )
         if max_time is not None and not (max_time > 0 and math.isfinite(max_time)):
             raise ValueError(f"max_time: must be a positive number of seconds, got {max_time!r}")
         # SPD data train at unit scale and the model is folded back exactly (training.scaling)

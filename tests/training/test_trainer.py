@@ -381,3 +381,14 @@ def test_pin_start_solves_the_first_fragment_from_the_demo_start(s3_data, pin):
     delta.grad = None
     tr.shooting_loss("g", idx, n, 2, delta).backward()
     assert float(delta.grad[:, 2].abs().max()) > 0
+
+
+def test_fine_tuning_with_no_steps_is_refused(s3_data):
+    cfg = tiny_config(steps=5)
+    start = Trainer(s3_data, cfg, seed=0, progress=False).run().model
+    none = cfg.replace(reproduce=dataclasses.replace(cfg.reproduce, steps=0))
+    with pytest.raises(ValueError, match=r"reproduce\.steps is 0"):
+        Trainer(s3_data, none, model=start, fine_tune=True)
+    no_shooting = cfg.replace(shoot_f=dataclasses.replace(cfg.shoot_f, steps=0))
+    with pytest.raises(ValueError, match=r"shoot_f\.steps is 0"):
+        Trainer(s3_data, no_shooting, model=start, fine_tune=True, fine_tune_loss="shooting")
