@@ -9,7 +9,8 @@
 - ``rlasa2-s3:<Shape>``, ``rlasa2-spd:<Shape>``: the paper's improved Riemannian LASA on ``S3`` and
   ``SPD2`` (4 demos x 1000): the LASA velocities integrated on the manifold from the goal
   (`snmode_drake.datasets.rlasa2`); options ``preset``, ``gain``, ``tangent_scale``, ``frame``,
-  ``substeps``, ``root``.
+  ``substeps``, ``root``. A third part selects a preset (``rlasa2-s3:GShape:legible``) or a
+  tangent scale (``rlasa2-s3:GShape:scale=0.003``, the coverage curve's datasets).
 - ``robottasks9:<task>``: RoboTasks9 on ``R3xS3`` (9 demos x 1000, metres); option ``root``
   (else ``$SNMODE_ROBOTTASKS9``).
 - ``multi:<k>``: the first ``k = 2..9`` RoboTasks9 tasks on ``(R3xS3)^k``; option ``root``.
@@ -220,10 +221,13 @@ def load(name: str, **options) -> Dataset:
         return rlasa_s3(arg, **options)
     if fam == "rlasa-spd":
         return rlasa_spd(arg, **options)
-    if fam == "rlasa2-s3":
-        return rlasa2_s3(*_preset(arg), **options)
-    if fam == "rlasa2-spd":
-        return rlasa2_spd(*_preset(arg), **options)
+    if fam in ("rlasa2-s3", "rlasa2-spd"):
+        positional, keywords = _preset(arg)
+        clash = sorted(set(keywords) & set(options))
+        if clash:
+            raise ValueError(f"datasets: {clash[0]} given both in {name!r} and as an option")
+        loader = rlasa2_s3 if fam == "rlasa2-s3" else rlasa2_spd
+        return loader(*positional, **keywords, **options)
     if fam == "robottasks9":
         return robottasks9(arg, **options)
     try:
@@ -233,7 +237,25 @@ def load(name: str, **options) -> Dataset:
     return multi(k, **options)
 
 
-def _preset(arg: str) -> tuple[str, ...]:
-    """``Shape`` or ``Shape:preset`` (``rlasa2-s3:GShape:legible``) -> positional arguments."""
+def _preset(arg: str) -> tuple[tuple[str, ...], dict]:
+    """``Shape``, ``Shape:preset`` (``rlasa2-s3:GShape:legible``) or ``Shape:scale=X``
+    (``rlasa2-s3:GShape:scale=0.002``: the family's default preset at tangent scale ``X``) ->
+    (positional arguments, keyword arguments) of the family's loader. ValueError naming the
+    text when ``X`` is not a number (the loader checks that it is finite and positive)."""
     shape, sep, preset = arg.partition(":")
-    return (shape.strip(), preset.strip()) if sep else (shape.strip(),)
+    shape, preset = shape.strip(), preset.strip()
+    if not sep:
+        return (shape,), {}
+    key, eq, value = preset.partition("=")
+    if not eq:
+        return (shape, preset), {}
+    if key.strip() != "scale":
+        raise ValueError(
+            f"datasets: unknown option {key.strip()!r} in {arg!r}; the third part of the name "
+            "is a preset or scale=<tangent scale>"
+        )
+    try:
+        scale = float(value)
+    except ValueError:
+        raise ValueError(f"datasets: scale must be a number, got {value.strip()!r}") from None
+    return (shape,), {"tangent_scale": scale}

@@ -206,6 +206,20 @@ def _resolve(
     return p
 
 
+def _name(family: str, shape: str, preset: str, default: str, presets: dict, p: dict) -> str:
+    """The dataset's name, which `snmode_drake.datasets.load` turns back into it: that of the
+    preset with this tangent scale (``preset`` first; none for the default preset, so
+    ``rlasa2-s3:GShape:scale=0.001`` is ``rlasa2-s3:GShape:legible``), else ``:scale=X``.
+    Presets differ only in the tangent scale, so this names every construction made with the
+    default gain, frame and substeps."""
+    scale = p["tangent_scale"]
+    names = [preset] + [n for n in presets if n != preset]
+    same = [n for n in names if presets[n]["tangent_scale"] == scale]
+    if not same:
+        return f"{family}:{shape}:scale={scale!r}"
+    return f"{family}:{shape}" + ("" if same[0] == default else f":{same[0]}")
+
+
 def _meta(shape: str, manifold: str, preset: str, p: dict[str, Any], extra: dict) -> dict:
     return {
         "source": _SOURCE,
@@ -265,7 +279,7 @@ def rlasa2_s3(
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     q[:, -1] = e
     return Dataset(
-        name=f"rlasa2-s3:{shape}" + ("" if preset == "literal" else f":{preset}"),
+        name=_name("rlasa2-s3", shape, preset, "literal", PRESETS_S3, p),
         manifold="S3",
         demos=q,
         times=DT * np.arange(q.shape[1]),
@@ -319,7 +333,7 @@ def rlasa2_spd(
     spd = 0.5 * (spd + np.swapaxes(spd, -1, -2))
     spd[:, -1] = goal
     return Dataset(
-        name=f"rlasa2-spd:{shape}" + ("" if preset == "default" else f":{preset}"),
+        name=_name("rlasa2-spd", shape, preset, "default", PRESETS_SPD, p),
         manifold="SPD2",
         demos=spd,
         times=DT * np.arange(spd.shape[1]),

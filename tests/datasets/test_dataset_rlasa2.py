@@ -136,6 +136,30 @@ def test_legible_preset_by_name():
         load("rlasa2-s3:GShape:paper")
 
 
+def test_tangent_scale_by_name_round_trips():
+    """``:scale=X`` names the coverage curve's datasets; the name a dataset carries loads it
+    again (model files record it), and the literal scale is named as the literal set."""
+    ds = load("rlasa2-s3:GShape:scale=0.002")
+    assert ds.name == "rlasa2-s3:GShape:scale=0.002"
+    assert ds.meta["construction"]["tangent_scale"] == 0.002
+    _check_valid(ds)
+    # the GMM baseline's coverage file gives 1.254 for this set's mean distance to the goal
+    assert float(np.mean(ds.goal_distances())) == pytest.approx(1.254, abs=5e-4)
+    np.testing.assert_array_equal(load(ds.name).demos, ds.demos)
+    assert rlasa2_s3("GShape", tangent_scale=0.001).name == "rlasa2-s3:GShape:legible"
+    assert load("rlasa2-spd:Leaf_1:scale=0.002").name == "rlasa2-spd:Leaf_1"
+    assert load("rlasa2-s3:GShape:legible", tangent_scale=0.01).name == "rlasa2-s3:GShape"
+    for bad, match in [
+        ("rlasa2-s3:GShape:scale=abc", "scale must be a number"),
+        ("rlasa2-s3:GShape:scale=0", "tangent_scale must be positive"),
+        ("rlasa2-s3:GShape:gain=3", "unknown option 'gain'"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            load(bad)
+    with pytest.raises(ValueError, match="tangent_scale given both"):
+        load("rlasa2-s3:GShape:scale=0.002", tangent_scale=0.003)
+
+
 def test_ambient_spd_preset():
     """The chart coordinates at S^3's scale read as an ambient tangent at 100 I: whitened
     scale 1e-4, a hundredth of the literal preset's; the five shapes of the paper's table stay
