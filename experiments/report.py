@@ -829,6 +829,8 @@ def floor_section(path: Path | None = None) -> list[str]:
 
 def main() -> int:
     sys.path.insert(0, str(ROOT))
+    from experiments.coverage_curve import coverage_section, load_curve
+
     lines = [
         "# Results",
         "",
@@ -838,6 +840,7 @@ def main() -> int:
         "",
     ]
     lines += default_section(_rows("default"))
+    lines += coverage_section(*load_curve())
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))
     lines += finetune_section(_rows("finetune"))

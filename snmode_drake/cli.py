@@ -310,7 +310,8 @@ def _add_data(subparsers: argparse._SubParsersAction) -> None:
 
 DATASET_HELP = (
     "dataset name (e.g. rlasa2-s3:GShape; `snmode data list`) or a file of your own "
-    "demonstrations: .npz (Dataset.save_npz layout) or .csv (with --manifold)"
+    "demonstrations: .npz (Dataset.save_npz layout) or .csv (with --manifold); append "
+    "+trimmed to take each demo's leading rest away (shelving+trimmed)"
 )
 ROOT_HELP = "folder of the RoboTasks9 .npy files (default: $SNMODE_ROBOTTASKS9)"
 

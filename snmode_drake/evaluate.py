@@ -4,7 +4,8 @@ The solution started at each demo's first point is computed by the model's own s
 and stride (from its training provenance; overridable) on the demo's time grid, and compared
 with the demo by the manifold distance (`snmode_drake.metrics`). Prints the RMSE over all
 demos and per demo (absolute, and relative to the dataset's mean distance to the goal), and
-the RMSE of the continuous flow (RK4 at every sample, `metrics.flow_reproduction`); with
+the RMSE of the continuous flow (RK4 at every sample, `metrics.flow_reproduction`) and its
+time-free path distance to the demos (`metrics.path_distance`); with
 ``--plot FILE`` draws demos (blue) against solutions (orange) in the dataset pictures' views,
 and ``--curve FILE`` the learning curves that ``snmode train`` recorded in the model file.
 Exit status 2 on bad input.
@@ -18,7 +19,13 @@ import sys
 
 import numpy as np
 
-from snmode_drake.metrics import FLOW_METHOD, Reproduction, flow_reproduction, reproduction
+from snmode_drake.metrics import (
+    FLOW_METHOD,
+    Reproduction,
+    flow_reproduction,
+    path_distance,
+    reproduction,
+)
 
 DEMO_COLOR = "tab:blue"
 SOLUTION_COLOR = "tab:orange"
@@ -216,6 +223,7 @@ def run_eval(args: argparse.Namespace) -> int:
     except (ValueError, NotImplementedError) as e:  # e.g. the dataset is on another manifold
         print(f"snmode eval: {e}", file=sys.stderr)
         return 2
+    path = path_distance(model.manifold, flow.solutions, flow.demos)
     scale = float(np.mean(ds.goal_distances()))
     report = {
         "model": args.model,
@@ -224,6 +232,8 @@ def run_eval(args: argparse.Namespace) -> int:
         "samples": int(len(rep.times)),
         "rmse": rep.rmse,
         "rmse_flow": flow.rmse,
+        "path_distance_flow": float(np.mean(path)),
+        "path_distance_flow_per_demo": [float(v) for v in path],
         "rmse_relative": rep.rmse / scale,
         "mean_goal_distance": scale,
         "rmse_per_demo": [float(v) for v in rep.rmse_per_demo],
@@ -265,7 +275,9 @@ def run_eval(args: argparse.Namespace) -> int:
         print(f"  demo {i}: RMSE {v:.4g}, final distance {rep.errors[i, -1]:.4g}")
     print(
         f"continuous flow (solver {settings['solver']}/{FLOW_METHOD}, every sample): RMSE "
-        f"{flow.rmse:.4g}, what a controller following the field sees"
+        f"{flow.rmse:.4g}, what a controller following the field sees; path distance "
+        f"{report['path_distance_flow']:.4g} (time-free: mean distance to the nearest point "
+        "of the other path, both ways, mean over demos)"
     )
     if args.plot:
         print(f"wrote {args.plot}")
@@ -277,12 +289,25 @@ def run_eval(args: argparse.Namespace) -> int:
 def load_dataset(spec: str, root: str | None = None, manifold: str | None = None):
     """A dataset from a name (``rlasa2-s3:GShape``, see `snmode_drake.datasets.load`) or a
     file of one's own demonstrations: ``.npz`` (`Dataset.from_npz`) or ``.csv``
-    (`Dataset.from_csv`, which needs ``manifold``)."""
+    (`Dataset.from_csv`, which needs ``manifold``). A name or file followed by ``+trimmed``
+    (or ``+trimmed(<fraction>)``) is that dataset with its leading rest taken away
+    (`snmode_drake.datasets.preprocess.trim_rest`). ValueError naming the problem."""
+    import re
     from pathlib import Path
 
     from snmode_drake import datasets
     from snmode_drake.datasets import Dataset
+    from snmode_drake.datasets.preprocess import REST_FRACTION, TRIMMED_SUFFIX, trim_rest
 
+    trim = re.fullmatch(rf"(.+){re.escape(TRIMMED_SUFFIX)}(?:\((.*)\))?", spec.strip())
+    if trim:
+        try:
+            fraction = REST_FRACTION if trim.group(2) is None else float(trim.group(2))
+        except ValueError:
+            raise ValueError(
+                f"{spec}: {TRIMMED_SUFFIX}(<fraction>) needs a number, got {trim.group(2)!r}"
+            ) from None
+        return trim_rest(load_dataset(trim.group(1), root, manifold), fraction)
     p = Path(spec)
     if p.suffix.lower() == ".npz":
         if not p.is_file():

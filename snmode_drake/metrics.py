@@ -209,3 +209,29 @@ def least_growth(
         mid = 0.5 * (lo + up)
         lo, up = (lo, mid) if floor(mid) <= target else (mid, up)
     return up
+
+
+def path_distance(manifold: Manifold | str, solutions, demos) -> np.ndarray:
+    """Time-free distance between each solution's path and its demo's, shape ``(n_demos,)``:
+    the mean over the demo's samples of the distance to the nearest sample of the solution,
+    and the same from the solution to the demo, averaged (a symmetric mean closest-point
+    distance). ``solutions`` and ``demos``: ``(n_demos, n_samples, *point_shape)`` (the two
+    sample counts may differ). A solution that follows the demo's path late or early, or at
+    another speed, is at distance near 0; a path that leaves the demo's is not. The two
+    curves' sampling must be fine against the distance sought (the full-rate grid)."""
+    m = get_manifold(manifold)
+    sol = np.asarray(solutions, dtype=np.float64)
+    dem = np.asarray(demos, dtype=np.float64)
+    k = len(m.point_shape)
+    if sol.ndim != 2 + k or dem.ndim != 2 + k or sol.shape[0] != dem.shape[0]:
+        raise ValueError(
+            f"path_distance: solutions {sol.shape} and demos {dem.shape} must both be "
+            f"(n_demos, n_samples, *{m.point_shape}) with one solution per demo"
+        )
+    out = np.empty(sol.shape[0])
+    for i in range(sol.shape[0]):
+        a = sol[i][(slice(None), None) + (slice(None),) * k]
+        b = dem[i][(None, slice(None)) + (slice(None),) * k]
+        d = np.asarray(m.dist(a, b), dtype=np.float64)  # (n_sol, n_demo)
+        out[i] = 0.5 * (d.min(axis=0).mean() + d.min(axis=1).mean())
+    return out

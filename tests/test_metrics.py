@@ -78,3 +78,27 @@ def test_least_growth_brackets_the_target():
     assert least_growth("R1", demos, T, 0.0) == pytest.approx(12.0, rel=1e-3)
     with pytest.raises(ValueError, match="target"):
         least_growth("R1", demos, T, -0.1)
+
+
+def test_path_distance_is_time_free_and_symmetric():
+    from snmode_drake.metrics import path_distance
+
+    t = np.linspace(0.0, 1.0, 201)
+    demo = np.stack([np.cos(np.pi * t), np.sin(np.pi * t)], axis=-1)[None]  # a half circle
+    late = np.stack([np.cos(np.pi * t**2), np.sin(np.pi * t**2)], axis=-1)[None]
+    # same path, another timing: apart only by the sampling, at most half the largest step
+    half_step = 0.5 * np.max(np.linalg.norm(np.diff(late[0], axis=0), axis=-1))
+    assert path_distance("R2", late, demo)[0] < half_step
+    off = 1.1 * demo  # the path 0.1 outside: distance 0.1 both ways
+    assert path_distance("R2", off, demo)[0] == pytest.approx(0.1, rel=1e-9)
+    short = demo[:, :101]  # stops half way: the demo's second half is far from it
+    d = path_distance("R2", short, demo)[0]
+    assert d == pytest.approx(path_distance("R2", demo, short)[0])
+    # the nearest point of the first quarter to a point of the second is where it stops
+    chord = 2.0 * np.sin(0.5 * (np.pi * t - 0.5 * np.pi))
+    assert d == pytest.approx(0.5 * np.mean(np.where(t > 0.5, chord, 0.0)), rel=1e-12)
+    q = get_manifold("S3")
+    x = q.exp(np.array([1.0, 0, 0, 0]), np.array([[[0, 0.1 * s, 0, 0] for s in t]]))
+    assert path_distance("S3", x[:, ::-1], x)[0] == pytest.approx(0.0, abs=1e-7)
+    with pytest.raises(ValueError, match="one solution per demo"):
+        path_distance("R2", demo, np.concatenate([demo, demo]))

@@ -56,13 +56,16 @@ def test_train_verify_eval(files, tmp_path, capsys):
     assert len(report["rmse_per_demo"]) == 3
     # beside it the continuous flow's (RK4 at every sample), independently computed
     from snmode_drake.evaluate import load_dataset
-    from snmode_drake.metrics import reproduction
+    from snmode_drake.metrics import path_distance, reproduction
 
     ds = load_dataset(str(data))
     flow = reproduction(
         model.f, "S3", ds.demos, ds.times, solver="exp", method="rk4", x_ref=model.x_e, stride=1
     )
     assert report["rmse_flow"] == pytest.approx(flow.rmse, rel=1e-12)
+    path = path_distance("S3", flow.solutions, flow.demos)
+    assert report["path_distance_flow_per_demo"] == pytest.approx(path, rel=1e-12)
+    assert 0 <= report["path_distance_flow"] <= report["rmse_flow"]
     assert plot.stat().st_size > 10_000
 
 
