@@ -21,7 +21,7 @@ lint: venv
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .
 
 demo: venv
-	$(VENV)/bin/snmode demo
+	$(VENV)/bin/snmode demo --force
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info .pytest_cache .ruff_cache

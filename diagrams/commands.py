@@ -55,7 +55,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     perturb_pose = tuple(args.perturb_pose) if args.perturb_pose is not None else (0.0, 0.0)
     try:
         if args.plot is not None:
-            _check_out(args.plot, ".png", "--plot")
+            _check_out(args.plot, ".png", "--plot", args)
         result = simulate_rollout(
             args.model,
             duration=args.duration,
@@ -189,9 +189,9 @@ def run_record(args: argparse.Namespace) -> int:
     """``snmode record MODEL --out FILE.html [--screenshot FILE.png] [--duration S]``."""
     duration = getattr(args, "duration", 6.0)
     try:
-        _check_out(args.out, ".html", "--out")
+        _check_out(args.out, ".html", "--out", args)
         if args.screenshot is not None:
-            _check_out(args.screenshot, ".png", "--screenshot")
+            _check_out(args.screenshot, ".png", "--screenshot", args)
         info = record_html(args.model, args.out, duration=duration)
     except (ValueError, RuntimeError, OSError) as e:
         print(f"snmode record: {e}", file=sys.stderr)
@@ -290,9 +290,9 @@ def screenshot(html, png, *, chromium: str | None = None, size=SCREENSHOT_SIZE) 
         raise RuntimeError(f"Chromium (exit {proc.returncode}) wrote no picture: {tail}")
 
 
-def _check_out(path, suffix: str, option: str) -> None:
-    p = Path(path)
-    if p.suffix.lower() != suffix:
-        raise ValueError(f"{option} {p}: expected a {suffix} file")
-    if not p.parent.is_dir():
-        raise ValueError(f"{option} {p}: folder {p.parent} does not exist")
+def _check_out(path, suffix: str, option: str, args=None) -> None:
+    """`snmode_drake.fileio.check_output` of ``option``'s ``path`` with its ``suffix``; an
+    existing file only with ``args.force``."""
+    from snmode_drake.fileio import check_output
+
+    check_output(path, option, suffixes=(suffix,), force=bool(getattr(args, "force", False)))

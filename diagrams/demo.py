@@ -76,6 +76,18 @@ FILES = {
 }
 
 
+def refuse_earlier(out: Path, force: bool, extra: tuple[str, ...] = ()) -> str | None:
+    """Why ``--out`` folder ``out`` is refused (None if it is not): it holds files of an earlier
+    demo (`FILES`, and ``extra`` names) and ``force`` is not given."""
+    earlier = [n for n in (*extra, *FILES.values()) if (Path(out) / n).exists()]
+    if earlier and not force:
+        return (
+            f"--out {out}: holds an earlier demo's {', '.join(earlier)}; --force to replace "
+            "them, or another folder"
+        )
+    return None
+
+
 def embedded_model_path() -> Path:
     """The package's trained shelving model, ``snmode_drake/models/shelving.npz``."""
     return Path(str(importlib.resources.files("snmode_drake").joinpath("models/shelving.npz")))
@@ -328,7 +340,8 @@ def _sweep(model, path, *, starts: int, seed: int, progress: bool):
 def run_demo(args: argparse.Namespace) -> int:
     """The handler of ``snmode demo`` (module docstring). ``args``: ``out`` (folder or None),
     ``model`` (file or None: the embedded one), ``perturbed``, ``seed``, ``duration``,
-    ``sweep_starts``, ``no_record``, ``screenshot``; optional ``progress`` (default True)."""
+    ``sweep_starts``, ``no_record``, ``screenshot``; optional ``progress`` (default True) and
+    ``force`` (default False: a folder holding any of `FILES` is refused, exit 2)."""
     from diagrams.commands import find_chromium, record_html, screenshot
     from snmode_drake.runtime import load_model
 
@@ -351,6 +364,9 @@ def run_demo(args: argparse.Namespace) -> int:
         )
     if out.exists() and not out.is_dir():
         return fail(f"--out {out}: is a file, not a folder")
+    refused = refuse_earlier(out, getattr(args, "force", False))
+    if refused:
+        return fail(refused)
     if not (math.isfinite(duration) and duration > 0):
         return fail(f"--duration must be a number of seconds > 0, got {duration}")
     if sweep_starts < 0:

@@ -790,6 +790,12 @@ def run_sweep_robot(args) -> int:
     out_dir = Path(getattr(args, "out_dir", None) or "sweep-robot")
     if out_dir.exists() and not out_dir.is_dir():
         return fail(f"--out-dir {out_dir}: is a file")
+    earlier = [n for n in (CSV_NAME, PLOT_NAME, SUMMARY_NAME) if (out_dir / n).exists()]
+    if earlier and not getattr(args, "force", False):
+        return fail(
+            f"--out-dir {out_dir}: holds an earlier sweep's {', '.join(earlier)}; --force to "
+            "replace them, or another folder"
+        )
     if not Path(args.model).is_file():
         return fail(f"model file not found: {args.model}")
     t0 = time.perf_counter()

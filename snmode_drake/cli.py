@@ -40,7 +40,14 @@ def _run_demo(args: argparse.Namespace) -> int:
             f"snmode demo: {', '.join(bad)}: options of the synthetic demo; add --synthetic"
         )
     try:
-        from diagrams.demo import DEFAULT_OUT, DURATION, PERTURBED, SWEEP_STARTS, run_demo
+        from diagrams.demo import (
+            DEFAULT_OUT,
+            DURATION,
+            PERTURBED,
+            SWEEP_STARTS,
+            refuse_earlier,
+            run_demo,
+        )
     except ImportError as e:  # drake missing
         print(f"snmode demo: needs the drake extra ({e}); pip install 'snmode-drake[drake]'")
         print("  (`snmode demo --synthetic` runs without drake)")
@@ -49,6 +56,10 @@ def _run_demo(args: argparse.Namespace) -> int:
     args.perturbed = PERTURBED if args.perturbed is None else args.perturbed
     args.duration = DURATION if args.duration is None else args.duration
     args.sweep_starts = SWEEP_STARTS if args.sweep_starts is None else args.sweep_starts
+    refused = refuse_earlier(args.out, args.force, ("shelving.npz",) if args.train else ())
+    if refused:
+        print(f"snmode demo: {refused}", file=sys.stderr)
+        return 2
     if args.train:
         # trained here: diagrams/ never imports torch (nor training)
         try:
@@ -73,6 +84,7 @@ def _run_demo(args: argparse.Namespace) -> int:
             max_time=None,
             direct=False,
             out=str(out / "shelving.npz"),
+            force=args.force,
             root=None,
             manifold=None,
             threads=1,
@@ -112,6 +124,9 @@ def _add_demo(subparsers: argparse._SubParsersAction) -> None:
         "(.npz) to write",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    p.add_argument(
+        "--force", action="store_true", help="replace the files of an earlier run in --out"
+    )
     g = p.add_argument_group("the Drake demo")
     src = g.add_mutually_exclusive_group()
     src.add_argument(
@@ -278,6 +293,7 @@ def _add_data(subparsers: argparse._SubParsersAction) -> None:
     )
     q.add_argument("name", help="dataset name (rlasa-s3:GShape) or family name (rlasa-s3)")
     q.add_argument("--out", required=True, help="picture file, e.g. out.png (folder must exist)")
+    q.add_argument("--force", action="store_true", help=FORCE_HELP)
     q.add_argument("--root", default=None, help=root_help)
     q.add_argument(
         "--spd",
@@ -305,6 +321,7 @@ def _add_data(subparsers: argparse._SubParsersAction) -> None:
         "--rate-hz", type=float, default=100.0, help="sample rate in Hz (default: %(default)g)"
     )
     q.add_argument("--out", required=True, help="file to write (.npz); the folder must exist")
+    q.add_argument("--force", action="store_true", help=FORCE_HELP)
     q.set_defaults(data_action="generate", handler=_run_data_generate)
 
 
@@ -314,6 +331,7 @@ DATASET_HELP = (
     "+trimmed to take each demo's leading rest away (shelving+trimmed)"
 )
 ROOT_HELP = "folder of the RoboTasks9 .npy files (default: $SNMODE_ROBOTTASKS9)"
+FORCE_HELP = "replace output files that exist already (without it they are refused, exit 2)"
 
 
 def _run_train(args: argparse.Namespace) -> int:
@@ -380,6 +398,12 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         "first sample over the whole demo); shooting: stage 3's multiple shooting",
     )
     p.add_argument("--out", required=True, help="model file to write (.npz)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing --out (an interrupted run still leaves it as it was and "
+        "writes OUT.interrupted.npz)",
+    )
     p.add_argument("--root", default=None, help=ROOT_HELP)
     p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")
     p.add_argument(
@@ -478,6 +502,7 @@ def _add_eval(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--method", choices=tuple(METHODS), default=None, help="override the stepper")
     p.add_argument("--stride", type=int, default=None, help="override the sample stride")
     p.add_argument("--plot", default=None, help="also draw demos against solutions (PNG)")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument(
         "--curve",
         default=None,
@@ -630,6 +655,7 @@ def _add_simulate(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--plot", default=None, metavar="FILE.png", help="draw errors, V and joint positions"
     )
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(handler=_run_simulate)
 
@@ -658,6 +684,7 @@ def _add_record(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("model", help="model file (.npz) on R3xS3 (or S3)")
     p.add_argument("--out", required=True, metavar="FILE.html", help="HTML file to write")
     p.add_argument("--screenshot", default=None, metavar="FILE.png", help="also render a picture")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument(
         "--duration", type=float, default=6.0, metavar="S", help="seconds (default: %(default)s)"
     )
@@ -753,6 +780,11 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
         help="step attempts per start before it is given up (default: %(default)s)",
     )
     f.add_argument("--plot", default=None, help="also draw the basin to this picture (PNG)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=FORCE_HELP + "; the field sweep's --plot, the robot sweep's files in --out-dir",
+    )
     r = p.add_argument_group("--level robot")
     r.add_argument("--joint-starts", type=int, default=None, help="perturbed joint starts (50)")
     r.add_argument("--pose-starts", type=int, default=None, help="perturbed pose starts (50)")

@@ -60,6 +60,13 @@ def synthetic_demos(
 def run_demo(args: argparse.Namespace) -> int:
     if args.steps < 0 or args.points < 1:
         raise SystemExit("snmode demo: --steps must be >= 0 and --points >= 1")
+    if args.out:
+        from snmode_drake.fileio import check_output
+
+        try:  # before the fitting, which takes a minute
+            check_output(args.out, "--out", suffixes=(".npz",), force=getattr(args, "force", False))
+        except ValueError as e:
+            raise SystemExit(f"snmode demo: {e}") from None
     try:
         m = get_manifold(args.manifold)
     except ValueError as e:

@@ -190,6 +190,11 @@ def run_eval(args: argparse.Namespace) -> int:
     from snmode_drake.runtime import load_model
 
     try:
+        from snmode_drake.fileio import check_output
+
+        for flag, path in (("--plot", args.plot), ("--curve", getattr(args, "curve", None))):
+            if path:  # before the work, so that a bad file name loses nothing
+                check_output(path, flag, force=getattr(args, "force", False))
         model = load_model(args.model, allow_unstable=True)
         name = args.dataset or model.provenance.get("dataset")
         if not name:

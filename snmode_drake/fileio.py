@@ -48,3 +48,40 @@ def write_csv_atomic(
     writer.writeheader()
     writer.writerows(rows)
     return write_atomic(path, buf.getvalue())
+
+
+def check_output(
+    path: str | os.PathLike,
+    flag: str = "--out",
+    *,
+    suffixes: Sequence[str] = (),
+    force: bool = False,
+) -> Path:
+    """``path`` as a `Path` if a file can be written there, checked before any work starts;
+    else ValueError naming ``flag`` (the option that gave it) and the problem: a suffix not in
+    ``suffixes`` (case-insensitive; any when empty), a folder, a folder that does not exist or
+    cannot be written, or a file that exists already unless ``force``."""
+    p = Path(path)
+    if suffixes and p.suffix.lower() not in [s.lower() for s in suffixes]:
+        raise ValueError(f"{flag} {p}: give a {' or '.join(suffixes)} file name")
+    if p.is_dir():
+        raise ValueError(f"{flag} {p}: is a folder; give a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"{flag} {p}: folder {parent} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as e:
+        raise ValueError(f"{flag} {p}: cannot write in {parent} ({e.strerror or e})") from None
+    if p.exists() and not force:
+        raise ValueError(f"{flag} {p}: exists; --force to replace it")
+    return p
+
+
+def interrupted_path(path: str | os.PathLike) -> Path:
+    """Where an interrupted run writes what it has instead of replacing the existing file
+    ``path``: ``<stem>.interrupted<suffix>`` beside it."""
+    p = Path(path)
+    return p.with_name(f"{p.stem}.interrupted{p.suffix}")

@@ -1016,9 +1016,11 @@ def run_sweep_field(args) -> int:
     plot = getattr(args, "plot", None)
     if plot:
         from snmode_drake.datasets.plot import _check_out
+        from snmode_drake.fileio import check_output
 
         try:
             _check_out(plot)
+            check_output(plot, "--plot", force=bool(getattr(args, "force", False)))
         except (FileNotFoundError, ValueError) as e:
             return fail(f"--plot: {e}")
     try:

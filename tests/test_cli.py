@@ -129,3 +129,43 @@ def test_broken_pipe_of_another_kind_is_not_swallowed(monkeypatch):
     monkeypatch.setattr(cli, "build_parser", lambda: parser)
     with pytest.raises(BrokenPipeError, match="subprocess"):
         cli.main([])
+
+
+MODEL = str(Path(snmode_drake.__file__).parent / "models" / "shelving.npz")
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [
+        (["data", "plot", "rlasa-s3:GShape", "--out", "OUT"], "out.png"),
+        (["data", "generate", "shelving", "--out", "OUT"], "out.npz"),
+        (["eval", MODEL, "--plot", "OUT"], "out.png"),
+        (["eval", MODEL, "--curve", "OUT"], "out.png"),
+        (["sweep", MODEL, "--starts", "2", "--plot", "OUT"], "out.png"),
+        (["simulate", MODEL, "--plot", "OUT"], "out.png"),
+        (["record", MODEL, "--out", "OUT"], "out.html"),
+        (["record", MODEL, "--out", "NEW", "--screenshot", "OUT"], "out.png"),
+    ],
+)
+def test_an_existing_output_is_refused_before_any_work_and_kept(argv, name, tmp_path, capsys):
+    """No command replaces a file that exists unless --force (issue 29); it says so, exit 2."""
+    out = tmp_path / name
+    out.write_bytes(b"keep me")
+    argv = [
+        str(out) if a == "OUT" else str(tmp_path / "new.html") if a == "NEW" else a for a in argv
+    ]
+    if argv[0] in ("simulate", "record"):
+        pytest.importorskip("pydrake")
+    assert main(argv) == 2
+    assert "exists; --force to replace it" in capsys.readouterr().err
+    assert out.read_bytes() == b"keep me"
+    assert not (tmp_path / "new.html").exists()
+
+
+def test_a_robot_sweep_folder_of_an_earlier_sweep_is_refused(tmp_path, capsys):
+    pytest.importorskip("pydrake")
+    (tmp_path / "sweep_robot.csv").write_text("keep me")
+    argv = ["sweep", MODEL, "--level", "robot", "--joint-starts", "1", "--pose-starts", "0"]
+    assert main([*argv, "--out-dir", str(tmp_path)]) == 2
+    assert "holds an earlier sweep's sweep_robot.csv; --force" in capsys.readouterr().err
+    assert (tmp_path / "sweep_robot.csv").read_text() == "keep me"

@@ -46,3 +46,11 @@ def test_model_and_train_exclude_each_other(capsys):
     with pytest.raises(SystemExit):
         main(["demo", "--model", "m.npz", "--train"])
     assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_synthetic_demo_refuses_an_existing_model_file_before_fitting(tmp_path):
+    out = tmp_path / "demo.npz"
+    out.write_bytes(b"keep")
+    with pytest.raises(SystemExit, match="exists; --force to replace it"):
+        main(["demo", "--synthetic", "--out", str(out)])
+    assert out.read_bytes() == b"keep"

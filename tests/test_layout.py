@@ -79,3 +79,28 @@ def test_runtime_import_leaves_torch_out():
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "False", "importing the numpy runtime pulled in torch"
+
+
+#: modules a dependency imports when they are installed (numba: ``coverage``), which
+#: `importlib.util.find_spec` cannot see where they are not
+OPTIONAL_IMPORTS = {"coverage", "tqdm", "yaml", "matplotlib", "pandas", "scipy", "IPython"}
+
+
+def test_script_folders_shadow_no_installed_module():
+    """``python experiments/lasa.py`` puts ``experiments/`` first on ``sys.path``, so a file
+    there named like an installed module replaces it for every import in that process (an
+    ``experiments/coverage.py`` once broke numba's ``import coverage`` mid-run)."""
+    import importlib.util
+
+    clashes = []
+    for folder in ("experiments", "benchmarks"):
+        for f in sorted((ROOT / folder).glob("*.py")):
+            if f.stem == "__init__":
+                continue
+            if f.stem in OPTIONAL_IMPORTS:
+                clashes.append(f"{folder}/{f.name} (a dependency imports {f.stem} if present)")
+                continue
+            spec = importlib.util.find_spec(f.stem)
+            if spec is not None and Path(spec.origin or "").resolve() != f.resolve():
+                clashes.append(f"{folder}/{f.name} ({spec.origin})")
+    assert not clashes, f"rename these, they shadow installed modules: {clashes}"

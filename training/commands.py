@@ -19,7 +19,6 @@ import shlex
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
@@ -52,20 +51,11 @@ def sigterm_as_interrupt():
 
 def check_writable(path: str, flag: str = "--out") -> Path:
     """ValueError naming the problem (and ``flag``, the option that gave ``path``) unless a
-    file can be created at ``path``."""
-    p = Path(path)
-    if p.is_dir():
-        raise ValueError(f"{flag} {path}: is a folder; give a file name such as model.npz")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise ValueError(f"{flag} {path}: folder {parent} does not exist")
-    try:
-        fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
-        os.close(fd)
-        os.unlink(tmp)
-    except OSError as e:
-        raise ValueError(f"{flag} {path}: cannot write in {parent} ({e.strerror or e})") from None
-    return p
+    file can be created at ``path`` (an existing file may be replaced:
+    `snmode_drake.fileio.check_output` with ``force``)."""
+    from snmode_drake.fileio import check_output
+
+    return check_output(path, flag, force=True)
 
 
 _COMMIT: list = []  # git_commit's answer in this process, once asked (or pinned)
@@ -125,7 +115,9 @@ def prepare(args: argparse.Namespace):
         raise ValueError(f"--max-time: must be a positive number of seconds, got {args.max_time}")
     if args.max_time == float("inf"):
         args.max_time = None  # no limit, as without the option
-    check_writable(args.out)
+    from snmode_drake.fileio import check_output
+
+    check_output(args.out, "--out", suffixes=(".npz",), force=getattr(args, "force", False))
     init = getattr(args, "init", None)
     if init is not None and getattr(args, "direct", False):
         raise ValueError("--init and --direct: --init fine-tunes a model (stage 4 alone from it)")
@@ -336,9 +328,15 @@ def run_train(args: argparse.Namespace) -> int:
     )
     git_commit()  # the tree as training starts (see git_commit)
     t0 = time.perf_counter()
+    existed = Path(args.out).exists()
     with sigterm_as_interrupt():
         result = trainer.run()
-    out = save_result(args.out, args, ds, cfg, result, command)
+    out = Path(args.out)
+    if result.interrupted and existed:
+        from snmode_drake.fileio import interrupted_path
+
+        out = interrupted_path(out)  # an interrupted run never replaces a file
+    out = save_result(out, args, ds, cfg, result, command)
     summary = {
         "model": str(out),
         "dataset": ds.name,
@@ -371,7 +369,11 @@ def run_train(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     if result.interrupted:
-        print("snmode train: interrupted; the best model so far was saved", file=sys.stderr)
+        print(
+            f"snmode train: interrupted; the best model so far was saved to {out}"
+            + (f" ({args.out} left as it was)" if existed else ""),
+            file=sys.stderr,
+        )
         return 130
     if result.diverged:
         print(f"snmode train: {result.diverged}; the best model so far was saved", file=sys.stderr)

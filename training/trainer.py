@@ -7,7 +7,9 @@ Stages (`training.config` has their settings):
 2.  ``lyapunov``: fit ``V`` (the networks ``H`` and ``C``) so that it decays exponentially along
     the demonstrations and solutions of ``g``: ``ReLU(V(x_i) - exp(-alpha t_i) V(x_0))``.
 3.  ``shoot_f``: fine-tune every parameter of the assembled stable field ``f`` by multiple
-    shooting; a full-length evaluation every ``eval_every`` steps keeps the best model.
+    shooting; a full-length evaluation every ``eval_every`` steps keeps the best model, the
+    assembled ``f`` of stage 2 among the candidates: stages 3 and 4 never return a model
+    worse than the one they start from.
 4.  ``reproduce``: from stage 3's best model, minimise the reproduction loss, the evaluation's
     own: one solution per demo from its first sample over the whole grid, its mean squared
     distance to the demo (the squared RMSE). Stage 3's multiple shooting is a different
@@ -383,7 +385,10 @@ class Trainer:
                 self._run_stage(name, stage, deadline)
                 self.stage_times[name] = time.perf_counter() - t_stage
                 if name in STAGE_FIELD:
-                    self.stage_rmse[name] = self.evaluate(STAGE_FIELD[name])[0]
+                    self.stage_rmse[name] = rmse = self.evaluate(STAGE_FIELD[name])[0]
+                    if STAGE_FIELD[name] == "f" and math.isfinite(rmse):
+                        # the assembled f of stage 2 is the model stages 3 and 4 must beat
+                        self.best = (rmse, copy.deepcopy(self.model.state_dict()))
                 elif self.best is not None:  # shoot_f, reproduce: the best model so far
                     self.stage_rmse[name] = self.best[0]
                 if budget is not None:  # the evaluation counts against the next stage's time

@@ -25,7 +25,8 @@ defaults for the dataset's manifold); integer ranges are log-uniform and clipped
                             runs; a term switched off (0) stays off
 ==========================  ==================================================================
 
-``<stage>`` is each of ``tangent``, ``shoot_g``, ``lyapunov``, ``shoot_f`` and ``<shoot>`` the
+``<stage>`` is each of ``tangent``, ``shoot_g``, ``lyapunov``, ``shoot_f``, ``reproduce``
+(`training.config.STAGES`) and ``<shoot>`` the
 shooting stages ``shoot_g`` and ``shoot_f``. A base config with ``direct: true`` trains stage 3
 alone: then the space is ``direct_steps`` (as ``steps``) and the ``shoot_f`` entries only.
 Everything else (architecture, solver, stride, weight decay, time shares) is the base's.

@@ -117,6 +117,9 @@ def _plot(args: argparse.Namespace) -> int:
     name = args.name.strip()
     options = _options(name, args.root)
     _check_out(args.out)  # before loading anything
+    from snmode_drake.fileio import check_output
+
+    check_output(args.out, "--out", force=getattr(args, "force", False))
     if ":" not in name and name.lower() in FAMILIES:
         plot_family(name, args.out, spd=args.spd, **options)
     else:

@@ -3,9 +3,10 @@
 A field ``x' = f(x)`` moves at once from any point but the goal, so a demonstration that waits
 at its start (a person's reaction time, a recording started early) cannot be reproduced in
 time: the solution is seconds ahead of the demo for the rest of the motion. `trim_rest` takes
-that wait away: each demo starts at the last sample before it leaves its first point and is
-held at its last point (the goal) for the samples it lost, so the dataset keeps its time grid
-and shape. The paths themselves are unchanged; the time-free comparison of paths is
+that wait away, with the slow creep that ends it: each demo starts at the last sample before
+it leaves its first point and is held at its last point (the goal) for the samples it lost,
+so the dataset keeps its time grid and shape. The paths themselves are unchanged; the
+time-free comparison of paths is
 `snmode_drake.metrics.path_distance`.
 
 By name: ``<dataset>+trimmed`` (``shelving+trimmed``, ``demos.npz+trimmed``) is the dataset
@@ -22,8 +23,9 @@ from snmode_drake.datasets.base import Dataset
 #: the name suffix that selects `trim_rest` with its default threshold
 TRIMMED_SUFFIX = "+trimmed"
 #: a demo leaves its start at its first sample farther than this share of its largest distance
-#: from its first point
-REST_FRACTION = 0.01
+#: from its first point: beyond the noise of a resting hand, and past the slow first creep of
+#: a bell-shaped speed profile, which a first-order field cannot follow either
+REST_FRACTION = 0.03
 
 
 def rest_samples(ds: Dataset, fraction: float = REST_FRACTION) -> np.ndarray:

@@ -522,6 +522,7 @@ def add_generate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", required=True, help="file to write (.npz, Dataset.save_npz layout)"
     )
+    parser.add_argument("--force", action="store_true", help="replace an existing --out")
 
 
 def run_generate(args: argparse.Namespace) -> int:
@@ -532,9 +533,11 @@ def run_generate(args: argparse.Namespace) -> int:
     import tempfile
 
     try:
-        out = Path(args.out)
-        if not out.parent.is_dir():
-            raise FileNotFoundError(f"--out {out}: folder {out.parent} does not exist")
+        from snmode_drake.fileio import check_output
+
+        out = check_output(
+            args.out, "--out", suffixes=(".npz",), force=getattr(args, "force", False)
+        )
         ds = generate_shelving(seed=args.seed, n_demos=args.n_demos, rate_hz=args.rate_hz)
         fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
         os.close(fd)

@@ -9,7 +9,7 @@ from snmode_drake.evaluate import load_dataset
 from snmode_drake.metrics import path_distance
 
 
-def _resting(waits=(0, 7, 15), n=60):
+def _resting(waits=(0, 7, 15), n=30):
     """Demos on R2 that wait ``waits[i]`` samples at their start, then go straight to 0."""
     demos = []
     for i, w in enumerate(waits):
@@ -26,8 +26,8 @@ def test_the_wait_is_taken_away_and_the_path_kept():
     assert tr.name == "resting+trimmed" and tr.demos.shape == ds.demos.shape
     np.testing.assert_array_equal(tr.times, ds.times)
     for i, w in enumerate((0, 7, 15)):
-        np.testing.assert_array_equal(tr.demos[i, : 60 - w], ds.demos[i, w:])
-        np.testing.assert_array_equal(tr.demos[i, 60 - w :], np.broadcast_to(ds.goal, (w, 2)))
+        np.testing.assert_array_equal(tr.demos[i, : 30 - w], ds.demos[i, w:])
+        np.testing.assert_array_equal(tr.demos[i, 30 - w :], np.broadcast_to(ds.goal, (w, 2)))
     # every demo leaves its start at its second sample now
     assert list(rest_samples(tr)) == [0, 0, 0]
     step = tr.meta["preprocessing"][0]

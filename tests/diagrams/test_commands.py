@@ -124,7 +124,7 @@ def test_record_bad_output_exits_2(shelving_model, tmp_path, capsys):
         model=str(shelving_model), out=str(tmp_path / "x.txt"), screenshot=None, duration=1.0
     )
     assert run_record(args) == 2
-    assert "expected a .html file" in capsys.readouterr().err
+    assert "give a .html file name" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(find_chromium() is None, reason="no Chromium (Debian package chromium)")

@@ -133,6 +133,16 @@ def test_bad_input_exits_2(argv, message, tmp_path, monkeypatch, capsys):
     assert message in capsys.readouterr().err
 
 
+def test_a_folder_of_an_earlier_demo_is_refused_without_force(tmp_path, capsys):
+    out = tmp_path / "demo"
+    out.mkdir()
+    (out / "rollouts.csv").write_text("an earlier run")
+    for extra in ([], ["--train"]):
+        assert main(["demo", "--out", str(out), *extra]) == 2
+        assert "holds an earlier demo's rollouts.csv; --force" in capsys.readouterr().err
+    assert (out / "rollouts.csv").read_text() == "an earlier run"
+
+
 def test_train_trains_on_shelving_into_the_folder_then_runs_it(tmp_path, capsys, monkeypatch):
     """--train hands `snmode train`'s handler a namespace it accepts (checked with its own
     `prepare`, which loads the dataset and config) and runs the job on the file it writes;

@@ -272,6 +272,7 @@ def test_eval_of_a_model_whose_solution_leaves_the_manifold(files, tmp_path, cap
         (["--dataset", "missing.npz"], "missing.npz: not found"),
         (["--dataset", "DATA", "--config", "CFG_BAD"], "shoot_f.lr: must be a finite number > 0"),
         (["--dataset", "DATA", "--out", "/nonexistent/dir/m.npz"], "does not exist"),
+        (["--dataset", "DATA", "--out", "model.txt"], "--out model.txt: give a .npz file name"),
         (["--dataset", "DATA", "--max-time", "-1"], "--max-time: must be a positive"),
         (["--dataset", "DATA", "--set", "shoot_f.stepz=3"], "--set shoot_f.stepz: unknown key"),
         (["--dataset", "DATA", "--set", "shoot_f.lr=0"], "--set shoot_f.lr: must be a finite"),
@@ -322,6 +323,35 @@ def test_sigterm_saves_the_best_model_so_far(files, tmp_path, capsys, monkeypatc
     # the handler is the caller's again once training is over
     os.kill(os.getpid(), signal.SIGTERM)
     assert sigterm_guard == [1]
+
+
+def test_an_existing_file_is_replaced_only_with_force_and_never_by_an_interrupted_run(
+    files, tmp_path, capsys, monkeypatch, sigterm_guard
+):
+    from training.trainer import Trainer
+
+    data, cfg = files
+    out = tmp_path / "m.npz"
+    out.write_bytes(b"a good model")
+    argv = ["train", "--dataset", str(data), "--config", str(cfg), "--out", str(out), "--quiet"]
+    assert main(argv) == 2
+    assert f"--out {out}: exists; --force to replace it" in capsys.readouterr().err
+    assert out.read_bytes() == b"a good model"
+
+    run_stage = Trainer._run_stage
+
+    def run_stage_then_sigterm(self, name, *args):
+        run_stage(self, name, *args)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    monkeypatch.setattr(Trainer, "_run_stage", run_stage_then_sigterm)
+    assert main([*argv, "--force"]) == 130
+    err = capsys.readouterr().err
+    assert out.read_bytes() == b"a good model" and f"{out} left as it was" in err
+    assert load_model(tmp_path / "m.interrupted.npz").provenance["interrupted"] is True
+    monkeypatch.setattr(Trainer, "_run_stage", run_stage)
+    assert main([*argv, "--force"]) == 0
+    assert load_model(out).provenance["interrupted"] is False
 
 
 def test_sigterm_as_interrupt_outside_the_main_thread_changes_nothing(sigterm_guard):

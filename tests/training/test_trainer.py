@@ -110,9 +110,10 @@ def test_stage_4_starts_from_stage_3s_best_and_keeps_the_best_step(spec):
     three = [r["rmse"] for r in rows if r["stage"] == "shoot_f" and "rmse" in r]
     four = [r for r in rows if r["stage"] == "reproduce"]
     assert len(four) == 20 and all(r["rmse"] == pytest.approx(r["loss"] ** 0.5) for r in four)
-    # stage 4's first step is measured on stage 3's best model
-    assert four[0]["rmse"] == pytest.approx(min(three), rel=1e-9)
-    assert result.stage_rmse["shoot_f"] == pytest.approx(min(three), rel=1e-12)
+    # stage 4's first step is measured on stage 3's best model (stage 2's f a candidate)
+    start = min([*three, result.stage_rmse["lyapunov"]])
+    assert four[0]["rmse"] == pytest.approx(start, rel=1e-9)
+    assert result.stage_rmse["shoot_f"] == pytest.approx(start, rel=1e-12)
     assert result.rmse <= min(r["rmse"] for r in four) * (1 + 1e-9)
     assert result.rmse < result.stage_rmse["shoot_f"]
     again = Trainer(ds, cfg, seed=0, progress=False, model=result.model)
@@ -172,6 +173,19 @@ def test_fine_tuning_by_multiple_shooting_is_stage_3_from_the_model(s3_data):
     assert result.rmse <= result.start_rmse
     with pytest.raises(ValueError, match="fine_tune_loss: one of rmse, shooting, got 'mse'"):
         Trainer(s3_data, cfg, model=start, fine_tune=True, fine_tune_loss="mse")
+
+
+def test_a_stage_3_that_makes_f_worse_returns_stage_2s_model(s3_data):
+    """Stage 3 keeps the best of its evaluations and of the f it starts from, so a stage
+    that only makes things worse (here a learning rate far too high) costs nothing."""
+    cfg = tiny_config(steps=30)
+    cfg = cfg.replace(
+        shoot_f=dataclasses.replace(cfg.shoot_f, lr=3.0),
+        reproduce=dataclasses.replace(cfg.reproduce, steps=0),
+    )
+    result = Trainer(s3_data, cfg, seed=0, progress=False).run()
+    assert result.stage_rmse["shoot_f"] == result.stage_rmse["lyapunov"] == result.rmse
+    assert math.isfinite(result.rmse)
 
 
 def test_each_stage_ends_with_the_rmse_of_the_field_it_trains(s3_data, monkeypatch):
