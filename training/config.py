@@ -145,6 +145,10 @@ class TrainConfig:
         lyapunov_alive: weight in stage 2 of ``mean ReLU(-(C(F(x)) - C(F(x_e))))`` at those
             points: where the ICNN term is below its value at x_e, the ReHU in V is 0 with zero
             gradient, V is ``eps d^2`` alone and stage 2 cannot shape it (0: off).
+        lyapunov_keep_best: (default true) stage 2 evaluates the assembled ``f`` every
+            ``eval_every`` steps and at its end, and ends with the V whose ``f`` reproduces the
+            demos best: its loss is V's fit, not the reproduction, and the projection's cost
+            to ``f`` does not fall with it steadily.
         dtype: ``float64`` (default; the runtime's arithmetic) or ``float32``.
         standardize: let the networks read the demos' flat coordinates centred and scaled
             (`training.scaling.input_standardization`): ``none``, ``scalar`` (default: one
@@ -168,8 +172,9 @@ class TrainConfig:
     direct: bool = False
     direct_steps: int = 1200
     lyapunov_rollouts: int = 1
-    lyapunov_projection: float = 1.0
+    lyapunov_projection: float = 30.0
     lyapunov_alive: float = 1.0
+    lyapunov_keep_best: bool = True
     dtype: str = "float64"
     standardize: str = "scalar"
     pin_start: bool = True
@@ -198,7 +203,7 @@ class TrainConfig:
             bad = not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v)
             if bad or v < 0:
                 raise ConfigError(f"{name}: must be a finite number >= 0, got {v!r}")
-        for name in ("direct", "pin_start"):
+        for name in ("direct", "pin_start", "lyapunov_keep_best"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: must be true or false, got {getattr(self, name)!r}")
         if self.dtype not in ("float64", "float32"):

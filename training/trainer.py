@@ -468,6 +468,7 @@ class Trainer:
             dynamic_ncols=True,
         )
         bad = 0
+        kept = None  # stage 2: the V whose f reproduces the demos best (lyapunov_keep_best)
         try:
             for step in range(st.steps):
                 if deadline is not None and time.perf_counter() > deadline:
@@ -522,6 +523,15 @@ class Trainer:
                 }
                 if shot is not None:
                     row["shot"] = shot
+                if (
+                    name == "lyapunov"
+                    and self.cfg.lyapunov_keep_best
+                    and ((step + 1) % st.eval_every == 0 or step == st.steps - 1)
+                ):
+                    rmse, _ = self.evaluate("f")
+                    row["rmse_f"] = rmse  # not "rmse": the learning curves' is stages 3-4's
+                    if math.isfinite(rmse) and (kept is None or rmse < kept[0]):
+                        kept = (rmse, copy.deepcopy(self.model.state_dict()))
                 if every_step:
                     row["rmse"] = math.sqrt(value)  # of the model before this step
                 elif name in ("shoot_f", "reproduce") and (
@@ -543,6 +553,8 @@ class Trainer:
                 bar.set_postfix(post, refresh=False)
         finally:
             bar.close()
+            if kept is not None:
+                self.model.load_state_dict(kept[1])
         if name in ("shoot_f", "reproduce") and (
             every_step or self.best is None or not self.history or "rmse" not in self.history[-1]
         ):  # the model after the last step

@@ -270,8 +270,12 @@ def test_stage_2_terms_keep_v_alive_and_f_close_to_g():
     )
     out = {}
     for name, cfg in {
-        "paper": base.replace(lyapunov_projection=0.0, lyapunov_alive=0.0),
-        "ours": base,
+        # as the figures were measured: weight 1, the last V of stage 2
+        "paper": base.replace(
+            lyapunov_projection=0.0, lyapunov_alive=0.0, lyapunov_keep_best=False
+        ),
+        "ours": base.replace(lyapunov_projection=1.0, lyapunov_keep_best=False),
+        "default": base,  # weight 30, the best V: f closer still to g
     }.items():
         tr = Trainer(ds, cfg, seed=0, progress=False)
         tr.run()
@@ -282,6 +286,7 @@ def test_stage_2_terms_keep_v_alive_and_f_close_to_g():
         out[name] = (float((gap > 0).float().mean()), float(d.mean()))
     assert out["ours"][0] > 0.5 > 0.1 > out["paper"][0]
     assert out["ours"][1] < 0.2 * out["paper"][1]
+    assert out["default"][1] <= out["ours"][1] and out["default"][0] > 0.1
 
 
 @pytest.mark.parametrize("batch", [0, 1])

@@ -16,3 +16,5 @@ shooting_method: euler
 standardize: none
 pin_start: false
 reproduce: {steps: 0}
+lyapunov_projection: 1.0
+lyapunov_keep_best: false

@@ -12,6 +12,7 @@
 # 100/100). At commit 6967131, before stage 2 used the solutions of g: 85/100 against 99/100.
 lyapunov_projection: 0.0
 lyapunov_alive: 0.0
+lyapunov_keep_best: false
 # The defaults before stage 4 (reproduce), pinned so that this file trains as it did
 # when its model and rows were made: Euler throughout, raw inputs, learned first fragments.
 method: euler

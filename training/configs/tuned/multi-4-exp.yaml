@@ -31,6 +31,7 @@ direct_steps: 1200
 lyapunov_rollouts: 1
 lyapunov_projection: 1.0
 lyapunov_alive: 1.0
+lyapunov_keep_best: false
 dtype: float64
 standardize: none
 pin_start: false

@@ -24,6 +24,7 @@ direct_steps: 1200
 lyapunov_rollouts: 1
 lyapunov_projection: 10.0
 lyapunov_alive: 1.0
+lyapunov_keep_best: false
 dtype: float64
 standardize: scalar
 pin_start: true
