@@ -1,13 +1,13 @@
 """The coverage curve of issue 25: the default recipe's RMSE on the improved S^3 set against
 the demos' distance to the goal, at six tangent scales, beside the GMM baseline SDS-RM.
 
-    python experiments/lasa.py comparison --solvers exp --out results/coverage-a.csv \\
+    python experiments/lasa.py comparison --solvers exp --out results/default-a.csv \\
         --families rlasa2-s3:scale=0.002,rlasa2-s3:scale=0.005      # and the other scales
     python experiments/coverage_curve.py        # results/coverage.png, docs/coverage.png
 
-The rows at 0.001 (``rlasa2-s3:<Shape>:legible``) and 0.01 (``rlasa2-s3:<Shape>``, literal)
-come from ``results/default-*.csv``, the others from ``results/coverage-*.csv``: all are the
-default recipe, seed 0, one trial each. SDS-RM's figures are
+The rows come from ``results/default-*.csv`` and ``results/coverage-*.csv`` (the latest row
+per dataset; 0.001 is ``rlasa2-s3:<Shape>:legible``, 0.01 the literal ``rlasa2-s3:<Shape>``):
+the default recipe, seed 0, one trial each. SDS-RM's figures are
 ``../shared/baselines/sdsrm_coverage.csv`` (best of 6 GMM fits per dataset). The claim holds
 where ours is at or below SDS-RM's and at most `CLAIM_BOUND` at every scale; both count the
 continuous flow (ours ``rmse_flow``, SDS-RM's ``rmse_full``).
@@ -169,9 +169,9 @@ def coverage_figure(ours: dict, sdsrm: dict, paths) -> list[Path]:
 
 def load_curve() -> tuple[dict, dict]:
     """Ours (from ``results/default-*.csv`` and ``results/coverage-*.csv``) and SDS-RM's."""
-    from experiments.report import _rows
+    from experiments.report import _rows, latest
 
-    return coverage_rows(_rows("default") + _rows("coverage")), sdsrm_coverage()
+    return coverage_rows(latest(_rows("default") + _rows("coverage"))), sdsrm_coverage()
 
 
 def main() -> int:

@@ -61,6 +61,20 @@ def _rows(name: str) -> list[dict]:
     return [r for f in files for r in read_rows(f)]
 
 
+def latest(rows: list[dict]) -> list[dict]:
+    """One row per (dataset, solver, strategy, seed, fine-tuning): the latest by date (a job
+    retrained with another recipe into another CSV supersedes the older row), in the order of
+    the rows' first appearance."""
+    from experiments.lasa import key
+
+    last: dict[tuple, dict] = {}
+    for r in rows:
+        k = key(r)
+        if k not in last or r["date"] >= last[k]["date"]:
+            last[k] = r
+    return list(last.values())
+
+
 def _lasa_rows() -> list[dict]:
     """Every row of the paper's LASA table: the comparison's, the tuned configs' and the
     fine-tuned models'."""
@@ -839,7 +853,7 @@ def main() -> int:
         "the machine named (a shared 2-core CPU unless stated), so they vary from run to run.",
         "",
     ]
-    lines += default_section(_rows("default"))
+    lines += default_section(latest([r for r in _rows("default") if ":scale=" not in r["dataset"]]))
     lines += coverage_section(*load_curve())
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))

@@ -8,7 +8,9 @@ the RMSE of the continuous flow (RK4 at every sample, `metrics.flow_reproduction
 time-free path distance to the demos (`metrics.path_distance`); with
 ``--plot FILE`` draws demos (blue) against solutions (orange) in the dataset pictures' views,
 and ``--curve FILE`` the learning curves that ``snmode train`` recorded in the model file.
-Exit status 2 on bad input.
+Without ``--dataset`` the model's training dataset is reloaded by its recorded name; where
+that fails (a user's file moved or gone, a synthetic demo) the demos the model file holds are
+used, on their training grid, and a line on stderr says so. Exit status 2 on bad input.
 """
 
 from __future__ import annotations
@@ -197,9 +199,24 @@ def run_eval(args: argparse.Namespace) -> int:
                 check_output(path, flag, force=getattr(args, "force", False))
         model = load_model(args.model, allow_unstable=True)
         name = args.dataset or model.provenance.get("dataset")
-        if not name:
+        if not name and model.demos is None:
             raise ValueError(f"{args.model}: records no dataset; pass --dataset NAME")
-        ds = load_dataset(name, args.root, getattr(args, "manifold", None))
+        try:
+            ds = load_dataset(name, args.root, getattr(args, "manifold", None)) if name else None
+        except ValueError as e:
+            if args.dataset is not None or model.demos is None:
+                raise
+            print(f"snmode eval: {e}", file=sys.stderr)
+            ds = None
+        if ds is None:  # a user's file, moved or gone, or a synthetic demo: the file's copy
+            ds = file_demos(model, name)
+            print(
+                f"snmode eval: using the {ds.n_demos} demos the model file holds (the training "
+                "grid's samples); --dataset NAME for others",
+                file=sys.stderr,
+            )
+            if args.stride is None:
+                args.stride = 1  # they are the training grid already
         curves = model.provenance.get("curves")
         if getattr(args, "curve", None) and not curves:
             raise ValueError(
@@ -289,6 +306,20 @@ def run_eval(args: argparse.Namespace) -> int:
     if getattr(args, "curve", None):
         print(f"wrote {args.curve}")
     return 0
+
+
+def file_demos(model, name: str | None = None):
+    """The demos a model file holds (`Model.demos`, on its training grid) as a `Dataset`
+    named after ``name`` (the recorded dataset's name) and ending at the model's ``x_e``."""
+    from snmode_drake.datasets import Dataset
+
+    return Dataset(
+        name=f"{name or 'demos'} (the model file's copy)",
+        manifold=model.manifold.name,
+        demos=model.demos,
+        times=model.demo_times,
+        goal=model.x_e,
+    )
 
 
 def load_dataset(spec: str, root: str | None = None, manifold: str | None = None):

@@ -368,3 +368,37 @@ def test_the_default_section_compares_the_flows_with_sdsrm():
     assert "| 0.0136 | 0.0064 | no (1.56x) | 200 | abc |" in text
     assert "At or below every target: 1 of 3." in text and "median 200 s, slowest 300 s" in text
     assert "_Missing" in "\n".join(report.default_section([], sdsrm))
+
+
+def test_the_coverage_curve_takes_the_latest_row_per_cell_and_counts_the_claim(tmp_path):
+    """Cells by tangent scale (``:legible`` 0.001, the literal set 0.01, ``:scale=X``), the
+    latest row of a job superseding an older one, the claim counted against SDS-RM's
+    ``rmse_full`` and the bound 0.3, and a picture drawn."""
+    from experiments import coverage_curve as cc
+    from experiments.report import latest
+
+    assert cc.scale_of("rlasa2-s3:GShape:legible") == 0.001
+    assert cc.scale_of("rlasa2-s3:GShape") == 0.01
+    assert cc.scale_of("rlasa2-s3:GShape:scale=0.003") == 0.003
+    assert cc.scale_of("rlasa2-spd:CShape") is None and cc.scale_of("rlasa-s3:GShape") is None
+    base = {"solver": "exp", "strategy": "three-stage", "seed": "0", "fine_tune_steps": ""}
+    base |= {"commit": "c", "command": "cmd", "time_s": "100", "mean_goal_distance": "1.2"}
+    rows = [
+        dict(base, dataset="rlasa2-s3:GShape:scale=0.002", rmse_flow="0.5", date="2026-01-01"),
+        dict(base, dataset="rlasa2-s3:GShape:scale=0.002", rmse_flow="0.09", date="2026-02-01"),
+        dict(base, dataset="rlasa2-s3:NShape:scale=0.003", rmse_flow="0.2", date="2026-02-01"),
+        dict(base, dataset="rlasa2-s3:WShape", rmse_flow="1.2", date="2026-02-01"),
+    ]
+    ours = cc.coverage_rows(latest(rows))
+    assert ours[("GShape", 0.002)]["rmse_flow"] == "0.09" and len(ours) == 3
+    sdsrm = {
+        ("GShape", 0.002): {"rmse_full": "0.1149", "data_mean_dist": "1.254"},
+        ("NShape", 0.003): {"rmse_full": "0.2284", "data_mean_dist": "1.485"},
+        ("WShape", 0.01): {"rmse_full": "1.428", "data_mean_dist": "1.493"},
+    }
+    text = "\n".join(cc.coverage_section(ours, sdsrm))
+    assert "0.09 / 0.115 * (d 1.20)" in text and "0.2 / 0.228 * (d 1.20)" in text
+    assert "1.2 / 1.43 (d 1.20)" in text  # below SDS-RM but above 0.3: the claim fails there
+    assert "The claim holds in 2 of 3 cells with both figures (3 of 30 cells trained)" in text
+    (png,) = cc.coverage_figure(ours, sdsrm, [tmp_path / "c.png"])
+    assert png.stat().st_size > 10_000

@@ -240,11 +240,18 @@ def test_a_stage_stopped_by_max_time_is_named_and_recorded(files, tmp_path, caps
 def test_eval_defaults_to_the_training_dataset(files, tmp_path, capsys):
     data, cfg = files
     out = tmp_path / "m.npz"
-    assert main(["train", "--dataset", str(data), "--config", str(cfg), "--out", str(out)]) == 0
-    capsys.readouterr()
-    # the training dataset was a file: its name is not loadable by name, and eval says so
-    assert main(["eval", str(out)]) == 2
-    assert "small-S3" in capsys.readouterr().err
+    argv = ["train", "--dataset", str(data), "--config", str(cfg), "--out", str(out)]
+    assert main([*argv, "--json", "--quiet"]) == 0
+    trained = json.loads(capsys.readouterr().out)
+    # the training dataset was a file: its name does not load, so eval says so and uses the
+    # demos the model file holds, on the training grid: the training's own RMSE
+    assert main(["eval", str(out), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "small-S3" in captured.err and "using the 3 demos the model file holds" in captured.err
+    report = json.loads(captured.out)
+    assert report["rmse"] == pytest.approx(trained["rmse"], rel=1e-8)
+    assert report["dataset"] == "small-S3 (the model file's copy)"
+    assert main(["eval", str(out), "--dataset", "small-S3"]) == 2  # named: no fallback
 
 
 def test_eval_of_a_model_whose_solution_leaves_the_manifold(files, tmp_path, capsys, monkeypatch):
