@@ -66,6 +66,8 @@ JOINT_PERTURBATION = 0.3
 POSE_PERTURBATION = (0.10, 30.0)
 #: field sweep: starts and step budget per start (a start that spends it counts as not converged)
 SWEEP_STARTS = 1000
+#: the most perturbed rollouts of one demo
+MAX_PERTURBED = 1000
 SWEEP_MAX_STEPS = 1500
 FILES = {
     "csv": "rollouts.csv",
@@ -125,6 +127,11 @@ def perturbations(n: int = PERTURBED, seed: int = 0) -> list[Perturbation]:
     moves the joints when ``i`` is odd, the pose when it is even, seeded by ``1000 seed + i``."""
     if n < 0:
         raise ValueError(f"--perturbed must be >= 0, got {n}")
+    if n > MAX_PERTURBED:
+        raise ValueError(
+            f"--perturbed must be at most {MAX_PERTURBED:,} (each a rollout of seconds; "
+            f"`snmode sweep --level robot` runs many in parallel), got {n}"
+        )
     out = [Perturbation("nominal")]
     for i in range(1, n + 1):
         s = 1000 * seed + i

@@ -100,6 +100,8 @@ UNREACHABLE = "unreachable start"
 PATH_CHECK_EVERY = 0.25
 PATH_CHECK_SEEDS = 6
 ERROR = "error"
+#: the most joint or pose starts of one robot sweep
+MAX_STARTS = 100_000
 CSV_NAME = "sweep_robot.csv"
 PLOT_NAME = "sweep_robot.png"
 SUMMARY_NAME = "sweep_robot.json"
@@ -402,6 +404,11 @@ def robot_sweep(
     for name, v in (("n_joint", n_joint), ("n_pose", n_pose)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
             raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+        if v > MAX_STARTS:
+            raise ValueError(
+                f"{name} must be at most {MAX_STARTS:,} (each start is a Drake simulation of "
+                f"seconds), got {v}"
+            )
     if n_joint + n_pose == 0:
         raise ValueError("a robot sweep needs at least one start (n_joint + n_pose >= 1)")
     try:

@@ -90,6 +90,8 @@ from snmode_drake.solvers import METHODS, SOLVERS, odeint
 
 #: convergence radius around x_e (manifold distance)
 TOL = 1e-3
+#: the most starts ``snmode sweep --starts`` takes (the field sweep holds every solution)
+MAX_STARTS = 1_000_000
 #: default duration at most this (time units of the model)
 DURATION_CAP = 1000.0
 #: adaptive steps: at most duration / MIN_STEPS and STEP_LENGTH / |f| long, at least H_MIN
@@ -1007,6 +1009,11 @@ def run_sweep_field(args) -> int:
     for name, v in (("starts", starts), ("max_steps", getattr(args, "max_steps", None))):
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
             return fail(f"--{name.replace('_', '-')} must be an integer >= 1, got {v!r}")
+    if starts > MAX_STARTS:
+        return fail(
+            f"--starts must be at most {MAX_STARTS:,} (each start's solution is held), got "
+            f"{starts}"
+        )
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         return fail(f"--seed must be an integer >= 0, got {seed!r}")
     for name in ("duration", "dt", "tol", "box", "spd_radius"):

@@ -38,6 +38,8 @@ FD_STEP = 1e-6
 FD_TOL = 1e-4
 EXACT_TOL = 1e-12
 CHUNK = 20_000
+#: the most points ``snmode verify --points`` takes: their arrays are held at once
+MAX_POINTS = 5_000_000
 
 
 def verify(
@@ -179,8 +181,12 @@ def run_verify(args) -> int:
     from snmode_drake.modelfile import ModelFileError
     from snmode_drake.runtime import load_model
 
-    if args.points < 1:
-        print(f"snmode verify: --points must be >= 1, got {args.points}", file=sys.stderr)
+    if not 1 <= args.points <= MAX_POINTS:
+        print(
+            f"snmode verify: --points must be in 1..{MAX_POINTS:,} (about 150 bytes of memory "
+            f"each), got {args.points}",
+            file=sys.stderr,
+        )
         return 2
     try:
         model = load_model(args.model, allow_unstable=True)

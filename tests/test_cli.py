@@ -169,3 +169,26 @@ def test_a_robot_sweep_folder_of_an_earlier_sweep_is_refused(tmp_path, capsys):
     assert main([*argv, "--out-dir", str(tmp_path)]) == 2
     assert "holds an earlier sweep's sweep_robot.csv; --force" in capsys.readouterr().err
     assert (tmp_path / "sweep_robot.csv").read_text() == "keep me"
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["verify", MODEL, "--points", "100000000"], "--points must be in 1..5,000,000"),
+        (["sweep", MODEL, "--starts", "10000000"], "--starts must be at most 1,000,000"),
+        (["demo", "--perturbed", "5000", "--out", "OUT"], "--perturbed must be at most 1,000"),
+        (
+            ["sweep", MODEL, "--level", "robot", "--joint-starts", "1000000", "--out-dir", "OUT"],
+            "n_joint must be at most 100,000",
+        ),
+    ],
+)
+def test_sizes_that_would_exhaust_memory_or_time_are_refused_at_once(
+    argv, message, tmp_path, capsys
+):
+    """Upper bounds with a message instead of a MemoryError traceback or a day's run (issue 29)."""
+    if argv[0] == "demo" or "robot" in argv:
+        pytest.importorskip("pydrake")
+    argv = [str(tmp_path / "out") if a == "OUT" else a for a in argv]
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
