@@ -862,12 +862,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def run_main(fn: Callable[[], int | None]) -> int:
     """``fn()``'s exit code (None counts as 0), ending quietly with 141 when whoever read
-    stdout has gone: the CLI and the scripts of ``experiments/`` and ``benchmarks/`` run their
-    ``main`` through it (``python experiments/report.py | head``)."""
+    stdout has gone and with 130 and one line on Ctrl-C (no traceback; outputs are written
+    atomically, so none is left half-written): the CLI and the scripts of ``experiments/`` and
+    ``benchmarks/`` run their ``main`` through it (``python experiments/report.py | head``)."""
     try:
         code = int(fn() or 0)
         sys.stdout.flush()
         return code
+    except KeyboardInterrupt:
+        print(f"{os.path.basename(sys.argv[0])}: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:
         if not _stdout_gone():
             raise  # a pipe of the command's own (a subprocess, a database connection)

@@ -192,3 +192,14 @@ def test_sizes_that_would_exhaust_memory_or_time_are_refused_at_once(
     argv = [str(tmp_path / "out") if a == "OUT" else a for a in argv]
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_ctrl_c_ends_with_130_and_one_line_not_a_traceback(capsys):
+    from snmode_drake.cli import run_main
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    assert run_main(interrupted) == 130
+    err = capsys.readouterr().err
+    assert err.endswith(": interrupted\n") and "Traceback" not in err
