@@ -39,8 +39,10 @@ CHROMIUM_FLAGS = (
     "--use-angle=swiftshader",
     "--enable-unsafe-swiftshader",
     "--hide-scrollbars",
-    "--virtual-time-budget=15000",
 )
+#: the page's virtual time when the picture is taken (ms): the recording plays from its start,
+#: so this is the time of the motion shown (the end, for a recording shorter than this)
+SCREENSHOT_AT_MS = 15000
 CHROMIUM_ENV = "SNMODE_CHROMIUM"
 SCREENSHOT_SIZE = (1280, 800)
 SCREENSHOT_TIMEOUT = 180.0
@@ -262,9 +264,17 @@ def find_chromium() -> str | None:
     return None
 
 
-def screenshot(html, png, *, chromium: str | None = None, size=SCREENSHOT_SIZE) -> None:
-    """Render the HTML file ``html`` to ``png`` with headless Chromium (`CHROMIUM_FLAGS`).
-    RuntimeError when Chromium is missing, fails or writes no picture."""
+def screenshot(
+    html,
+    png,
+    *,
+    chromium: str | None = None,
+    size=SCREENSHOT_SIZE,
+    at_ms: int = SCREENSHOT_AT_MS,
+) -> None:
+    """Render the HTML file ``html`` to ``png`` with headless Chromium (`CHROMIUM_FLAGS`), the
+    page's clock run ``at_ms`` virtual milliseconds first (a recording autoplays: its motion
+    at that time). RuntimeError when Chromium is missing, fails or writes no picture."""
     chromium = chromium or find_chromium()
     if chromium is None:
         raise RuntimeError("no Chromium found (Debian package chromium)")
@@ -276,6 +286,7 @@ def screenshot(html, png, *, chromium: str | None = None, size=SCREENSHOT_SIZE) 
             *CHROMIUM_FLAGS,
             f"--user-data-dir={profile}",
             f"--window-size={size[0]},{size[1]}",
+            f"--virtual-time-budget={int(at_ms)}",
             f"--screenshot={png}",
             url,
         ]

@@ -1011,8 +1011,7 @@ def run_sweep_field(args) -> int:
             return fail(f"--{name.replace('_', '-')} must be an integer >= 1, got {v!r}")
     if starts > MAX_STARTS:
         return fail(
-            f"--starts must be at most {MAX_STARTS:,} (each start's solution is held), got "
-            f"{starts}"
+            f"--starts must be at most {MAX_STARTS:,} (each start's solution is held), got {starts}"
         )
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         return fail(f"--seed must be an integer >= 0, got {seed!r}")

@@ -16,7 +16,7 @@ pytest.importorskip("torch")
 
 from loop_models import make_models, save_model  # noqa: E402
 
-from diagrams.commands import find_chromium, run_record, run_simulate  # noqa: E402
+from diagrams.commands import find_chromium, run_record, run_simulate, screenshot  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -128,13 +128,29 @@ def test_record_bad_output_exits_2(shelving_model, tmp_path, capsys):
 
 
 @pytest.mark.skipif(find_chromium() is None, reason="no Chromium (Debian package chromium)")
-def test_record_screenshot_with_headless_chromium(shelving_model, tmp_path):
+def test_record_plays_in_headless_chromium_and_shows_the_robot_move(shelving_model, tmp_path):
+    """A real browser renders the recording: the table, the book and the white arm are in the
+    picture (not a blank page), and the frames at 0.3 s and at 4 s of the motion differ
+    (the arm has carried the book to the shelf)."""
+    import matplotlib.image as mpimg
+    import numpy as np
+
     out, png = tmp_path / "s.html", tmp_path / "s.png"
     args = argparse.Namespace(
-        model=str(shelving_model), out=str(out), screenshot=str(png), duration=0.5
+        model=str(shelving_model), out=str(out), screenshot=str(png), duration=4.0
     )
     assert run_record(args) == 0
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 30_000
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    frames = []
+    for at_ms in (300, 4000):
+        screenshot(out, tmp_path / f"{at_ms}.png", size=(640, 400), at_ms=at_ms)
+        frames.append(mpimg.imread(tmp_path / f"{at_ms}.png")[..., :3])
+    for x in frames:
+        assert ((x[..., 0] - x[..., 2]) > 0.2).mean() > 0.05  # the wooden table
+        assert (x.min(axis=-1) > 0.9).mean() > 0.003  # the white links of the arm
+        assert ((x[..., 0] > 0.6) & (x[..., 1] < 0.2)).mean() > 0.0001  # the red book
+    moved = np.abs(frames[0] - frames[1]).max(axis=-1) > 0.2
+    assert moved.mean() > 0.005  # about 2 % of the picture changes as the arm moves
 
 
 def test_record_without_chromium_says_so_and_skips(shelving_model, tmp_path, capsys, monkeypatch):
