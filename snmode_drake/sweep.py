@@ -602,6 +602,8 @@ def _integrate(
                     ),
                 )
                 active = np.setdiff1d(active, k, assume_unique=True)
+                if not active.size and queue >= len(todo):
+                    bar.set_postfix_str("none running", refresh=False)  # not a stale count
                 bar.update(int(done.sum()))
         if not active.size:
             if queue >= len(todo):

@@ -54,7 +54,12 @@ def _list(args: argparse.Namespace) -> int:
     print(fmt.format(*("-" * w for w in widths)).rstrip())
     for t in table:
         print(fmt.format(*t).rstrip())
-    print(f"\n{len(rows)} datasets in {len(FAMILIES)} families: {', '.join(FAMILIES)}")
+    from snmode_drake.datasets import SINGLES
+
+    print(
+        f"\n{len(rows)} datasets: {len(FAMILIES)} families ({', '.join(FAMILIES)}) and "
+        f"{len(SINGLES)} single dataset{'s' * (len(SINGLES) != 1)} ({', '.join(SINGLES)})"
+    )
     import inspect
 
     from snmode_drake.datasets.rlasa2 import PRESETS_S3, PRESETS_SPD, rlasa2_s3, rlasa2_spd
@@ -65,7 +70,10 @@ def _list(args: argparse.Namespace) -> int:
     ):
         default = inspect.signature(loader).parameters["preset"].default
         other = ", ".join(f"{fam}:<Shape>:{k}" for k in presets if k != default)
-        print(f"{fam} presets (the scale of the tangent): {default} without a suffix; {other}")
+        print(
+            f"{fam} presets (the scale of the tangent): {default} without a suffix; {other}; "
+            f"any scale: {fam}:<Shape>:scale=X"
+        )
     if any(not r["available"] for r in rows):
         print(
             "RoboTasks9 names need the data folder: --root FOLDER or SNMODE_ROBOTTASKS9=FOLDER "

@@ -76,8 +76,12 @@ def test_cli_data_list(capsys):
     assert any(line.split()[:4] == ["rlasa-spd:Sharpc", "SPD2", "4", "1000"] for line in lines)
     assert "needs --root" in out and "SNMODE_ROBOTTASKS9" in out
     # the presets are names too: each one listed loads
-    presets = [w.rstrip(",") for w in out.split() if w.startswith("rlasa2-") and "<Shape>:" in w]
-    assert len(presets) == 3
+    words = [w.rstrip(",;") for w in out.split() if w.startswith("rlasa2-") and "<Shape>:" in w]
+    presets = [w for w in words if not w.endswith(":scale=X")]
+    assert len(presets) == 3 and len(words) == 5
+    assert load("rlasa2-spd:CShape:scale=0.003").meta["construction"]["tangent_scale"] == 0.003
+    # the count names what the table holds: the families and the single datasets
+    assert "7 families (lasa, rlasa-s3, " in out and "1 single dataset (shelving)" in out
     for name in presets:
         assert load(name.replace("<Shape>", "CShape")).meta["construction"]["preset"] in name
     assert main(["data", "list", "--json"]) == 0
