@@ -126,7 +126,14 @@ def verify(
         "points": int(len(x)),
         "groups": {k: int(len(v)) for k, v in groups.items()},
         "on cut locus (excluded)": int(c["cut"].sum()),
-        "checks": {k: {"passed": bool(ok), "value": val} for k, (ok, val) in checks.items()},
+        "checks": {
+            k: {
+                "passed": bool(ok),
+                "value": val,
+                **dict(zip(("measured", "passes when"), CHECK_TEXT[k], strict=True)),
+            }
+            for k, (ok, val) in checks.items()
+        },
         # ranked by the quantity relative to its tolerance scale: the nearest to failing first
         "worst (L_f V + alpha V)": worst(lyap / lyap_bound),
         "worst (finite difference)": worst(c["fd"] / fd_bound),
@@ -143,8 +150,20 @@ def verify(
     }
 
 
+#: per check: what its ``value`` is, and the test it passes (the tolerances of this module)
+CHECK_TEXT = {
+    "V(x_e) = 0": ("|V(x_e)|", f"<= {EXACT_TOL:g}"),
+    "f(x_e) = 0": ("max |f(x_e)|", f"<= {EXACT_TOL:g}"),
+    "V >= eps d^2": ("min V / d^2 off x_e", f">= eps (1 - {TOL:g})"),
+    "L_f V + alpha V <= 0": ("max L_f V + alpha V", f"<= {TOL:g} (1 + |L_g V| + alpha V) at each"),
+    "finite-difference decrease": ("max D + alpha V", f"<= {FD_TOL:g} (1 + |f|^2 + V) at each"),
+    "grad V != 0": ("share with grad V = 0", "= 0"),
+}
+
+
 def format_report(r: dict) -> str:
-    """The human-readable table."""
+    """The human-readable table: per check the quantity measured, its value over the points
+    (off the cut locus) and the test it passes."""
     groups = ", ".join(f"{k} {v}" for k, v in r["groups"].items())
     lines = [
         f"model {r['model']}: {r['manifold']}, variant {r['variant']}, alpha = {r['alpha']:g}, "
@@ -157,12 +176,15 @@ def format_report(r: dict) -> str:
             else "none (a file written before checksums; saving it again adds one)"
         ),
         "",
-        f"  {'condition':<30}{'value':>14}   result",
+        f"  {'condition':<28}{'measured':<24}{'value':>11}   {'passes when':<44}result",
     ]
     for name, chk in r["checks"].items():
         v = chk["value"]
         vs = "n/a" if v is None else f"{v:.4g}"
-        lines.append(f"  {name:<30}{vs:>14}   {'ok' if chk['passed'] else 'FAIL'}")
+        lines.append(
+            f"  {name:<28}{chk.get('measured', ''):<24}{vs:>11}   "
+            f"{chk.get('passes when', ''):<44}{'ok' if chk['passed'] else 'FAIL'}"
+        )
     w = r["worst (L_f V + alpha V)"][0] if r["worst (L_f V + alpha V)"] else None
     if w:
         lines += [

@@ -64,6 +64,9 @@ def test_verify_passes_on_a_fitted_model(files, capsys):
         "grad V != 0",
     ):
         assert name in out
+    # each row says what it measured and the test it passed, tolerances included
+    assert "max L_f V + alpha V" in out and "<= 1e-09 (1 + |L_g V| + alpha V) at each" in out
+    assert "min V / d^2 off x_e" in out and ">= eps (1 - 1e-09)" in out
 
 
 def test_verify_json_report(files, capsys):
@@ -72,6 +75,7 @@ def test_verify_json_report(files, capsys):
     assert r["passed"] and r["points"] == 5000 + 1000 + 600 + 40
     assert all(c["passed"] for c in r["checks"].values())
     assert r["checks"]["f(x_e) = 0"]["value"] == 0.0
+    assert r["checks"]["f(x_e) = 0"]["passes when"] == "<= 1e-12"
     assert r["checksum"] == read_model_file(files[0]).checksum
     assert len(r["worst (L_f V + alpha V)"]) == 5
 
@@ -91,7 +95,7 @@ def test_verify_reports_a_tampered_file(files, capsys):
 
 def test_verify_refuses_no_points_as_bad_input(files, capsys):
     assert main(["verify", str(files[0]), "--points", "0"]) == 2
-    assert "--points must be >= 1, got 0" in capsys.readouterr().err
+    assert "--points must be in 1..5,000,000" in capsys.readouterr().err
 
 
 def test_verify_missing_file(tmp_path, capsys):
