@@ -189,7 +189,9 @@ def plot_rollout(result, path, title: str = "") -> None:
 # --- record -----------------------------------------------------------------------------------
 def run_record(args: argparse.Namespace) -> int:
     """``snmode record MODEL --out FILE.html [--screenshot FILE.png] [--duration S]``."""
-    duration = getattr(args, "duration", 6.0)
+    from diagrams.demo import RECORD_DURATION
+
+    duration = getattr(args, "duration", RECORD_DURATION)
     try:
         _check_out(args.out, ".html", "--out", args)
         if args.screenshot is not None:
@@ -222,7 +224,7 @@ def run_record(args: argparse.Namespace) -> int:
     return 0
 
 
-def record_html(model, out, *, duration: float = 6.0, scene: str = "shelving", **run_options):
+def record_html(model, out, *, duration: float = 8.0, scene: str = "shelving", **run_options):
     """Simulate ``model`` in ``scene`` with Meshcat recording and write the recording to
     ``out`` as one self-contained HTML file (written atomically). ``run_options`` go to
     `RolloutRunner.run` (``q0``, ``seed``, ``perturb_pose``, ...). Returns ``{"result",

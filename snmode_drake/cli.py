@@ -331,6 +331,11 @@ DATASET_HELP = (
     "+trimmed to take each demo's leading rest away (shelving+trimmed)"
 )
 ROOT_HELP = "folder of the RoboTasks9 .npy files (default: $SNMODE_ROBOTTASKS9)"
+#: the defaults of `snmode simulate` and `snmode record`: the demo's (`diagrams.demo.DURATION`,
+#: `diagrams.demo.RECORD_DURATION`), long enough for the embedded model to converge; written
+#: here so that parsing does not import Drake
+SIMULATE_DURATION = 20.0
+RECORD_DURATION = 8.0
 FORCE_HELP = "replace output files that exist already (without it they are refused, exit 2)"
 
 
@@ -643,7 +648,11 @@ def _add_simulate(subparsers: argparse._SubParsersAction) -> None:
         "degrees about a random axis (solved by IK)",
     )
     p.add_argument(
-        "--duration", type=float, default=5.0, metavar="S", help="seconds (default: %(default)s)"
+        "--duration",
+        type=float,
+        default=SIMULATE_DURATION,
+        metavar="S",
+        help="seconds (default: %(default)s, the demo's rollouts')",
     )
     p.add_argument("--seed", type=int, default=0, help="perturbation seed (default: %(default)s)")
     p.add_argument(
@@ -686,7 +695,11 @@ def _add_record(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--screenshot", default=None, metavar="FILE.png", help="also render a picture")
     p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument(
-        "--duration", type=float, default=6.0, metavar="S", help="seconds (default: %(default)s)"
+        "--duration",
+        type=float,
+        default=RECORD_DURATION,
+        metavar="S",
+        help="seconds (default: %(default)s, the demo's recording)",
     )
     p.set_defaults(handler=_run_record)
 

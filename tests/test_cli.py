@@ -203,3 +203,15 @@ def test_ctrl_c_ends_with_130_and_one_line_not_a_traceback(capsys):
     assert run_main(interrupted) == 130
     err = capsys.readouterr().err
     assert err.endswith(": interrupted\n") and "Traceback" not in err
+
+
+def test_simulate_and_record_default_to_the_demos_durations():
+    """Long enough for the embedded model to converge (it needs about 7.6 s), as the demo's."""
+    pytest.importorskip("pydrake")
+    from diagrams import demo
+    from snmode_drake import cli
+
+    assert (cli.SIMULATE_DURATION, cli.RECORD_DURATION) == (demo.DURATION, demo.RECORD_DURATION)
+    args = cli.build_parser().parse_args(["record", MODEL, "--out", "r.html"])
+    assert args.duration == demo.RECORD_DURATION
+    assert cli.build_parser().parse_args(["simulate", MODEL]).duration == demo.DURATION
