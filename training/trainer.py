@@ -78,6 +78,9 @@ FINE_TUNE_LOSSES = ("rmse", "shooting")
 #: a converged model off (BendedLine, `lasa.py comparison --families rlasa2-s3:legible --solvers exp
 #: --fine-tune 400`: the start's 0.092 kept at 165385e, before the warm-up; 0.03315 with it)
 FINE_TUNE_WARMUP = 0.1
+#: ``max_time`` sets aside this many times one evaluation's time per stage (and one for the
+#: run's end): the evaluations that end the stages are not inside any stage's budget
+EVALUATION_RESERVE = 1.5
 
 
 def lr_factor(step: int, steps: int, lr_final: float, warmup: int = 0) -> float:
@@ -229,6 +232,9 @@ class Trainer:
         torch.manual_seed(self.seed)
         self.gen = torch.Generator().manual_seed(self.seed)
         self.data = _Data(dataset, config, self.dtype)
+        # the first optimizer imports torch._dynamo (seconds): here, not on the clock of
+        # ``max_time``
+        torch.optim.AdamW([torch.zeros(1, requires_grad=True)])
         self.m = dataset.manifold
         if model is not None:
             self.model = rescale_model(model, 1.0 / self.scale)  # a copy, at unit scale
@@ -348,12 +354,24 @@ class Trainer:
         return float(torch.sqrt((err**2).mean())), per.cpu().numpy()
 
     # --- the loop -----------------------------------------------------------------------
-    def _budgets(self, stages: list[tuple[str, StageConfig]]) -> dict[str, float]:
+    def _budgets(
+        self, stages: list[tuple[str, StageConfig]], reserve: float = 0.0
+    ) -> dict[str, float]:
+        """Each stage's share of ``max_time`` less ``reserve`` (the evaluations')."""
         if self.max_time is None:
             return {}
         shares = {n: s.time_share for n, s in stages}
         total = sum(shares.values()) or 1.0
-        return {n: self.max_time * v / total for n, v in shares.items()}
+        usable = max(self.max_time - reserve, 0.0)
+        return {n: usable * v / total for n, v in shares.items()}
+
+    def _evaluation_reserve(self, n_stages: int) -> float:
+        """Time set aside from ``max_time`` for the evaluations that end each stage and the
+        run (`EVALUATION_RESERVE` times one evaluation's, timed here), at most half of it."""
+        t = time.perf_counter()
+        self.evaluate("f")
+        once = time.perf_counter() - t
+        return min(0.5 * self.max_time, EVALUATION_RESERVE * once * (n_stages + 1))
 
     def run(self) -> TrainResult:
         cfg = self.cfg
@@ -365,11 +383,12 @@ class Trainer:
             plan = [("shoot_f", direct)]
         else:
             plan = [(n, cfg.stage(n)) for n in STAGES if cfg.stage(n).steps > 0]
-        budgets = self._budgets(plan)
         threads_before = torch.get_num_threads()
         if self.threads is not None:
             torch.set_num_threads(self.threads)
         self._t0 = time.perf_counter()
+        reserve = self._evaluation_reserve(len(plan)) if self.max_time is not None else 0.0
+        budgets = self._budgets(plan, reserve)
         interrupted = False
         diverged = None
         carry = 0.0
@@ -469,10 +488,12 @@ class Trainer:
         )
         bad = 0
         kept = None  # stage 2: the V whose f reproduces the demos best (lyapunov_keep_best)
+        last_step = 0.0  # the last step's duration: a deadline stops the step that would pass it
         try:
             for step in range(st.steps):
-                if deadline is not None and time.perf_counter() > deadline:
-                    self.time_cut[name] = (step, st.steps)
+                now = time.perf_counter()
+                if deadline is not None and now + last_step > deadline:
+                    self.time_cut[name] = (step, st.steps)  # the next step would overrun
                     break
                 idx = d.batch(self.gen, st.batch)
                 shot = None
@@ -544,6 +565,7 @@ class Trainer:
                 self.history.append(row)
                 if self.on_step is not None:
                     self.on_step(row)
+                last_step = time.perf_counter() - now
                 bar.update(1)
                 post = {"loss": f"{value:.3g}"}
                 if shot is not None:
