@@ -15,6 +15,7 @@ import sys
 from collections.abc import Callable, Sequence
 
 from snmode_drake import __version__
+from snmode_drake.fileio import bad_input
 
 
 def _run_demo(args: argparse.Namespace) -> int:
@@ -30,13 +31,13 @@ def _run_demo(args: argparse.Namespace) -> int:
     if args.synthetic:
         bad = [flag for flag, given in drake_only.items() if given]
         if bad:
-            raise SystemExit(f"snmode demo: {', '.join(bad)}: not options of --synthetic")
+            return bad_input(f"snmode demo: {', '.join(bad)}: not options of --synthetic")
         from snmode_drake.demo import run_demo
 
         return run_demo(args)
     bad = getattr(args, "synthetic_options", [])
     if bad:
-        raise SystemExit(
+        return bad_input(
             f"snmode demo: {', '.join(bad)}: options of the synthetic demo; add --synthetic"
         )
     try:
@@ -73,7 +74,7 @@ def _run_demo(args: argparse.Namespace) -> int:
 
         out = Path(args.out)
         if out.suffix.lower() == ".npz" or (out.exists() and not out.is_dir()):
-            raise SystemExit(f"snmode demo: --out {out}: give a folder")
+            return bad_input(f"snmode demo: --out {out}: give a folder")
         out.mkdir(parents=True, exist_ok=True)
         train_args = argparse.Namespace(
             dataset="shelving",

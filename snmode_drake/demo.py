@@ -21,6 +21,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from snmode_drake.fileio import bad_input
 from snmode_drake.manifolds import Euclidean, Manifold, get_manifold
 from snmode_drake.nmode import SNMODE, SNMODEConfig
 from snmode_drake.runtime import load_model
@@ -59,18 +60,18 @@ def synthetic_demos(
 
 def run_demo(args: argparse.Namespace) -> int:
     if args.steps < 0 or args.points < 1:
-        raise SystemExit("snmode demo: --steps must be >= 0 and --points >= 1")
+        return bad_input("snmode demo: --steps must be >= 0 and --points >= 1")
     if args.out:
         from snmode_drake.fileio import check_output
 
         try:  # before the fitting, which takes a minute
             check_output(args.out, "--out", suffixes=(".npz",), force=getattr(args, "force", False))
         except ValueError as e:
-            raise SystemExit(f"snmode demo: {e}") from None
+            return bad_input(f"snmode demo: {e}")
     try:
         m = get_manifold(args.manifold)
     except ValueError as e:
-        raise SystemExit(f"snmode demo: {e}") from None
+        return bad_input(f"snmode demo: {e}")
     torch.manual_seed(args.seed)
     x_e = m.random_point(rng=args.seed + 1, scale=0.5)
     demos, t = synthetic_demos(m, x_e, seed=args.seed)

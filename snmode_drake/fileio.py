@@ -85,3 +85,11 @@ def interrupted_path(path: str | os.PathLike) -> Path:
     ``path``: ``<stem>.interrupted<suffix>`` beside it."""
     p = Path(path)
     return p.with_name(f"{p.stem}.interrupted{p.suffix}")
+
+
+def bad_input(message: str) -> int:
+    """Print ``message`` to stderr and return 2, the exit status of bad input."""
+    import sys
+
+    print(message, file=sys.stderr)
+    return 2

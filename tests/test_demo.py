@@ -15,9 +15,9 @@ def test_synthetic_demo_fits_and_passes_its_certificate(spec, capsys):
     assert "solution RMSE" in out
 
 
-def test_synthetic_demo_rejects_unknown_manifold():
-    with pytest.raises(SystemExit, match="snmode demo: manifold: unknown manifold 'SO3'"):
-        main(["demo", "--synthetic", "--manifold", "SO3"])
+def test_synthetic_demo_rejects_unknown_manifold(capsys):
+    assert main(["demo", "--synthetic", "--manifold", "SO3"]) == 2  # bad input, as documented
+    assert "snmode demo: manifold: unknown manifold 'SO3'" in capsys.readouterr().err
 
 
 def test_synthetic_demo_writes_a_model_that_verifies(tmp_path, capsys):
@@ -29,17 +29,17 @@ def test_synthetic_demo_writes_a_model_that_verifies(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("flag", [["--manifold", "S3"], ["--steps", "10"], ["--points", "10"]])
-def test_synthetic_options_need_the_synthetic_flag(flag):
-    with pytest.raises(SystemExit, match=f"{flag[0]}: options of the synthetic demo; add --synth"):
-        main(["demo", *flag])
+def test_synthetic_options_need_the_synthetic_flag(flag, capsys):
+    assert main(["demo", *flag]) == 2
+    assert f"{flag[0]}: options of the synthetic demo; add --synth" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
     "flag", [["--model", "m.npz"], ["--train"], ["--perturbed", "2"], ["--no-record"]]
 )
-def test_drake_options_are_refused_with_synthetic(flag):
-    with pytest.raises(SystemExit, match=f"{flag[0]}: not options of --synthetic"):
-        main(["demo", "--synthetic", *flag])
+def test_drake_options_are_refused_with_synthetic(flag, capsys):
+    assert main(["demo", "--synthetic", *flag]) == 2
+    assert f"{flag[0]}: not options of --synthetic" in capsys.readouterr().err
 
 
 def test_model_and_train_exclude_each_other(capsys):
@@ -48,9 +48,9 @@ def test_model_and_train_exclude_each_other(capsys):
     assert "not allowed with argument" in capsys.readouterr().err
 
 
-def test_synthetic_demo_refuses_an_existing_model_file_before_fitting(tmp_path):
+def test_synthetic_demo_refuses_an_existing_model_file_before_fitting(tmp_path, capsys):
     out = tmp_path / "demo.npz"
     out.write_bytes(b"keep")
-    with pytest.raises(SystemExit, match="exists; --force to replace it"):
-        main(["demo", "--synthetic", "--out", str(out)])
+    assert main(["demo", "--synthetic", "--out", str(out)]) == 2
+    assert "exists; --force to replace it" in capsys.readouterr().err
     assert out.read_bytes() == b"keep"
