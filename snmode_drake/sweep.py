@@ -1023,14 +1023,12 @@ def run_sweep_field(args) -> int:
             return fail(f"--{name.replace('_', '-')} must be a finite number > 0, got {v!r}")
     plot = getattr(args, "plot", None)
     if plot:
-        from snmode_drake.datasets.plot import _check_out
         from snmode_drake.fileio import check_output
 
         try:
-            _check_out(plot)
             check_output(plot, "--plot", force=bool(getattr(args, "force", False)))
-        except (FileNotFoundError, ValueError) as e:
-            return fail(f"--plot: {e}")
+        except ValueError as e:
+            return fail(str(e))
     try:
         model = load_model(args.model, allow_unstable=True)
     except (FileNotFoundError, IsADirectoryError, ModelFileError) as e:
