@@ -273,15 +273,27 @@ def all30_section(rows: list[dict]) -> list[str]:
         return out + ["_Missing: run `python experiments/lasa.py all30`._", ""]
     for fam in dict.fromkeys(_fam(r) for r in rows):
         fr = sorted((r for r in rows if _fam(r) == fam), key=lambda r: _shape(r).lower())
-        out += [f"### {fam} ({fr[0]['solver']})", "", "| shape | RMSE | relative | time (s) |"]
-        out.append("|---|---|---|---|")
+        out += [
+            f"### {fam} ({fr[0]['solver']})",
+            "",
+            "| shape | RMSE | flow | relative | time (s) | commit |",
+            "|---|---|---|---|---|---|",
+        ]
         for r in fr:
+            flow = f"{float(r['rmse_flow']):.3g}" if r.get("rmse_flow") else "—"
             out.append(
-                f"| {_shape(r)} | {float(r['rmse']):.3g} | "
-                f"{float(r['rmse_relative']):.3f} | {float(r['time_s']):.0f} |"
+                f"| {_shape(r)} | {float(r['rmse']):.3g} | {flow} | "
+                f"{float(r['rmse_relative']):.3f} | {float(r['time_s']):.0f} | {r['commit']} |"
             )
         med = statistics.median(float(r["rmse"]) for r in fr)
-        out += ["", f"{len(fr)} shapes; median RMSE {med:.3g}.", ""]
+        times = [float(r["time_s"]) for r in fr]
+        out += [
+            "",
+            f"{len(fr)} shapes, one trial each (the latest row per shape); median RMSE "
+            f"{med:.3g}; training time median {statistics.median(times):.0f} s, slowest "
+            f"{max(times):.0f} s.",
+            "",
+        ]
         pic = RESULTS / f"all30-{fam.replace(':', '-')}.png"
         if pic.is_file():
             out += [f"![{fam}]({pic.name})", ""]
@@ -860,7 +872,7 @@ def main() -> int:
     lines += finetune_section(_rows("finetune"))
     lines += best_per_shape(_lasa_rows())
     lines += lasa_floor_section()
-    lines += all30_section(_rows("all30"))
+    lines += all30_section(latest(_rows("all30")))
     lines += strategies_section(_rows("strategies"), _rows("comparison"))
     lines += json_section(
         "Gradient cost (g vs f)", "gradient-cost", "python benchmarks/gradient_cost.py --json"
