@@ -124,38 +124,36 @@ def coverage_section(ours: dict, sdsrm: dict) -> list[str]:
 
 
 def coverage_figure(ours: dict, sdsrm: dict, paths) -> list[Path]:
-    """RMSE against the demos' mean distance to the goal, one colour per shape: ours solid
-    (continuous flow), SDS-RM dashed; written to each of ``paths``."""
+    """One panel per shape: RMSE against the tangent scale (log-log), ours (continuous flow,
+    solid) and SDS-RM's (dashed), each scale's tick labelled with the demos' mean distance to
+    the goal; the claim's bound dotted. Written to each of ``paths``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.0, 4.5))
-    for i, shape in enumerate(SHAPES):
-        color = f"C{i}"
-        mine = [
-            (float(ours[(shape, s)]["mean_goal_distance"]), _flow(ours[(shape, s)]))
-            for s in SCALES
-            if (shape, s) in ours
-        ]
-        base = [
-            (float(sdsrm[(shape, s)]["data_mean_dist"]), float(sdsrm[(shape, s)]["rmse_full"]))
-            for s in SCALES
-            if (shape, s) in sdsrm
-        ]
+    fig, axes = plt.subplots(1, len(SHAPES), figsize=(3.0 * len(SHAPES), 3.4), sharey=True)
+    for ax, shape in zip(axes, SHAPES, strict=True):
+        mine = [(s, _flow(ours[(shape, s)])) for s in SCALES if (shape, s) in ours]
+        base = [(s, float(sdsrm[(shape, s)]["rmse_full"])) for s in SCALES if (shape, s) in sdsrm]
         if mine:
-            x, y = zip(*sorted(mine), strict=True)
-            ax.plot(x, y, "o-", color=color, label=f"{shape} sNMODE (default)")
+            ax.plot(*zip(*mine, strict=True), "o-", color="tab:orange", label="sNMODE (default)")
         if base:
-            x, y = zip(*sorted(base), strict=True)
-            ax.plot(x, y, "s--", color=color, alpha=0.6, label=f"{shape} SDS-RM")
-    ax.axhline(CLAIM_BOUND, color="0.5", lw=0.8, ls=":")
-    ax.set_xlabel("demos' mean distance to the goal (rad)")
-    ax.set_ylabel("RMSE (rad), continuous flow")
-    ax.set_yscale("log")
-    ax.set_title("improved R-LASA on S^3, tangent scales 0.001-0.01")
-    ax.legend(fontsize=7, ncol=2)
+            ax.plot(*zip(*base, strict=True), "s--", color="tab:blue", label="SDS-RM")
+        ax.axhline(CLAIM_BOUND, color="0.5", lw=0.8, ls=":")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        dist = {s: float(r["mean_goal_distance"]) for (sh, s), r in ours.items() if sh == shape}
+        ax.set_xticks(list(SCALES))
+        ax.set_xticklabels(
+            [f"{s:g}\n{dist[s]:.2f}" if s in dist else f"{s:g}" for s in SCALES], fontsize=6
+        )
+        ax.minorticks_off()
+        ax.set_title(shape, fontsize=9)
+        ax.set_xlabel("tangent scale / mean distance (rad)", fontsize=7)
+    axes[0].set_ylabel("RMSE (rad), continuous flow")
+    axes[0].legend(fontsize=7)
+    fig.suptitle("improved R-LASA on S^3: the default recipe against SDS-RM", fontsize=10)
     fig.tight_layout()
     out = []
     for p in paths:
