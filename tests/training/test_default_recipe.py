@@ -11,7 +11,7 @@ import pytest
 from snmode_drake.cli import main
 
 SDSRM = Path(__file__).resolve().parents[2].parent / "shared" / "baselines" / "sdsrm.csv"
-DATASET = "rlasa-spd:Leaf_1"  # about 140 s on one core of the 2-core development machine
+DATASET = "rlasa-spd:CShape"  # about 120 s on one core of the 2-core development machine
 
 
 @pytest.mark.slow
