@@ -230,7 +230,9 @@ class TrainConfig:
 #   SPD(2): TS (the paper's choice; cheaper manifold operations).
 MANIFOLD_DEFAULTS: dict[str, dict[str, Any]] = {
     "sphere": {"solver": "exp"},
-    "spd": {"solver": "ts"},
+    # weight 30 cost SPD(2) accuracy where it helped S^3: rlasa2-spd:Sshape 0.17 -> 0.42,
+    # rlasa2-spd:Leaf_1:ambient 0.012 -> 0.030 (results/, issue 25's note of stop 25)
+    "spd": {"solver": "ts", "lyapunov_projection": 1.0},
     "euclidean": {"solver": "exp"},
     "product": {"solver": "exp"},
 }
