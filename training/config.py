@@ -141,7 +141,8 @@ class TrainConfig:
         lyapunov_rollouts: solutions of ``g`` per demo start used in stage 2 (besides demos).
         lyapunov_projection: weight in stage 2 of the mean squared correction of the stability
             projection, ``(ReLU(L_g V + alpha V) / |grad V|)^2``, at the points of the demos and
-            solutions (0: the paper's loss alone; see `training.trainer.Trainer.lyapunov_loss`).
+            solutions (0: the paper's loss alone; see `training.trainer.Trainer.lyapunov_loss`);
+            default 30, on SPD(2) 1 (`MANIFOLD_DEFAULTS`).
         lyapunov_alive: weight in stage 2 of ``mean ReLU(-(C(F(x)) - C(F(x_e))))`` at those
             points: where the ICNN term is below its value at x_e, the ReHU in V is 0 with zero
             gradient, V is ``eps d^2`` alone and stage 2 cannot shape it (0: off).
