@@ -120,13 +120,13 @@ def _show(args: argparse.Namespace) -> int:
 
 def _plot(args: argparse.Namespace) -> int:
     from snmode_drake.datasets import FAMILIES, load
-    from snmode_drake.datasets.plot import _check_out, plot_dataset, plot_family, save_figure
+    from snmode_drake.datasets.plot import plot_dataset, plot_family, save_figure
 
     name = args.name.strip()
     options = _options(name, args.root)
-    _check_out(args.out)  # before loading anything
     from snmode_drake.fileio import check_output
 
+    # before loading anything: folder, writability, and no existing file without --force
     check_output(args.out, "--out", force=getattr(args, "force", False))
     if ":" not in name and name.lower() in FAMILIES:
         plot_family(name, args.out, spd=args.spd, **options)
