@@ -209,6 +209,7 @@ def provenance(args, ds, cfg, result, command: str) -> dict:
         "interrupted": result.interrupted,
         "diverged": result.diverged,
         "nonfinite_steps": result.nonfinite_steps,
+        "rollbacks": result.rollbacks,
         "time_cut": result.time_cut,
         **(
             {"init": init_record(args.init, result, fine_tune_loss(args))}

@@ -38,6 +38,10 @@ from snmode_drake.solvers import METHODS, SOLVERS
 SHELVING_CONFIG = Path(__file__).with_name("configs") / "shelving.yaml"
 
 
+#: `StageConfig.optimizer`'s choices
+OPTIMIZERS = ("adamw", "lbfgs")
+
+
 class ConfigError(ValueError):
     """A training config that cannot be used; the message names the key."""
 
@@ -58,6 +62,10 @@ class StageConfig:
         time_share: this stage's share of ``--max-time`` (the shares are normalised).
         eval_every: steps between full-length evaluations that keep the best model (stage 3
             and direct training).
+        optimizer: ``adamw`` (default) or, for stage 4 (``reproduce``) with every demo in the
+            batch, ``lbfgs``: L-BFGS with a strong-Wolfe line search on the whole reproduction
+            loss, ``steps`` counting its loss evaluations (each one a forward and a backward
+            solve, as one AdamW step); ``lr``, ``lr_final`` and ``weight_decay`` are not read.
     """
 
     steps: int = 300
@@ -70,8 +78,18 @@ class StageConfig:
     lambda_ms: float = 1.0
     time_share: float = 1.0
     eval_every: int = 50
+    optimizer: str = "adamw"
 
     def validate(self, where: str) -> None:
+        if self.optimizer not in OPTIMIZERS:
+            raise ConfigError(
+                f"{where}.optimizer: one of {', '.join(OPTIMIZERS)}, got {self.optimizer!r}"
+            )
+        if self.optimizer == "lbfgs" and (where.split(".")[-1] != "reproduce" or self.batch):
+            raise ConfigError(
+                f"{where}.optimizer: lbfgs is for stage 4 (reproduce) with batch 0 (every "
+                f"demo), a deterministic loss"
+            )
         for name in ("steps", "batch", "shot_min", "shot_max", "eval_every"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 0:
@@ -369,9 +387,14 @@ def config_from_dict(data: dict[str, Any], manifold: Manifold | str | None = Non
 
 
 def load_config(path: str | Path, manifold: Manifold | str | None = None) -> TrainConfig:
-    """Read a YAML config over the defaults for ``manifold``; ConfigError on any problem."""
+    """Read a YAML config over the defaults for ``manifold`` (or a run spec, ``spec:NAME``:
+    `training.run_specs`); ConfigError on any problem."""
     import yaml
 
+    if str(path).startswith("spec:"):  # a run spec (training/run_specs.yaml)
+        from training.run_specs import spec_config
+
+        return spec_config(str(path), manifold)
     p = Path(path)
     try:
         text = p.read_text()

@@ -78,16 +78,33 @@ FINE_TUNE_LOSSES = ("rmse", "shooting")
 #: a converged model off (BendedLine, `lasa.py comparison --families rlasa2-s3:legible --solvers exp
 #: --fine-tune 400`: the start's 0.092 kept at 165385e, before the warm-up; 0.03315 with it)
 FINE_TUNE_WARMUP = 0.1
+#: stage 4 (and fine-tuning on the RMSE): when the best model is `ROLLBACK_PATIENCE` of the
+#: stage's steps old and the current one's RMSE is above `ROLLBACK` times the best, the best
+#: model comes back, AdamW's moments are cleared and the learning rate is multiplied by
+#: `ROLLBACK_LR` and warmed up again. A rate that suits most runs threw some far off and never
+#: back (rlasa-s3:BendedLine from 0.091 to 0.27 at once, its best being its first step); others
+#: leap as far and come back better within tens of steps (rlasa-s3:Multi_Models_4 0.022 ->
+#: 0.066 -> 0.0136), which a rollback at the leap cost (0.0168)
+ROLLBACK = 1.25
+ROLLBACK_PATIENCE = 0.1
+ROLLBACK_LR = 0.5
+#: L-BFGS in stage 4 (`StageConfig.optimizer`): curvature pairs kept, loss evaluations per
+#: iteration at most (its line search's), and evaluations in a row without a new best after
+#: which the stage ends (the line search found no descent)
+LBFGS_HISTORY = 20
+LBFGS_LINE_SEARCH = 25
+LBFGS_STALE = 50
 #: ``max_time`` sets aside this many times one evaluation's time per stage (and one for the
 #: run's end): the evaluations that end the stages are not inside any stage's budget
 EVALUATION_RESERVE = 1.5
 
 
-def lr_factor(step: int, steps: int, lr_final: float, warmup: int = 0) -> float:
+def lr_factor(step: int, steps: int, lr_final: float, warmup: int = 0, since: int = 0) -> float:
     """The learning rate of ``step`` (from 0) as a fraction of the stage's: a cosine from 1 to
-    ``lr_final`` over ``steps``, times a linear rise over the first ``warmup`` steps."""
+    ``lr_final`` over ``steps``, times a linear rise over the ``warmup`` steps from step
+    ``since`` (a rollback's restart; 0: the stage's first)."""
     cosine = lr_final + (1 - lr_final) * 0.5 * (1 + math.cos(math.pi * step / steps))
-    return cosine * min(1.0, (step + 1) / warmup) if warmup > 0 else cosine
+    return cosine * min(1.0, (step - since + 1) / warmup) if warmup > 0 else cosine
 
 
 class TrainingDiverged(RuntimeError):
@@ -113,6 +130,8 @@ class TrainResult:
     interrupted: bool = False
     diverged: str | None = None
     nonfinite_steps: int = 0
+    #: stage 4's rollbacks to its best model (`ROLLBACK`)
+    rollbacks: int = 0
     #: stages that ``max_time`` stopped before their configured steps: name -> (steps run,
     #: steps configured)
     time_cut: dict[str, tuple[int, int]] = field(default_factory=dict)
@@ -252,6 +271,7 @@ class Trainer:
         self.time_cut: dict[str, tuple[int, int]] = {}
         self.best: tuple[float, dict] | None = None
         self.nonfinite = 0
+        self.rollbacks = 0
         self._t0 = 0.0
 
     # --- fields and losses --------------------------------------------------------------
@@ -438,6 +458,7 @@ class Trainer:
             interrupted=interrupted,
             diverged=diverged,
             nonfinite_steps=self.nonfinite,
+            rollbacks=self.rollbacks,
             time_cut=dict(self.time_cut),
             start_rmse=self.start_rmse,
         )
@@ -452,6 +473,8 @@ class Trainer:
 
     def _run_stage(self, name: str, st: StageConfig, deadline: float | None) -> None:
         self._stage = name
+        if st.optimizer == "lbfgs":
+            return self._run_lbfgs(name, st, deadline)
         d = self.data
         params = self._params(name)
         groups = [{"params": params, "weight_decay": st.weight_decay}]
@@ -467,9 +490,14 @@ class Trainer:
             groups.append({"params": [delta], "weight_decay": 0.0})
         opt = torch.optim.AdamW(groups, lr=st.lr)
         warmup = math.ceil(FINE_TUNE_WARMUP * st.steps) if self.fine_tune or reproduce else 0
-        sched = torch.optim.lr_scheduler.LambdaLR(
-            opt, lambda k: lr_factor(k, st.steps, st.lr_final, warmup)
-        )
+        # a rollback (every_step only) scales the rate and warms it up again from its step
+        rate = {"scale": 1.0, "since": 0}
+        best_step, patience = 0, max(1, math.ceil(ROLLBACK_PATIENCE * st.steps))
+
+        def factor(k: int) -> float:
+            return rate["scale"] * lr_factor(k, st.steps, st.lr_final, warmup, rate["since"])
+
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, factor)
         trajs = None
         if name == "lyapunov":
             trajs = self._lyapunov_trajectories()
@@ -531,6 +559,28 @@ class Trainer:
                 bad = 0
                 if every_step and (self.best is None or math.sqrt(value) < self.best[0]):
                     self.best = (math.sqrt(value), copy.deepcopy(self.model.state_dict()))
+                    best_step = step
+                if (
+                    every_step
+                    and step - best_step >= patience
+                    and math.sqrt(value) > ROLLBACK * self.best[0]
+                ):
+                    best_step = step  # patience again, from here
+                    self.model.load_state_dict(self.best[1])
+                    opt.state.clear()
+                    opt.zero_grad(set_to_none=True)
+                    rate["scale"] *= ROLLBACK_LR
+                    rate["since"] = step + 1
+                    sched.step()
+                    self.rollbacks += 1
+                    row = {"stage": name, "step": step, "loss": value, "rmse": math.sqrt(value)}
+                    row.update(rollback=rate["scale"], elapsed=time.perf_counter() - self._t0)
+                    self.history.append(row)
+                    if self.on_step is not None:
+                        self.on_step(row)
+                    last_step = time.perf_counter() - now
+                    bar.update(1)
+                    continue
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(params, GRAD_CLIP)
@@ -595,6 +645,74 @@ class Trainer:
                         "elapsed": time.perf_counter() - self._t0,
                     }
                 )
+
+    def _run_lbfgs(self, name: str, st: StageConfig, deadline: float | None) -> None:
+        """Stage 4 by L-BFGS (`StageConfig.optimizer`): each loss evaluation (one of the
+        line search's too) is of the model it is evaluated at, so each is a candidate for the
+        best; ``st.steps`` evaluations, or up to ``deadline``."""
+        if self.best is not None:  # from stage 3's best model
+            self.model.load_state_dict(self.best[1])
+        params = self._params(name)
+        opt = torch.optim.LBFGS(
+            params,
+            lr=1.0,
+            max_iter=1,
+            max_eval=LBFGS_LINE_SEARCH,
+            history_size=LBFGS_HISTORY,
+            tolerance_grad=0.0,
+            tolerance_change=0.0,
+            line_search_fn="strong_wolfe",
+        )
+        idx = self.data.batch(self.gen, 0)
+        bar = tqdm(
+            total=st.steps,
+            desc="fine-tune (stage 3)" if self.fine_tune else f"stage {STAGE_TITLES[name]}",
+            disable=not self.progress,
+            leave=True,
+            dynamic_ncols=True,
+        )
+        count = {"evals": 0, "stale": 0}
+
+        def closure() -> torch.Tensor:
+            opt.zero_grad(set_to_none=False)
+            try:
+                loss = self.reproduction_loss(idx)
+                value = float(loss.detach())
+            except LINALG_ERRORS:
+                loss, value = None, math.nan
+            count["evals"] += 1
+            bar.update(1)
+            if not math.isfinite(value):  # a step too far: the line search shortens it
+                self.nonfinite += 1
+                for p in params:
+                    p.grad = torch.zeros_like(p)
+                return torch.tensor(math.inf, dtype=self.dtype)
+            rmse = math.sqrt(value)
+            if self.best is None or rmse < self.best[0]:
+                self.best = (rmse, copy.deepcopy(self.model.state_dict()))
+                count["stale"] = 0
+            else:
+                count["stale"] += 1
+            row = {"stage": name, "step": count["evals"] - 1, "loss": value, "rmse": rmse}
+            row["elapsed"] = time.perf_counter() - self._t0
+            self.history.append(row)
+            if self.on_step is not None:
+                self.on_step(row)
+            bar.set_postfix({"loss": f"{value:.3g}", "best": f"{self.best[0]:.3g}"}, refresh=False)
+            loss.backward()
+            return loss
+
+        last = 0.0
+        try:
+            while count["evals"] < st.steps and count["stale"] < LBFGS_STALE:
+                now = time.perf_counter()
+                if deadline is not None and now + last > deadline:
+                    self.time_cut[name] = (count["evals"], st.steps)
+                    break
+                opt.step(closure)
+                last = time.perf_counter() - now  # the next iteration's, about
+        finally:
+            bar.close()
 
     @torch.no_grad()
     def _lyapunov_trajectories(self) -> torch.Tensor:

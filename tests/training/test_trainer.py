@@ -120,6 +120,81 @@ def test_stage_4_starts_from_stage_3s_best_and_keeps_the_best_step(spec):
     assert again.evaluate("f")[0] == pytest.approx(result.rmse, rel=1e-9)
 
 
+def test_stage_4_rolls_back_to_its_best_when_a_leap_does_not_come_back(s3_data):
+    """A rate far too high throws stage 4 off; once its best is `ROLLBACK_PATIENCE` of the
+    steps old and the model is `ROLLBACK` times worse, the best model comes back (the next step
+    starts from it) with the rate scaled by `ROLLBACK_LR`, warmed up again from there."""
+    from training import trainer
+
+    cfg = tiny_config(steps=20)
+    start = (
+        Trainer(
+            s3_data, cfg.replace(reproduce=cfg.reproduce.__class__(steps=0)), seed=0, progress=False
+        )
+        .run()
+        .model
+    )
+    reproduce = dataclasses.replace(cfg.reproduce, steps=60, lr=0.3)
+    rows = []
+    tr = Trainer(
+        s3_data,
+        cfg.replace(reproduce=reproduce),
+        seed=0,
+        progress=False,
+        model=start,
+        fine_tune=True,
+        on_step=rows.append,
+    )
+    result = tr.run()
+    backs = [k for k, r in enumerate(rows) if "rollback" in r]
+    assert backs and result.rollbacks == len(backs)
+    assert [rows[k]["rollback"] for k in backs] == [
+        trainer.ROLLBACK_LR ** (i + 1) for i in range(len(backs))
+    ]
+    patience = math.ceil(trainer.ROLLBACK_PATIENCE * 60)
+    best, since = result.start_rmse, 0  # the best so far and the step of the last new best
+    for k, row in enumerate(rows):
+        if row["rmse"] < best:
+            best, since = row["rmse"], k
+        if k in backs:
+            assert row["rmse"] > trainer.ROLLBACK * best and k - since >= patience
+            since = k
+            if k + 1 < len(rows):  # the next step starts from the best model
+                assert rows[k + 1]["rmse"] == pytest.approx(best, rel=1e-9)
+    assert result.rmse == pytest.approx(best, rel=1e-9)
+
+
+def test_stage_4_by_lbfgs_takes_the_best_of_its_evaluations(s3_data):
+    """``optimizer: lbfgs``: every loss evaluation (the line search's too) is the squared RMSE
+    of a model, ``steps`` of them at most; the RMSE falls and the best is the result."""
+    cfg = tiny_config(steps=20)
+    start = (
+        Trainer(
+            s3_data, cfg.replace(reproduce=cfg.reproduce.__class__(steps=0)), seed=0, progress=False
+        )
+        .run()
+        .model
+    )
+    reproduce = dataclasses.replace(cfg.reproduce, steps=30, optimizer="lbfgs")
+    rows = []
+    tr = Trainer(
+        s3_data,
+        cfg.replace(reproduce=reproduce),
+        seed=0,
+        progress=False,
+        model=start,
+        fine_tune=True,
+        on_step=rows.append,
+    )
+    result = tr.run()
+    assert 0 < len(rows) <= 30
+    assert all(r["rmse"] == pytest.approx(r["loss"] ** 0.5) for r in rows)
+    assert result.rmse == pytest.approx(min(r["rmse"] for r in rows), rel=1e-9)
+    assert result.rmse < 0.9 * result.start_rmse
+    again = Trainer(s3_data, cfg, seed=0, progress=False, model=result.model)
+    assert again.evaluate("f")[0] == pytest.approx(result.rmse, rel=1e-9)
+
+
 def test_the_learning_rate_warms_up_then_follows_the_cosine():
     from training.trainer import lr_factor
 
@@ -137,7 +212,9 @@ def test_only_stage_4_and_fine_tuning_warm_their_learning_rate_up(s3_data, monke
     seen = []
     real = trainer.lr_factor
     monkeypatch.setattr(
-        trainer, "lr_factor", lambda k, n, f, warmup=0: seen.append(warmup) or real(k, n, f, warmup)
+        trainer,
+        "lr_factor",
+        lambda k, n, f, warmup=0, since=0: seen.append(warmup) or real(k, n, f, warmup, since),
     )
     cfg = tiny_config(steps=20)
     warm = math.ceil(trainer.FINE_TUNE_WARMUP * 20)
