@@ -133,11 +133,11 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
 
     from snmode_drake.evaluate import load_dataset
     from training.commands import git_commit, machine, save_result
-    from training.config import resolve_config
+    from training.run_specs import resolve
     from training.trainer import Trainer
 
     ds = load_dataset(dataset)
-    cfg = resolve_config(args.config, ds.manifold)
+    cfg = resolve(args.config, ds.manifold)
     cfg = cfg.replace(solver=solver, direct=strategy == "direct")
     trainer = Trainer(ds, cfg, seed=seed, max_time=args.max_time, progress=args.progress)
     result = trainer.run()
@@ -216,10 +216,12 @@ def flow_rmse(path: Path, ds) -> float:
 
 
 def config_tag(config) -> str:
-    """The model-file suffix of a job trained with the YAML file ``config`` (``-<stem>``; ``""``
-    for the default config or a config object): such a job does not overwrite the default
-    config's model file."""
-    return f"-{Path(config).stem}" if isinstance(config, str | Path) and config else ""
+    """The model-file suffix of a job trained with ``config`` (a run spec ``spec:NAME`` or a
+    YAML file: ``-NAME`` / ``-<stem>``; ``""`` for the default config or a config object): such
+    a job does not overwrite the default config's model file."""
+    from training.run_specs import tag
+
+    return tag(config)
 
 
 def repo_relative(p: Path) -> str:
@@ -368,7 +370,12 @@ def main(argv=None) -> int:
     ap.add_argument("--families", default=None, help="comma-separated dataset families")
     ap.add_argument("--solvers", default="ts,exp,dc")
     ap.add_argument("--seeds", default=None, help="comma-separated seeds")
-    ap.add_argument("--config", default=None, help="YAML training config for every job")
+    ap.add_argument(
+        "--config",
+        default=None,
+        help="training config for every job: a run spec spec:NAME (training/run_specs.yaml) "
+        "or a YAML file",
+    )
     ap.add_argument("--max-time", type=float, default=None, help="budget per model (s)")
     ap.add_argument(
         "--only",

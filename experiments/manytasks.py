@@ -122,6 +122,7 @@ from experiments.lasa import (  # noqa: E402
     write_rows,
 )
 from training.commands import sigterm_as_interrupt  # noqa: E402
+from training.run_specs import config_name, config_path  # noqa: E402
 
 RESULTS = ROOT / "results"
 DEFAULT_ROOT = ROOT.parent / "shared" / "data" / "robottasks9"
@@ -350,14 +351,15 @@ def train_job(
 
     from snmode_drake.evaluate import load_dataset
     from training.commands import git_commit, machine, save_result
-    from training.config import TrainConfig, default_config, load_config
+    from training.config import TrainConfig, default_config
+    from training.run_specs import resolve
     from training.trainer import Trainer
 
     ds = load_dataset(dataset, str(root) if root is not None else None)
     if isinstance(config, TrainConfig):
         cfg, cfg_name = config, "given"
     elif config:
-        cfg, cfg_name = load_config(config, ds.manifold), repo_relative(Path(config))
+        cfg, cfg_name = resolve(config, ds.manifold), config_name(config)
     else:
         cfg, cfg_name = default_config(ds.manifold), "default"
     trainer = Trainer(ds, cfg, seed=seed, max_time=max_time, progress=progress)
@@ -459,7 +461,9 @@ def _command(argv: list[str]) -> str:
 def _check_common(args) -> Path:
     if args.max_time is not None and not args.max_time > 0:
         raise UsageError(f"--max-time: must be a positive number of seconds, got {args.max_time}")
-    if args.config and not Path(args.config).is_file():
+    from training.run_specs import is_spec
+
+    if args.config and not is_spec(args.config) and not Path(args.config).is_file():
         raise UsageError(f"--config {args.config}: file not found")
     return check_root(args.root)
 
@@ -468,10 +472,11 @@ def _check_config(path, dataset: str, root: Path) -> None:
     if not path:
         return
     from snmode_drake.evaluate import load_dataset
-    from training.config import ConfigError, load_config
+    from training.config import ConfigError
+    from training.run_specs import resolve
 
     try:
-        load_config(path, load_dataset(dataset, str(root)).manifold)
+        resolve(path, load_dataset(dataset, str(root)).manifold)
     except (ConfigError, ValueError) as e:
         raise UsageError(str(e)) from None
 
@@ -496,7 +501,7 @@ def run_jobs(args, jobs: list[dict], out: Path, fields: list[str], key_names: li
             "dataset": job["dataset"],
             "seed": int(job["seed"]),
             "root": str(args.root),
-            "config": str(Path(args.config).resolve()) if args.config else None,
+            "config": config_path(args.config),
             "max_time": args.max_time,
             "progress": bool(args.progress),
             "models": str(Path(args.models).resolve()) if args.models else None,
@@ -514,7 +519,7 @@ def run_jobs(args, jobs: list[dict], out: Path, fields: list[str], key_names: li
             print(f"{label}: failed: {e}", file=sys.stderr)
             return 1
         if args.config:
-            metrics["config"] = repo_relative(Path(args.config))
+            metrics["config"] = config_name(args.config)
         if float(metrics.pop("_check", 0.0)) > 1e-6 * max(float(metrics["rmse"]), 1e-12):
             print("    warning: the parts do not recombine into the trainer's RMSE", flush=True)
         row = {**job, **metrics}
@@ -1149,11 +1154,12 @@ def cmd_profile(args) -> int:
         return 0
     from snmode_drake.evaluate import load_dataset
     from training.commands import git_commit, machine
-    from training.config import ConfigError, resolve_config
+    from training.config import ConfigError
+    from training.run_specs import resolve
 
     ds = load_dataset(dataset, str(root))
     try:
-        cfg = resolve_config(args.config, ds.manifold)
+        cfg = resolve(args.config, ds.manifold)
     except (ConfigError, ValueError) as e:
         raise UsageError(str(e)) from None
     steps = {"shoot_f": args.steps, "shoot_g": args.steps, "lyapunov": args.steps_lyapunov}
@@ -1165,7 +1171,7 @@ def cmd_profile(args) -> int:
         "solver": cfg.solver,
         "method": cfg.method,
         "stride": cfg.stride,
-        "config": repo_relative(Path(args.config)) if args.config else "default",
+        "config": config_name(args.config) if args.config else "default",
         "seed": args.seed,
         "stages": {},
     }

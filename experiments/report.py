@@ -121,9 +121,28 @@ def _met(rmse: float | None, paper: float | None) -> str:
 
 
 def _config_name(r: dict) -> str:
-    """The file name of a row's ``--config`` in backquotes, or "default"."""
+    """A row's ``--config`` in backquotes (a run spec ``spec:NAME`` as it is, a file by its
+    name), or "default"."""
     config = _config_of(r)
-    return f"`{Path(config).name}`" if config else "default"
+    if not config:
+        return "default"
+    return f"`{config}`" if config.startswith("spec:") else f"`{Path(config).name}`"
+
+
+def tried_per_dataset(tune_dir: Path | None = None) -> dict[str, int]:
+    """How many configs were tried per dataset beyond the default: its run specs
+    (`training.run_specs`) and the trials of its `snmode tune` records in ``results/tune/``."""
+    from training.run_specs import specs
+
+    counts: dict[str, int] = {}
+    for spec in specs().values():
+        counts[spec["dataset"]] = counts.get(spec["dataset"], 0) + 1
+    for path in sorted((tune_dir or RESULTS / "tune").glob("*.json")):
+        record = json.loads(path.read_text())
+        dataset = record.get("dataset")
+        if dataset:
+            counts[dataset] = counts.get(dataset, 0) + int(record.get("trials") or 0)
+    return counts
 
 
 def _best_rows(rows, key: str) -> dict[str, dict]:
@@ -308,16 +327,16 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
     out = ["## Tuned configs (`snmode tune`) on the solver comparison", ""]
     # the legend of the config names (every tuned row names its --config)
     out += [
-        "A config named `*-std-pin.yaml` is the tuned config of the same name without the "
-        "suffix, with `standardize: scalar` and `pin_start: true` added, and `*-pin.yaml` "
-        "the same with `pin_start: true` alone (neither retuned); a `*-retuned.yaml` config "
-        "is `snmode tune` run again around one of these, and a `*-from-mm3.yaml` config is "
-        "`snmode tune` on its shape around Multi_Models_3's retuned config. Each config's "
-        "header names its study, base config and record. A `*-wide.yaml` config is not "
+        "A run spec (`training/run_specs.yaml`) named `*-std-pin` is the tuned spec of the "
+        "same name without the suffix, with `standardize: scalar` and `pin_start: true` "
+        "added, and `*-pin` the same with `pin_start: true` alone (neither retuned); a "
+        "`*-retuned` spec is `snmode tune` run again around one of these, and a "
+        "`*-from-mm3` spec is `snmode tune` on its shape around Multi_Models_3's retuned "
+        "config. Each spec's note names its study, base config and record. A `*-wide` spec is not "
         "tuned: it is the shape's best config before it with 128-unit networks instead of "
         "64, four times the steps of stages 1b, 2 and 3, a third of the learning rates of "
         "stages 1a, 1b and 3, and "
-        "ten times stage 2's projection weight; its header names the config it came from. "
+        "ten times stage 2's projection weight; its note names the spec it came from. "
         "Suffixes after these change one thing each, against the config named without "
         "them: `-gN` and `-fN` N times the steps of stage 1b and of stage 3, `-flrN` N "
         "times stage 3's learning rate, `-pN` stage 2's projection weight N, `-evN` stage "
@@ -328,9 +347,14 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
         "",
     ]
     out += [
-        "| dataset | solver | tuned RMSE | default RMSE | paper best | met | time (s) | config |"
+        "`tried`: the configs tried on the dataset besides the default, its run specs and "
+        "its `snmode tune` trials (`tried_per_dataset`); each row is the selected one of them.",
+        "",
+        "| dataset | solver | tuned RMSE | default RMSE | paper best | met | time (s) | config "
+        "| tried |",
     ]
-    out.append("|---|---|---|---|---|---|---|---|")
+    out.append("|---|---|---|---|---|---|---|---|---|")
+    tried = tried_per_dataset()
     for r in rows:
         base = [
             float(c["rmse"])
@@ -345,7 +369,7 @@ def tuned_section(rows: list[dict], comparison: list[dict]) -> list[str]:
             f"| {r['dataset']} | {r['solver']} | {rmse:.4g} | "
             f"{f'{statistics.median(base):.4g}' if base else '—'} | "
             f"{paper if paper is not None else '—'} | {met} | {float(r['time_s']):.0f} | "
-            f"`{config}` |"
+            f"`{config}` | {tried.get(r['dataset'], 0)} |"
         )
     return out + ["", _provenance(rows), ""]
 
@@ -396,11 +420,13 @@ def best_per_shape(rows: list[dict]) -> list[str]:
         "",
         "The row of lowest RMSE for each shape of the paper's table among the comparison's rows, "
         "the tuned configs' and the fine-tuned models' above, and whether it is at or below the "
-        "paper's best.",
+        "paper's best; `tried`: the configs tried on the dataset (the default, its run specs "
+        "and its `snmode tune` trials), of which the row is the best.",
         "",
-        "| dataset | RMSE | paper best | met | solver | time (s) | config |",
-        "|---|---|---|---|---|---|---|",
+        "| dataset | RMSE | paper best | met | solver | time (s) | config | tried |",
+        "|---|---|---|---|---|---|---|---|",
     ]
+    tried = tried_per_dataset()
     met: dict[str, list[bool]] = {}
     for name, r in best.items():
         rmse, paper = float(r["rmse"]), PAPER_BEST[_shape(r)]
@@ -410,7 +436,8 @@ def best_per_shape(rows: list[dict]) -> list[str]:
             config += f" + {r['fine_tune_steps']} fine-tuning steps"
         out.append(
             f"| {name} | {rmse:.4g} | {paper} | {_met(rmse, paper)} "
-            f"| {r['solver']} | {float(r['time_s']):.0f} | {config} |"
+            f"| {r['solver']} | {float(r['time_s']):.0f} | {config} | "
+            f"{1 + tried.get(name, 0)} |"
         )
     counts = "; ".join(f"{fam}: {sum(m)} of {len(m)}" for fam, m in met.items())
     return out + ["", f"Met per family: {counts}.", ""]

@@ -38,7 +38,7 @@ rehu_d = 0.1, none of 100 starts converged in 10,000 step attempts each; they ha
 to 120 s (median 43 s) of the 275 s horizon. Trained with eps = 0.5, rehu_d = 1
 (``training/configs/manytasks-stable.yaml``), it converged from all 10,000 of 10,000 starts, each in
 at most 5,159 steps (1,325 s on one core); the model of the config tuned from it
-(``training/configs/tuned/multi-4-exp.yaml``) needed at most 385.
+(``spec:multi-4-exp``) needed at most 385.
 
 Stopping and convergence (``tol``, default `TOL` = 1e-3 in the manifold distance: rad on S^3,
 data units on R^n, affine-invariant on SPD, ``sqrt(dp^2 + dtheta^2)`` on products):

@@ -15,6 +15,7 @@ from experiments import report  # noqa: E402
 from experiments.lasa import dataset_name, read_rows, select, split_name  # noqa: E402
 from snmode_drake.evaluate import load_dataset  # noqa: E402
 from training.config import dump_config  # noqa: E402
+from training.run_specs import specs  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests" / "training"))
@@ -107,7 +108,7 @@ def test_best_per_shape_takes_the_lowest_rmse_of_the_improved_sets():
             "command": command,
         }
 
-    tuned = "python experiments/lasa.py comparison --config training/configs/tuned/z-wide.yaml"
+    tuned = "python experiments/lasa.py comparison --config spec:z-wide"
     rows = [
         row("rlasa2-spd:Zshape:ambient", "0.0099"),
         row("rlasa2-spd:Zshape:ambient", "0.00602", tuned),  # lower, and at most 0.0061: met
@@ -116,7 +117,7 @@ def test_best_per_shape_takes_the_lowest_rmse_of_the_improved_sets():
     ]
     text = "\n".join(report.best_per_shape(rows))
     assert (
-        "| rlasa2-spd:Zshape:ambient | 0.00602 | 0.0061 | yes | ts | 311 | `z-wide.yaml` |" in text
+        "| rlasa2-spd:Zshape:ambient | 0.00602 | 0.0061 | yes | ts | 311 | `spec:z-wide` | " in text
     )
     assert "| rlasa2-spd:Sshape:ambient | 0.0065 | 0.0049 | no | ts | 311 | default |" in text
     assert "rlasa-spd:Sshape" not in text
@@ -174,16 +175,16 @@ def test_the_suffix_legend_explains_every_suffix_of_the_tuned_configs():
 
     from experiments import report
 
-    command = "python experiments/lasa.py comparison --config training/configs/tuned/x-pin.yaml"
+    command = "python experiments/lasa.py comparison --config spec:x-pin"
     row = {"dataset": "rlasa2-spd:Sshape:ambient", "solver": "ts", "seed": "0", "rmse": "0.005"}
     row |= {"time_s": "1", "commit": "", "machine": "vm", "date": "2026-12-18"}
     text = "\n".join(report.tuned_section([dict(row, command=command)], []))
     legend = next(ln for ln in text.splitlines() if "Suffixes after these" in ln)
     suffix = re.compile(r"(g|f|flr|p|ev|d|ms|lf)\d+")
     missing = {
-        f"{path.name}: -{part}"
-        for path in (ROOT / "training" / "configs" / "tuned").glob("*.yaml")
-        for part in path.stem.split("-")
+        f"{name}: -{part}"
+        for name in specs()
+        for part in name.split("-")
         if (m := suffix.fullmatch(part))
         and f"`-{part}`" not in legend
         and f"`-{m.group(1)}N`" not in legend

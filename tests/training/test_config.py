@@ -1,5 +1,3 @@
-import csv
-from functools import cache
 from pathlib import Path
 
 import pytest
@@ -72,14 +70,12 @@ def test_unreadable_and_invalid_yaml(tmp_path):
 
 ROOT = Path(__file__).parents[2]
 CONFIGS = sorted((ROOT / "training" / "configs").rglob("*.yaml"))
-TUNED = sorted((ROOT / "training" / "configs" / "tuned").glob("*.yaml"))
 
 
 def test_the_committed_configs_are_found():
     # an empty glob would leave the test below with no cases, passing by having nothing to check
     names = {p.relative_to(p.parents[1]).as_posix() for p in CONFIGS}
-    assert {"configs/shelving.yaml", "tuned/rlasa2-spd-CShape-ambient-ts.yaml"} <= names
-    assert ROOT / "training/configs/tuned/rlasa2-spd-CShape-ambient-ts.yaml" in TUNED
+    assert {"configs/shelving.yaml", "configs/manytasks-stable.yaml"} <= names
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
@@ -88,54 +84,3 @@ def test_every_committed_config_loads(path):
     cfg = load_config(path)
     assert cfg.stage("shoot_f").steps > 0 or cfg.direct
     assert cfg.solver in ("ts", "exp", "dc")
-
-
-def _header_commands(path):
-    # the `python experiments/...` commands of the leading `#` header, continuations joined
-    lines = []
-    for line in path.read_text().splitlines():
-        if not line.startswith("#"):
-            break
-        lines.append(line[1:].strip())
-    commands = []
-    lines = iter(lines)
-    for line in lines:
-        start = line.find("python experiments/")
-        if start < 0:
-            continue
-        text = line[start:]
-        while text.endswith("\\"):
-            text = text[:-1] + " " + next(lines, "")
-        commands.append(" ".join(text.split()))
-    return commands
-
-
-def _option(command, name):
-    words = command.split()
-    return words[words.index(name) + 1] if name in words[:-1] else None
-
-
-@cache
-def _result_commands():
-    # results/<name>.csv -> the whitespace-collapsed `command` of each of its rows
-    commands = {}
-    for path in sorted((ROOT / "results").glob("*.csv")):
-        with path.open(newline="") as fh:
-            rows = list(csv.DictReader(fh))
-        commands[f"results/{path.name}"] = {" ".join(r["command"].split()) for r in rows}
-    return commands
-
-
-@pytest.mark.parametrize("path", TUNED, ids=lambda p: p.stem)
-def test_tuned_config_headers_cite_exactly_the_rows_made_with_them(path):
-    # each row the header cites is in its CSV, and each row made with the config is cited
-    name = path.relative_to(ROOT).as_posix()
-    cited = {c for c in _header_commands(path) if _option(c, "--config") == name}
-    results = _result_commands()
-    for command in sorted(cited):
-        out = _option(command, "--out")
-        assert out in results, f"{name}: its row's --out {out} is no CSV under results/"
-        assert command in results[out], f"{name}: no row of {out} was made by `{command}`"
-    made = {c for cs in results.values() for c in cs if _option(c, "--config") == name}
-    uncited = sorted(made - cited)
-    assert not uncited, f"{name}: its header does not cite the rows made by {uncited}"

@@ -1,7 +1,6 @@
 """`snmode config`: the config that `snmode train` would use, as YAML, and `--set` over it."""
 
 import dataclasses
-from pathlib import Path
 
 import pytest
 import yaml
@@ -15,12 +14,6 @@ from training.config import (
     parse_assignments,
     resolve_config,
 )
-
-TUNED = Path(__file__).resolve().parents[2] / "training" / "configs" / "tuned"
-
-
-def _body(text: str) -> str:
-    return "".join(line for line in text.splitlines(keepends=True) if not line.startswith("#"))
 
 
 def test_parse_assignments_nests_stage_fields_and_reads_yaml_scalars():
@@ -72,16 +65,18 @@ def test_config_prints_the_manifold_defaults_with_the_sets_applied(capsys):
 
 
 def test_a_one_change_config_is_its_base_with_one_set(tmp_path, capsys):
-    """-f16-ms03 is -f8-ms03 with twice stage 3's steps: `snmode config` writes its YAML."""
-    base = TUNED / "rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-ev5.yaml"
-    made = TUNED / "rlasa2-spd-Sshape-ambient-ts-wide-flr3-f16-ms03-ev5.yaml"
+    """-f16-ms03 is -f8-ms03 with twice stage 3's steps: `snmode config` writes its YAML from
+    the run spec of the one and a --set, and it loads as the other's."""
+    base = "spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-ev5"
+    made = "spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f16-ms03-ev5"
     out = tmp_path / "f16.yaml"
-    argv = ["config", "--manifold", "SPD2", "--config", str(base), "--set", "shoot_f.steps=44800"]
+    argv = ["config", "--manifold", "SPD2", "--config", base, "--set", "shoot_f.steps=44800"]
     assert main([*argv, "--out", str(out), "--header", "from -f8-ms03"]) == 0
     assert capsys.readouterr().out == f"wrote {out}\n"
     text = out.read_text()
-    assert text.startswith("# from -f8-ms03\n# made with: snmode config --manifold SPD2 --config ")
-    assert _body(text) == _body(made.read_text())
+    assert text.startswith(
+        f"# from -f8-ms03\n# made with: snmode config --manifold SPD2 --config {base}"
+    )
     assert load_config(out, "SPD2") == load_config(made, "SPD2")
 
 
