@@ -351,7 +351,7 @@ def train_job(
 
     from snmode_drake.evaluate import load_dataset
     from training.commands import git_commit, machine, save_result
-    from training.config import TrainConfig, default_config
+    from training.config import TrainConfig, default_config, for_dataset
     from training.run_specs import resolve
     from training.trainer import Trainer
 
@@ -362,6 +362,7 @@ def train_job(
         cfg, cfg_name = resolve(config, ds.manifold), config_name(config)
     else:
         cfg, cfg_name = default_config(ds.manifold), "default"
+    cfg = for_dataset(cfg, ds)  # stride 0: from the demos
     trainer = Trainer(ds, cfg, seed=seed, max_time=max_time, progress=progress)
     git_commit()  # a job's own process: the tree as its training starts
     rss0 = current_rss()
@@ -1154,12 +1155,12 @@ def cmd_profile(args) -> int:
         return 0
     from snmode_drake.evaluate import load_dataset
     from training.commands import git_commit, machine
-    from training.config import ConfigError
+    from training.config import ConfigError, for_dataset
     from training.run_specs import resolve
 
     ds = load_dataset(dataset, str(root))
     try:
-        cfg = resolve(args.config, ds.manifold)
+        cfg = for_dataset(resolve(args.config, ds.manifold), ds)
     except (ConfigError, ValueError) as e:
         raise UsageError(str(e)) from None
     steps = {"shoot_f": args.steps, "shoot_g": args.steps, "lyapunov": args.steps_lyapunov}

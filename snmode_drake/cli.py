@@ -372,9 +372,16 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         help="manifold ODE solver (default: the config's; exp on S3 and R3xS3, ts on SPD2)",
     )
     p.add_argument(
-        "--method", choices=tuple(METHODS), default=None, help="stepper (default: euler)"
+        "--method",
+        choices=tuple(METHODS),
+        default=None,
+        help="stepper (default: the config's, midpoint)",
     )
-    p.add_argument("--config", default=None, help="YAML training config (see training/config.py)")
+    p.add_argument(
+        "--config",
+        default=None,
+        help="YAML training config (see training/config.py) or a run spec spec:NAME",
+    )
     _add_set(p)
     p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
     p.add_argument(
@@ -568,7 +575,10 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         "--solver", choices=SOLVERS, default=None, help="manifold ODE solver (default: config's)"
     )
     p.add_argument(
-        "--method", choices=tuple(METHODS), default=None, help="stepper (default: euler)"
+        "--method",
+        choices=tuple(METHODS),
+        default=None,
+        help="stepper (default: the config's, midpoint)",
     )
     p.add_argument("--config", default=None, help="base YAML config the search is centred on")
     _add_set(p)

@@ -108,7 +108,7 @@ def machine() -> str:
 def prepare(args: argparse.Namespace):
     """Dataset and config from the command line; ValueError (ConfigError) on bad input."""
     from snmode_drake.evaluate import load_dataset
-    from training.config import apply_sets, config_from_dict, resolve_config
+    from training.config import apply_sets, config_from_dict, for_dataset, resolve_config
 
     sets = getattr(args, "set", None) or []
     if args.max_time is not None and not args.max_time > 0:
@@ -142,6 +142,7 @@ def prepare(args: argparse.Namespace):
         changes["direct"] = True
     if changes:
         cfg = cfg.replace(**changes)
+    cfg = for_dataset(cfg, ds)  # stride 0: from the demos, recorded as resolved
     if start is not None:
         return ds, cfg, start
     return ds, cfg

@@ -7,7 +7,7 @@ block per stage::
     solver: exp          # ts | exp | dc
     method: midpoint     # euler | midpoint | rk4: stage 4, the evaluation, the model's record
     shooting_method: euler  # the shooting stages' (1b, 3) and stage 2's solutions of g
-    stride: 10           # train and evaluate on every stride-th sample (and the last)
+    stride: 0            # every stride-th sample (and the last); 0: from the demos (auto_stride)
     direct: false        # true: stage 3 alone from random initialisation
     standardize: scalar  # none | scalar | coordinate: networks read centred, scaled inputs
     pin_start: true      # true: the fragment at a demo's first sample starts there
@@ -153,7 +153,11 @@ class TrainConfig:
         shooting_method: the integrator of the shooting stages (1b, 3) and of stage 2's
             solutions of ``g`` (``euler``, the paper's, by default: the cheap stages).
         stride: use every ``stride``-th sample (and the last) of the demonstrations; the
-            solver takes one step per strided sample.
+            solver takes one step per strided sample. 0 (default): from the data
+            (`for_dataset`): about one step per `AUTO_STEP_LENGTH` of the demos' mean path
+            length, `AUTO_STEPS` steps per demo at least and at most, and stage 4's steps
+            scaled by ``REFERENCE_STEPS / steps per demo``, so that it does the solver work of
+            ``reproduce.steps`` steps at ``REFERENCE_STEPS`` steps per demo.
         direct: train stage 3 alone from random initialisation (``direct_steps`` steps).
         direct_steps: steps of direct training.
         lyapunov_rollouts: solutions of ``g`` per demo start used in stage 2 (besides demos).
@@ -187,7 +191,7 @@ class TrainConfig:
     solver: str = "exp"
     method: str = "midpoint"
     shooting_method: str = "euler"
-    stride: int = 10
+    stride: int = 0
     direct: bool = False
     direct_steps: int = 1200
     lyapunov_rollouts: int = 1
@@ -214,7 +218,7 @@ class TrainConfig:
                 )
         for name in ("stride", "direct_steps", "lyapunov_rollouts"):
             v = getattr(self, name)
-            low = 1 if name == "stride" else 0
+            low = 0
             if not isinstance(v, int) or isinstance(v, bool) or v < low:
                 raise ConfigError(f"{name}: must be an integer >= {low}, got {v!r}")
         for name in ("lyapunov_projection", "lyapunov_alive"):
@@ -263,6 +267,45 @@ def _kind(m: Manifold) -> str:
         if kind in name:
             return kind
     return "product"
+
+
+#: ``stride: 0``: the solver's step, as a distance along the demos (the manifold's), and the
+#: least and most steps per demo. Original LASA data (mean path 0.7-2 rad) get 25 steps per
+#: demo (stride 40 of 1000 samples), the legible improved set (3.4 rad) 49, large-coverage data
+#: 100 (stride 10). With stride 40 and 2400 steps in stage 4 against stride 10 and 600, in about
+#: the same time: rlasa-s3:Multi_Models_4 0.0136 -> 0.0091, NShape 0.0210 -> 0.0195 (issue 25's
+#: note of stop 26)
+AUTO_STEP_LENGTH = 0.07
+AUTO_STEPS = (25, 100)
+#: with ``stride: 0``, ``reproduce.steps`` counts steps at this many solver steps per demo
+REFERENCE_STEPS = 100
+
+
+def auto_stride(dataset) -> int:
+    """The stride of ``stride: 0`` for ``dataset`` (a `snmode_drake.datasets.Dataset`): about
+    one solver step per `AUTO_STEP_LENGTH` of its demos' mean path length, between the
+    `AUTO_STEPS` steps per demo."""
+    import numpy as np
+
+    m, demos = dataset.manifold, np.asarray(dataset.demos)
+    length = float(np.mean([np.sum(m.dist(d[:-1], d[1:])) for d in demos]))
+    lo, hi = AUTO_STEPS
+    steps = min(hi, max(lo, math.ceil(length / AUTO_STEP_LENGTH)))
+    return max(1, round((dataset.n_samples - 1) / steps))
+
+
+def for_dataset(cfg: TrainConfig, dataset) -> TrainConfig:
+    """``cfg`` with ``stride: 0`` resolved for ``dataset`` (`auto_stride`) and stage 4's steps
+    scaled to the same solver work (``reproduce.steps * REFERENCE_STEPS / steps per demo``);
+    a config with a stride is returned as it is."""
+    if cfg.stride:
+        return cfg
+    from snmode_drake.metrics import strided_indices
+
+    stride = auto_stride(dataset)
+    per_demo = len(strided_indices(dataset.n_samples, stride)) - 1
+    steps = round(cfg.reproduce.steps * REFERENCE_STEPS / per_demo)
+    return cfg.replace(stride=stride, reproduce=dataclasses.replace(cfg.reproduce, steps=steps))
 
 
 def default_config(manifold: Manifold | str | None = None) -> TrainConfig:

@@ -33,6 +33,7 @@ multi-2-exp-std-pin-retuned:
   - shoot_f.shot_max=23
   - shoot_f.lambda_ms=0.4655789238436418
   - reproduce.steps=0
+  - stride=10
   config_sha256: 924f948a2de7a4c680fa8267b4c85662e66906f7d79451720556ae1aae89c537
   note: 'Best of 14 trials (trial 8, RMSE 0.0780) of a multi:2 study centred on the k = 3 config spec:multi-3-exp-std-pin-retuned2
     (trial 0, that config unchanged: 0.08142): snmode tune --dataset multi:2 --root ../shared/data/robottasks9
@@ -68,6 +69,7 @@ multi-2-exp-wide:
   - shoot_f.shot_max=23
   - shoot_f.lambda_ms=0.4655789238436418
   - reproduce.steps=0
+  - stride=10
   config_sha256: 47d1be5dba0eebe6b153f00ba67756e72ab89be8fc0dab3a18d0a24ae031c3eb
   note: 'spec:multi-2-exp-std-pin-retuned (a study''s best for k = 2, 0.0780) with its networks widened
     from 64 to 128 units (model.hidden, feature_hidden, icnn_hidden), 3 times its shoot_g steps (988 ->
@@ -102,6 +104,7 @@ multi-3-exp-std-pin-retuned:
   - shoot_f.shot_max=50
   - shoot_f.lambda_ms=4.071802695348416
   - reproduce.steps=0
+  - stride=10
   config_sha256: 1439be608dbdfcd9cdcf60e3578b610073f49db2a01110d95d0034cc945bc926
   note: 'Best of 24 trials (trial 21, RMSE 0.1267) of snmode tune --dataset multi:3 --root ../shared/data/robottasks9
     --solver exp --config spec:multi-4-exp-std-pin --trials T --timeout S --max-time-per-trial 600 --out
@@ -134,6 +137,7 @@ multi-3-exp-std-pin-retuned2:
   - shoot_f.shot_max=40
   - shoot_f.lambda_ms=2.2150027837440414
   - reproduce.steps=0
+  - stride=10
   config_sha256: 8bf63d6cf43c5b6e98be7ba1833925e06a4b63ab543623b3e328ae15f1fdceba
   note: 'Best trial (55, RMSE 0.1162) of the study that gave spec:multi-3-exp-std-pin-retuned (trial 21,
     0.1267), resumed a third time: snmode tune --dataset multi:3 --root ../shared/data/robottasks9 --solver
@@ -169,6 +173,7 @@ multi-4-exp-std-pin:
   - shoot_f.shot_max=72
   - shoot_f.lambda_ms=7.098936257405906
   - reproduce.steps=0
+  - stride=10
   config_sha256: 0bdca7457571a53b89644b97b9cc57a0ab5a28ae7c2d57051f8d046d62664206
   note: 'spec:multi-4-exp (its header: how snmode tune found it on multi:4) with standardize: scalar and
     pin_start: true added, not retuned (2026-12-17). Used for python experiments/manytasks.py multi --ks
@@ -201,6 +206,7 @@ multi-4-exp:
   - shoot_f.shot_max=72
   - shoot_f.lambda_ms=7.098936257405906
   - reproduce.steps=0
+  - stride=10
   config_sha256: 26e8609169136d6e12d7960f6a58cb61570ba9b2423cabc0c1d61f729ad03ea9
   note: 'Best of 12 trials of snmode tune --dataset multi:4 --root ../shared/data/robottasks9 --solver
     exp --config training/configs/manytasks-stable.yaml --trials 12 --timeout 1800 --out FILE 2026-12-16
@@ -235,6 +241,7 @@ rlasa2-s3-GShape-legible-exp:
   - shoot_f.shot_max=72
   - shoot_f.lambda_ms=7.098936257405906
   - reproduce.steps=0
+  - stride=10
   config_sha256: e2ada91868de84c051384bf075109e8edc7b7770d5255ffd4ea251eae3d956ad
   note: 'Best of 15 trials of snmode tune --dataset rlasa2-s3:GShape:legible --solver exp --trials 16
     --timeout 600 --out FILE 2026-12-16; record in results/tune/rlasa2-s3-GShape-legible-exp.tune.json.
@@ -268,6 +275,7 @@ rlasa2-s3-Multi_Models_4-legible-ts:
   - shoot_f.shot_max=96
   - shoot_f.lambda_ms=8.9198811562335
   - reproduce.steps=0
+  - stride=10
   config_sha256: 83d6e8472fcf78a58e156a080e2bd35be1b40542c85e03e22b8760120dc7ebb2
   note: 'Best of 59 trials of snmode tune --dataset rlasa2-s3:Multi_Models_4:legible --solver ts --trials
     12 --timeout 900 --out FILE (then the same with --trials 25, and --trials 30 --timeout 540, resuming
@@ -301,6 +309,7 @@ rlasa2-s3-WShape-legible-exp:
   - shoot_f.shot_max=57
   - shoot_f.lambda_ms=0.2245970813408307
   - reproduce.steps=0
+  - stride=10
   config_sha256: 4999e5571008bbc19e165122090f268462163d8e27288001480572a674dca19f
   note: 'Best of 50 trials of snmode tune --dataset rlasa2-s3:WShape:legible --solver exp --trials 12
     --timeout 900 --out FILE (then the same with --trials 20 --timeout 840 and --trials 30 --timeout 540,
@@ -332,6 +341,7 @@ rlasa2-spd-CShape-ambient-ts-pin:
   - shoot_f.shot_max=65
   - shoot_f.lambda_ms=0.21775508091330406
   - reproduce.steps=0
+  - stride=10
   config_sha256: c7a0182a026f9f3ca6f7b9c03ca71c3c3c9376bb430f9e57d241350b7b940142
   note: 'spec:rlasa2-spd-CShape-ambient-ts (its header: how snmode tune found it) with pin_start: true
     added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison --families rlasa2-spd:ambient
@@ -357,6 +367,7 @@ rlasa2-spd-CShape-ambient-ts-std-pin-retuned:
   - shoot_f.shot_max=89
   - shoot_f.lambda_ms=0.04669099507897425
   - reproduce.steps=0
+  - stride=10
   config_sha256: 80ec57507b1297d315a11f74e3506291f0d76ce6516831f5742a2ed086193a9c
   note: 'Best of 29 trials of snmode tune --dataset rlasa2-spd:CShape:ambient --solver ts --config spec:rlasa2-spd-CShape-ambient-ts-std-pin
     --trials 40 --timeout 2900 --max-time-per-trial 300 --out FILE 2026-12-17, beside a multi:3 study
@@ -385,6 +396,7 @@ rlasa2-spd-CShape-ambient-ts-std-pin:
   - shoot_f.shot_max=65
   - shoot_f.lambda_ms=0.21775508091330406
   - reproduce.steps=0
+  - stride=10
   config_sha256: 918aaf853daa74a17d923770104137c04f98377fcd522b8e7ec772eb19f84e49
   note: 'spec:rlasa2-spd-CShape-ambient-ts (its header: how snmode tune found it) with standardize: scalar
     and pin_start: true added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison --families
@@ -416,6 +428,7 @@ rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ev5:
   - shoot_f.lambda_ms=0.04669099507897425
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 3994e2b125bfbfdc3bce10d1cd900d2c045f486040792d4be98b0638fae3888e
   note: 'spec:rlasa2-spd-CShape-ambient-ts-wide-g4 (not tuned; 0.008512) with stage 2''s projection weight
     100 instead of 10 (lyapunov_projection), 2 times stage 3''s steps (shoot_f.steps 2628 -> 5256) and
@@ -449,6 +462,7 @@ rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ms01-ev5:
   - shoot_f.lambda_ms=0.004669099507897425
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 6a542534defcaac1d08fdaf2a3afc432fbd6f17942c7b1baac888840720e6295
   note: 'spec:rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ev5 (not tuned; 0.007608) with stage 3''s continuity
     weight times 0.1 (shoot_f.lambda_ms 0.04669 -> 0.004669), nothing else: the same change took Multi_Models_3''s
@@ -481,6 +495,7 @@ rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f4-ms01-ev5:
   - shoot_f.lambda_ms=0.004669099507897425
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 97e1a9f987f4abc71c7afdf392482714959fefc83c748e6fd8723d59efddd7df
   note: 'spec:rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ms01-ev5 (not tuned; 0.00726) with 2 times
     stage 3''s steps (shoot_f.steps 5256 -> 10512, 4 times those of -wide-g4), nothing else: -wide-g4
@@ -512,6 +527,7 @@ rlasa2-spd-CShape-ambient-ts-wide-g4:
   - shoot_f.shot_max=89
   - shoot_f.lambda_ms=0.04669099507897425
   - reproduce.steps=0
+  - stride=10
   config_sha256: 5a1423cb383ed970454d9eb20a2f56e78a1a9eb28a8ceb2a3c0a12b68bd8c1c6
   note: 'spec:rlasa2-spd-CShape-ambient-ts-wide (not tuned) with 4 times its shoot_g steps (588 -> 2352):
     its row''s g after stage 1b (0.0111) fitted worse than its final f (0.0089); nothing else changed.
@@ -544,6 +560,7 @@ rlasa2-spd-CShape-ambient-ts-wide:
   - shoot_f.shot_max=89
   - shoot_f.lambda_ms=0.04669099507897425
   - reproduce.steps=0
+  - stride=10
   config_sha256: 1b99386a8f80ec018fe2f8cf6364d08dab72f35132a72c2fe5e566c50b7e5b2a
   note: 'spec:rlasa2-spd-CShape-ambient-ts-std-pin-retuned with wider networks, longer stages and a heavier
     stage-2 projection term, nothing tuned: model.hidden, feature_hidden, icnn_hidden 64 -> 128; the learning
@@ -578,6 +595,7 @@ rlasa2-spd-CShape-ambient-ts:
   - shoot_f.shot_max=65
   - shoot_f.lambda_ms=0.21775508091330406
   - reproduce.steps=0
+  - stride=10
   config_sha256: ed1be5fde633e334d2508c5e6277426dc1b6723538d862765989c1d3e8a51f71
   note: 'Best of 30 trials of snmode tune --dataset rlasa2-spd:CShape:ambient --solver ts --trials 40
     --timeout 2700 --max-time-per-trial 300 --out FILE 2026-12-17, two studies side by side on the 2-core
@@ -605,6 +623,7 @@ rlasa2-spd-Leaf_1-ambient-ts-from-mm3:
   - shoot_f.shot_max=28
   - shoot_f.lambda_ms=1.1363333559176538
   - reproduce.steps=0
+  - stride=10
   config_sha256: ebbf27f14f6cd5bdee646182193d30fd49e774ab6f48d754a2e32a3aa90ab3a9
   note: 'snmode tune: trial 20, RMSE 0.00454838, the best of 50 complete trials (52 in all) of study rlasa2-spd-Leaf_1-ambient-ts
     in sqlite:////tmp/s17/tune/rlasa2-spd-Leaf_1-ambient-ts-mm3.db, trained in 104.0 s at 670ecf3188ce
@@ -640,6 +659,7 @@ rlasa2-spd-Leaf_1-ambient-ts-pin-retuned:
   - shoot_f.shot_max=98
   - shoot_f.lambda_ms=0.050616448630652594
   - reproduce.steps=0
+  - stride=10
   config_sha256: 5c10d2235f5d7eb1f6d4c896b56fb9d1a9d84d3384dd97c11325a06670f01181
   note: 'Best of 27 trials (trial 23, RMSE 0.0126) of snmode tune --dataset rlasa2-spd:Leaf_1:ambient
     --solver ts --config spec:rlasa2-spd-Leaf_1-ambient-ts-pin --trials 40 --timeout 2600 --max-time-per-trial
@@ -670,6 +690,7 @@ rlasa2-spd-Leaf_1-ambient-ts-pin:
   - shoot_f.shot_max=72
   - shoot_f.lambda_ms=0.2128595634137555
   - reproduce.steps=0
+  - stride=10
   config_sha256: 516d45ffac651fe4b2f7137d4abc0a45324b288529d1448a959c9881d34ee0cd
   note: 'spec:rlasa2-spd-Leaf_1-ambient-ts (its header: how snmode tune found it) with pin_start: true
     added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison --families rlasa2-spd:ambient
@@ -695,6 +716,7 @@ rlasa2-spd-Leaf_1-ambient-ts-std-pin:
   - shoot_f.shot_max=72
   - shoot_f.lambda_ms=0.2128595634137555
   - reproduce.steps=0
+  - stride=10
   config_sha256: dbfe413e47af8380b81225e04c9a70616aba05ba1ec215c3ce83c8b7ae65464e
   note: 'spec:rlasa2-spd-Leaf_1-ambient-ts (its header: how snmode tune found it) with standardize: scalar
     and pin_start: true added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison --families
@@ -726,6 +748,7 @@ rlasa2-spd-Leaf_1-ambient-ts-wide-p100-f2-ev5:
   - shoot_f.lambda_ms=1.1363333559176538
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 51a2ac78754dbe51a373742f56d6eb519ca19a95b8e97f165ec2ed2d66344356
   note: 'spec:rlasa2-spd-Leaf_1-ambient-ts-wide-p100-f2 (not tuned; 0.003703) with stage 3 evaluated every
     5 steps instead of 50 (shoot_f.eval_every), nothing else: training runs the same steps, and the best
@@ -757,6 +780,7 @@ rlasa2-spd-Leaf_1-ambient-ts-wide-p100-f2:
   - shoot_f.shot_max=28
   - shoot_f.lambda_ms=1.1363333559176538
   - reproduce.steps=0
+  - stride=10
   config_sha256: 53bbd686268be308739d738b847458c6ed3fe823c0efa09761cf401d55ebea94
   note: 'spec:rlasa2-spd-Leaf_1-ambient-ts-wide-p100 (not tuned) with 2 times its shoot_f steps (5992
     -> 11984): its row''s f after stage 2 (0.00623) was as close as its g after stage 1b (0.00618), and
@@ -790,6 +814,7 @@ rlasa2-spd-Leaf_1-ambient-ts-wide-p100:
   - shoot_f.shot_max=28
   - shoot_f.lambda_ms=1.1363333559176538
   - reproduce.steps=0
+  - stride=10
   config_sha256: 061d5c51b44488479224b7a733556d7b2dd68eaba5f906900f59e8798197cc18
   note: 'spec:rlasa2-spd-Leaf_1-ambient-ts-wide (not tuned) with lyapunov_projection 10 -> 100: its row''s
     f after stage 2 (0.0317) was 5 times its g after stage 1b (0.0062); nothing else changed. Stage figures:
@@ -822,6 +847,7 @@ rlasa2-spd-Leaf_1-ambient-ts-wide:
   - shoot_f.shot_max=28
   - shoot_f.lambda_ms=1.1363333559176538
   - reproduce.steps=0
+  - stride=10
   config_sha256: 1a2042472304b8670dd8a1e035e0439458a6148b04f6dfe92d0b5e69a979fc94
   note: 'spec:rlasa2-spd-Leaf_1-ambient-ts-from-mm3 with wider networks, longer stages and a heavier stage-2
     projection term, nothing tuned: model.hidden, feature_hidden, icnn_hidden 64 -> 128; the learning
@@ -856,6 +882,7 @@ rlasa2-spd-Leaf_1-ambient-ts:
   - shoot_f.shot_max=72
   - shoot_f.lambda_ms=0.2128595634137555
   - reproduce.steps=0
+  - stride=10
   config_sha256: cb2eef484c8e036c19b3ee40d54bef0bb201682cddcca3a7654286e9b3537f94
   note: 'Best of 18 trials of snmode tune --dataset rlasa2-spd:Leaf_1:ambient --solver ts --trials 40
     --timeout 1800 --max-time-per-trial 300 --out FILE 2026-12-17, on the 2-core machine beside other
@@ -884,6 +911,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts-pin:
   - shoot_f.shot_max=73
   - shoot_f.lambda_ms=1.9161083797721905
   - reproduce.steps=0
+  - stride=10
   config_sha256: b971491fcf1afa2e90f3e45ca6fec744b11837b4b73dd47cd1baf3785c8aaca1
   note: 'spec:rlasa2-spd-Multi_Models_3-ambient-ts (its header: how snmode tune found it) with pin_start:
     true added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison --families rlasa2-spd:ambient
@@ -911,6 +939,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5:
   - shoot_f.lambda_ms=0.3197755849393261
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 348bbcc123399dbad93cfb124ff7f43483d3a78750d6919a69055ce29711eb38
   note: 'spec:rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned (tuned; 0.002979) with one more hidden
     layer in the base network (model.depth 2 -> 3), 3 times the steps of stages 1b and 3 (shoot_g.steps
@@ -943,6 +972,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms003-ev5:
   - shoot_f.lambda_ms=0.009593267548179784
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: e69f146dc420c91939c90b3caaf61d75afe86bbe1b62629417f62478b6b127a3
   note: 'spec:rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5 (not tuned; 0.002195)
     with stage 3''s continuity weight times 0.03 (shoot_f.lambda_ms 0.3198 -> 0.009593), nothing else:
@@ -975,6 +1005,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms01-ev5:
   - shoot_f.lambda_ms=0.03197755849393261
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: d3a5fb619e815ddb70abba9052c68a83793c5de006bea60cedc06f6e4d91f18e
   note: 'spec:rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5 (not tuned; 0.002195)
     with stage 3''s continuity weight times 0.1 (shoot_f.lambda_ms 0.3198 -> 0.03198), nothing else: times
@@ -1004,6 +1035,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms03-ev5:
   - shoot_f.lambda_ms=0.09593267548179783
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 8cc30432aad0cf00df53f2d9f8377ffdc5038b338b22bd041a704bdf598a6af9
   note: 'spec:rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5 (not tuned; 0.002195)
     with stage 3''s continuity weight times 0.3 (shoot_f.lambda_ms 0.3198 -> 0.0959), nothing else. Row:
@@ -1033,6 +1065,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-p100-ev5:
   - shoot_f.lambda_ms=0.3197755849393261
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 1d83dbcec3b1eeb14c25cfb5e3351b9e15ee8d1860c20449674f90595fbe1604
   note: 'spec:rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5 (not tuned; 0.002195)
     with stage 2''s projection weight 100 instead of 1 (lyapunov_projection), nothing else: its row ends
@@ -1060,6 +1093,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned:
   - shoot_f.shot_max=39
   - shoot_f.lambda_ms=0.3197755849393261
   - reproduce.steps=0
+  - stride=10
   config_sha256: 810c71e9e9a0c5db230cc71385c1984e61a15ecb93dd5fff91c5187211a548ac
   note: 'Best of 146 trials (trial 108, RMSE 0.00298) of a study centred on the std-pin config: snmode
     tune --dataset rlasa2-spd:Multi_Models_3:ambient --solver ts --config spec:rlasa2-spd-Multi_Models_3-ambient-ts-std-pin
@@ -1090,6 +1124,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin:
   - shoot_f.shot_max=73
   - shoot_f.lambda_ms=1.9161083797721905
   - reproduce.steps=0
+  - stride=10
   config_sha256: 740cb342bde76b622c8159bc3cc1b5b8776a6667b7f7d12011c19517727d51fc
   note: 'spec:rlasa2-spd-Multi_Models_3-ambient-ts (its header: how snmode tune found it) with standardize:
     scalar and pin_start: true added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison
@@ -1120,6 +1155,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts-wide:
   - shoot_f.shot_max=39
   - shoot_f.lambda_ms=0.3197755849393261
   - reproduce.steps=0
+  - stride=10
   config_sha256: 000ba6ccf94fd9435351f1ada70ff018199b7d89cce928314f808bff8105c3f0
   note: 'spec:rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned with wider networks, longer stages
     and a heavier stage-2 projection term, nothing tuned: model.hidden, feature_hidden, icnn_hidden 64
@@ -1154,6 +1190,7 @@ rlasa2-spd-Multi_Models_3-ambient-ts:
   - shoot_f.shot_max=73
   - shoot_f.lambda_ms=1.9161083797721905
   - reproduce.steps=0
+  - stride=10
   config_sha256: bfad1f9c1ba8cf61f2a393c78480d220cb4d7dea1343e428af10517e4037edb6
   note: 'Best of 24 trials of snmode tune --dataset rlasa2-spd:Multi_Models_3:ambient --solver ts --trials
     40 --timeout 2700 --max-time-per-trial 300 --out FILE 2026-12-17, two studies side by side on the
@@ -1187,6 +1224,7 @@ rlasa2-spd-Sshape-ambient-dc-wide-flr3-f4-ev5:
   - shoot_f.lambda_ms=0.10372811102309874
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 6081e9c21156a29d2e443c93199da162a0495b345630d0414b4f75452d008b10
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ev5 (not tuned; 0.005432 with TS) with the DC
     solver instead of TS, nothing else: with the default config DC gave Sshape 0.02822 and TS 0.02991
@@ -1213,6 +1251,7 @@ rlasa2-spd-Sshape-ambient-ts-from-mm3:
   - shoot_f.shot_max=35
   - shoot_f.lambda_ms=0.10372811102309874
   - reproduce.steps=0
+  - stride=10
   config_sha256: 25ad1c10a1baa9d96f27168bddf104bbd0c7d07cd3f652afb9d77c74c7aa3dc0
   note: 'snmode tune: trial 19, RMSE 0.00801629, the best of 24 complete trials (24 in all) of study rlasa2-spd-Sshape-ambient-ts
     in sqlite:////tmp/s17/tune/rlasa2-spd-Sshape-ambient-ts-mm3.db, trained in 77.3 s at e3b2ca985020
@@ -1245,6 +1284,7 @@ rlasa2-spd-Sshape-ambient-ts-pin:
   - shoot_f.shot_max=51
   - shoot_f.lambda_ms=0.2361460571389542
   - reproduce.steps=0
+  - stride=10
   config_sha256: 44c38f750538f7581fdfd3efe00d32edc637a75611a8dfcc3a3836c58b446eb1
   note: 'spec:rlasa2-spd-Sshape-ambient-ts (its header: how snmode tune found it) with pin_start: true
     added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison --families rlasa2-spd:ambient
@@ -1270,6 +1310,7 @@ rlasa2-spd-Sshape-ambient-ts-std-pin-retuned:
   - shoot_f.shot_max=40
   - shoot_f.lambda_ms=0.0492964660863933
   - reproduce.steps=0
+  - stride=10
   config_sha256: 45234529f377afd96995ec7f6bd8b47be0afdc9f617154cd84465e1d66435230
   note: 'Best of 34 trials (trial 26, RMSE 0.0082) of snmode tune --dataset rlasa2-spd:Sshape:ambient
     --solver ts --config spec:rlasa2-spd-Sshape-ambient-ts-std-pin --trials 40 --timeout 2900 --max-time-per-trial
@@ -1298,6 +1339,7 @@ rlasa2-spd-Sshape-ambient-ts-std-pin:
   - shoot_f.shot_max=51
   - shoot_f.lambda_ms=0.2361460571389542
   - reproduce.steps=0
+  - stride=10
   config_sha256: 456a677f27d964cb0fffbbbf72ae3c127fc32185c78b53c77ef947d141dfb9c7
   note: 'spec:rlasa2-spd-Sshape-ambient-ts (its header: how snmode tune found it) with standardize: scalar
     and pin_start: true added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison --families
@@ -1329,6 +1371,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-ev5:
   - shoot_f.lambda_ms=0.10372811102309874
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: b399c99463306a77177edbd87568f5b6895b24525a81fab4dd0744c8b30dcc5a
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide (not tuned; 0.006542) with 3 times stage 3''s learning
     rate (shoot_f.lr, back to that of the config the wide recipe started from) and stage 3 evaluated every
@@ -1363,6 +1406,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f16-ms02-ev5:
   - shoot_f.lambda_ms=0.02074562220461975
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: a1550196aef56e59434cf302e29383c0dfab6a4eb330691f14ba258adbc9718a
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms02-ev5 (not tuned; 0.005026) with 2 times stage
     3''s steps (shoot_f.steps 22400 -> 44800, 16 times those of -wide-flr3-ev5), nothing else: at the
@@ -1395,6 +1439,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f16-ms03-ev5:
   - shoot_f.lambda_ms=0.03111843330692962
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 80053132827a0f2db69b77a62a5cee2f4145df64ccd9181fc99e0bd27af3f1b5
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-ev5 (not tuned; 0.005075) with 2 times stage
     3''s steps (shoot_f.steps 22400 -> 44800, 16 times those of -wide-flr3-ev5), nothing else: 4 and 8
@@ -1427,6 +1472,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f2-ev5:
   - shoot_f.lambda_ms=0.10372811102309874
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: e1a8353b2cc1814ee86a4b6350ee89464dc06daeadebf64703c9779eb70c23d9
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-ev5 (not tuned; 0.006103) with 2 times stage 3''s
     steps (shoot_f.steps 2800 -> 5600), nothing else: stage 3 is where Sshape''s f improves (g 0.006917
@@ -1459,6 +1505,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f32-ms02-ev5:
   - shoot_f.lambda_ms=0.02074562220461975
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 5cf4dcf18bb55d3ab60b8cb2188e4381544c520a347f167a619180a5b51601b7
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms02-ev5 (not tuned; 0.005026) with 4 times stage
     3''s steps (shoot_f.steps 22400 -> 89600, 32 times those of -wide-flr3-ev5), nothing else: at the
@@ -1491,6 +1538,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ev5:
   - shoot_f.lambda_ms=0.10372811102309874
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: aee9f2a44c025c081415fdc71bd12f5b55bc576e8f1b71a0f3758895da74fd02
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f2-ev5 (not tuned; 0.005667) with 2 times stage 3''s
     steps again (shoot_f.steps 5600 -> 11200, 4 times those of -wide-flr3-ev5), nothing else: doubling
@@ -1523,6 +1571,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ms01-ev5:
   - shoot_f.lambda_ms=0.010372811102309875
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 3367cd3b2a549b90185518daa29d3ea093ecb9d9105b02f5b64f0a779f6d47bc
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ev5 (not tuned; 0.005432) with stage 3''s continuity
     weight times 0.1 (shoot_f.lambda_ms 0.1037 -> 0.01037), nothing else: the same change took Multi_Models_3''s
@@ -1555,6 +1604,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ms3-ev5:
   - shoot_f.lambda_ms=0.3111843330692962
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 083e2286e60c89d7d5e411bf2291d6c9efec4dca061264c8661d8c6220d6910d
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ev5 (not tuned; 0.005432) with stage 3''s continuity
     weight times 3 (shoot_f.lambda_ms 0.1037 -> 0.3112), nothing else: times 0.1 (-ms01) gave 0.00558.
@@ -1586,6 +1636,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ev5:
   - shoot_f.lambda_ms=0.10372811102309874
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 5f942a46bc3fb7ff85e5321d0bf7f16e287d0889a3502ec9d4e934deaaab044d
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ev5 (not tuned; 0.005432) with 2 times stage 3''s
     steps again (shoot_f.steps 11200 -> 22400, 8 times those of -wide-flr3-ev5), nothing else: 2 and 4
@@ -1618,6 +1669,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms01-ev5:
   - shoot_f.lambda_ms=0.010372811102309875
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 3e56d1631018a08d3ba62a64f92b6ffbd1ac11ec979d29d0332cb072a2f65cf4
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ev5 (not tuned; 0.00535) with stage 3''s continuity
     weight times 0.1 (shoot_f.lambda_ms 0.1037 -> 0.01037), nothing else: times 0.3 had given 0.005075
@@ -1650,6 +1702,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms02-ev5:
   - shoot_f.lambda_ms=0.02074562220461975
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 41e053737fbb79d4497cf9463c3e46b2a4aad7f779cb91bee361c7a8e5f5301a
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ev5 (not tuned; 0.00535) with stage 3''s continuity
     weight times 0.2 (shoot_f.lambda_ms 0.1037 -> 0.02075), nothing else: times 0.3 and 0.1 had given
@@ -1682,6 +1735,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-ev5:
   - shoot_f.lambda_ms=0.03111843330692962
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: fc59ae233c66de3e6c72e5bd20ee7296f103d9ccb958d3b3f2ab18d48e63eab9
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ev5 (not tuned; 0.00535) with stage 3''s continuity
     weight times 0.3 (shoot_f.lambda_ms 0.1037 -> 0.03112), nothing else: on CShape times 0.1 came out
@@ -1715,6 +1769,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-lf001-ev5:
   - shoot_f.lambda_ms=0.03111843330692962
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: f03606062ee5944f4b5200f5ace546a7a396cb0c26df253373455b7157addbb8
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-ev5 (not tuned; 0.005075) with stage 3''s
     learning rate decayed by its cosine to 0.01 of itself instead of 0.1 (shoot_f.lr_final), nothing else:
@@ -1747,6 +1802,7 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr6-f8-ms03-ev5:
   - shoot_f.lambda_ms=0.03111843330692962
   - shoot_f.eval_every=5
   - reproduce.steps=0
+  - stride=10
   config_sha256: 43b3a898f6271693e96386d96baa97f6d343d9e71c234ae9ee49f4ed18a3599d
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-ev5 (not tuned; 0.005075) with 2 times stage
     3''s learning rate (shoot_f.lr 1.0006e-4 -> 2.0012e-4, 6 times that of -wide), nothing else: that
@@ -1778,6 +1834,7 @@ rlasa2-spd-Sshape-ambient-ts-wide:
   - shoot_f.shot_max=35
   - shoot_f.lambda_ms=0.10372811102309874
   - reproduce.steps=0
+  - stride=10
   config_sha256: 1e12a910f65d13fbadff9d7fcc25f3b074a700831dc451cc7aae5d3cc034cbf0
   note: 'spec:rlasa2-spd-Sshape-ambient-ts-from-mm3 with wider networks, longer stages and a heavier stage-2
     projection term, nothing tuned: model.hidden, feature_hidden, icnn_hidden 64 -> 128; the learning
@@ -1811,6 +1868,7 @@ rlasa2-spd-Sshape-ambient-ts:
   - shoot_f.shot_max=51
   - shoot_f.lambda_ms=0.2361460571389542
   - reproduce.steps=0
+  - stride=10
   config_sha256: 13754fec59e18c6d14398b71b30959b7386a14fcb75ffa42c1083069a0b2a760
   note: 'Best of 22 trials of snmode tune --dataset rlasa2-spd:Sshape:ambient --solver ts --trials 40
     --timeout 1800 --max-time-per-trial 300 --out FILE 2026-12-17, two studies side by side on the 2-core
@@ -1838,6 +1896,7 @@ rlasa2-spd-Zshape-ambient-ts-from-mm3:
   - shoot_f.shot_max=20
   - shoot_f.lambda_ms=0.047594918788025235
   - reproduce.steps=0
+  - stride=10
   config_sha256: bcbd025ea5dc8cdf030937d930e896ceefdb65cf2cd710c687b2119a744f4b1c
   note: 'snmode tune: trial 36, RMSE 0.00671457, the best of 52 complete trials (53 in all) of study rlasa2-spd-Zshape-ambient-ts
     in sqlite:////tmp/s17/tune/rlasa2-spd-Zshape-ambient-ts-mm3.db, trained in 60.9 s at ceb7e52df1c0
@@ -1871,6 +1930,7 @@ rlasa2-spd-Zshape-ambient-ts-pin:
   - shoot_f.shot_max=55
   - shoot_f.lambda_ms=0.8710533409552492
   - reproduce.steps=0
+  - stride=10
   config_sha256: ab457365ed214c287c7fb59be16101633ce1d73d66b91517c57a34464d5106d6
   note: 'spec:rlasa2-spd-Zshape-ambient-ts (its header: how snmode tune found it) with pin_start: true
     added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison --families rlasa2-spd:ambient
@@ -1896,6 +1956,7 @@ rlasa2-spd-Zshape-ambient-ts-std-pin-retuned:
   - shoot_f.shot_max=31
   - shoot_f.lambda_ms=0.18308964668967978
   - reproduce.steps=0
+  - stride=10
   config_sha256: 0c71dee9ee2ea7163ca831615d14416cf8fbe515f3b0aa774d682eda57f800c0
   note: 'Best of 17 trials (trial 4, RMSE 0.0099) of snmode tune --dataset rlasa2-spd:Zshape:ambient --solver
     ts --config spec:rlasa2-spd-Zshape-ambient-ts-std-pin --trials 30 --timeout 1500 --max-time-per-trial
@@ -1923,6 +1984,7 @@ rlasa2-spd-Zshape-ambient-ts-std-pin:
   - shoot_f.shot_max=55
   - shoot_f.lambda_ms=0.8710533409552492
   - reproduce.steps=0
+  - stride=10
   config_sha256: 1c6fc8ff8b9d017043b3abe1cfa3bb2928298980ab10333bddfc5a8be02b0f25
   note: 'spec:rlasa2-spd-Zshape-ambient-ts (its header: how snmode tune found it) with standardize: scalar
     and pin_start: true added, not retuned (2026-12-17). Row: python experiments/lasa.py comparison --families
@@ -1953,6 +2015,7 @@ rlasa2-spd-Zshape-ambient-ts-wide:
   - shoot_f.shot_max=20
   - shoot_f.lambda_ms=0.047594918788025235
   - reproduce.steps=0
+  - stride=10
   config_sha256: 27af3211219979d2e6e7a3a7ae188e70070b45970dec666919180d91b896d518
   note: 'spec:rlasa2-spd-Zshape-ambient-ts-from-mm3 with wider networks, longer stages and a heavier stage-2
     projection term, nothing tuned: model.hidden, feature_hidden, icnn_hidden 64 -> 128; the learning
@@ -1990,6 +2053,7 @@ rlasa2-spd-Zshape-ambient-ts:
   - shoot_f.shot_max=55
   - shoot_f.lambda_ms=0.8710533409552492
   - reproduce.steps=0
+  - stride=10
   config_sha256: 51cde3e27fad5aa6eb128498fd5f341d15129e32dcd0dda26b79eecd616c0739
   note: 'Best of 22 trials of snmode tune --dataset rlasa2-spd:Zshape:ambient --solver ts --trials 40
     --timeout 1800 --max-time-per-trial 300 --out FILE 2026-12-17, two studies side by side on the 2-core

@@ -59,7 +59,7 @@ from snmode_drake.datasets import Dataset
 from snmode_drake.metrics import strided_indices
 from snmode_drake.nmode import SNMODE
 from snmode_drake.solvers import odeint
-from training.config import STAGE_TITLES, STAGES, StageConfig, TrainConfig
+from training.config import STAGE_TITLES, STAGES, StageConfig, TrainConfig, for_dataset
 from training.scaling import input_standardization, rescale_model, scaled_dataset, spd_scale
 
 # Consecutive steps with a non-finite loss after which training stops (the equilibrium
@@ -234,6 +234,7 @@ class Trainer:
             )
         if max_time is not None and not (max_time > 0 and math.isfinite(max_time)):
             raise ValueError(f"max_time: must be a positive number of seconds, got {max_time!r}")
+        config = for_dataset(config, dataset)  # stride 0: from the demos
         # SPD data train at unit scale and the model is folded back exactly (training.scaling)
         self.scale = spd_scale(dataset)
         self.ds = scaled_dataset(dataset, self.scale)

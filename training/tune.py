@@ -95,7 +95,14 @@ import optuna
 
 from snmode_drake.fileio import write_atomic
 from training.commands import check_writable, sigterm_as_interrupt
-from training.config import STAGES, ConfigError, TrainConfig, config_from_dict, dump_config
+from training.config import (
+    STAGES,
+    ConfigError,
+    TrainConfig,
+    config_from_dict,
+    dump_config,
+    for_dataset,
+)
 
 if TYPE_CHECKING:
     from snmode_drake.datasets import Dataset
@@ -283,7 +290,7 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
         max_time_per_trial=args.max_time,
         seed=args.seed,
         sampler_seed=args.seed if args.sampler_seed is None else args.sampler_seed,
-        max_shot=max_shot_length(ds.n_samples, base.stride),
+        max_shot=max_shot_length(ds.n_samples, for_dataset(base, ds).stride),
         command=_command(args),
         base_path=args.config,
         base_sets=sets,

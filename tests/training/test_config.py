@@ -43,7 +43,7 @@ def test_partial_yaml_applies_over_the_manifold_defaults(tmp_path):
     [
         ({"solverr": "exp"}, "solverr: unknown key"),
         ({"solver": "rk45"}, "unknown solver 'rk45'"),
-        ({"stride": 0}, "stride: must be an integer >= 1"),
+        ({"stride": -1}, "stride: must be an integer >= 0"),
         ({"shoot_f": {"lr": -1}}, r"shoot_f.lr: must be a finite number > 0"),
         ({"shoot_f": {"shot_min": 9, "shot_max": 3}}, "shot_min <= shot_max"),
         ({"shoot_g": {"stepz": 3}}, "shoot_g.stepz: unknown key"),
@@ -84,3 +84,46 @@ def test_every_committed_config_loads(path):
     cfg = load_config(path)
     assert cfg.stage("shoot_f").steps > 0 or cfg.direct
     assert cfg.solver in ("ts", "exp", "dc")
+
+
+def test_stride_0_takes_one_step_per_step_length_of_the_demos_path():
+    """``stride: 0`` resolves per dataset: about one solver step per `AUTO_STEP_LENGTH` of
+    the mean path, clamped to `AUTO_STEPS` per demo, and stage 4's steps scaled to do the
+    solver work of ``reproduce.steps`` at `REFERENCE_STEPS` steps per demo."""
+    import numpy as np
+
+    from snmode_drake.datasets import Dataset
+    from snmode_drake.manifolds import get_manifold
+    from training.config import (
+        AUTO_STEP_LENGTH,
+        AUTO_STEPS,
+        REFERENCE_STEPS,
+        auto_stride,
+        default_config,
+        for_dataset,
+    )
+
+    m = get_manifold("R2")
+    t = np.linspace(0.0, 1.0, 1001)
+
+    def line(length):  # two straight demos of this length ending at the origin
+        s = (1 - t)[:, None] * np.array([length, 0.0])
+        return Dataset("line", m, np.stack([s, 0.5 * s + s[::-1] * 0]), t, np.zeros(2))
+
+    cfg = default_config("R2")
+    assert cfg.stride == 0
+    for length, per_demo in (
+        (0.1, AUTO_STEPS[0]),
+        (50 * AUTO_STEP_LENGTH / 0.75, 50),
+        (100.0, AUTO_STEPS[1]),
+    ):
+        ds = line(length)
+        stride = auto_stride(ds)
+        assert stride == round(1000 / per_demo), (length, stride)
+        got = for_dataset(cfg, ds)
+        n = len(range(0, 1001, stride)) - 1 + (1000 % stride != 0)
+        assert got.stride == stride
+        assert got.reproduce.steps == round(cfg.reproduce.steps * REFERENCE_STEPS / n)
+        assert for_dataset(got, ds) == got  # a resolved config stays as it is
+    explicit = cfg.replace(stride=7)
+    assert for_dataset(explicit, line(1.0)) is explicit

@@ -34,3 +34,5 @@ pin_start: false
 reproduce: {steps: 0}
 lyapunov_projection: 1.0
 lyapunov_keep_best: false
+# the stride before it came from the demos (stride 0, training/config.py), pinned
+stride: 10

@@ -20,3 +20,5 @@ shooting_method: euler
 standardize: none
 pin_start: false
 reproduce: {steps: 0}
+# the stride before it came from the demos (stride 0, training/config.py), pinned
+stride: 10
