@@ -263,6 +263,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    from snmode_drake.cli import run_main
+    from snmode_drake.scripting import run_main
 
     raise SystemExit(run_main(main))

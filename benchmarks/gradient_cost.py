@@ -128,7 +128,7 @@ def write_json(args, times: dict, med: dict, paired: float) -> None:
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     try:
-        from training.commands import git_commit
+        from snmode_drake.scripting import git_commit
 
         data["commit"] = git_commit()
     except ImportError:
@@ -139,6 +139,6 @@ def write_json(args, times: dict, med: dict, paired: float) -> None:
 
 
 if __name__ == "__main__":
-    from snmode_drake.cli import run_main
+    from snmode_drake.scripting import run_main
 
     raise SystemExit(run_main(main))

@@ -259,6 +259,6 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.path.insert(0, str(ROOT))
-    from snmode_drake.cli import run_main
+    from snmode_drake.scripting import run_main
 
     raise SystemExit(run_main(main))

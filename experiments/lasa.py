@@ -325,7 +325,7 @@ def floor(args) -> int:
     """The ``floor`` experiment (module docstring)."""
     from experiments.report import PAPER_BEST
     from snmode_drake.datasets import load
-    from training.commands import git_commit, machine
+    from snmode_drake.scripting import git_commit, machine
 
     out = Path(args.out) if args.out else RESULTS / "lasa-floor.json"
     rows = []
@@ -408,7 +408,7 @@ def main(argv=None) -> int:
     ap.add_argument("--models", default=None, help="model folder (default results/models)")
     args = ap.parse_args(argv)
     args.argv = argv
-    from training.commands import git_commit
+    from snmode_drake.scripting import git_commit
 
     git_commit()  # rows name the tree as the run starts, whatever is edited while it runs
     args.families = args.families or DEFAULT_FAMILIES[args.experiment]
@@ -436,7 +436,7 @@ def main(argv=None) -> int:
         return floor(args)
     if args.fine_tune is not None and args.fine_tune < 1:
         ap.error(f"--fine-tune: a positive number of steps, got {args.fine_tune}")
-    from training.commands import sigterm_as_interrupt
+    from snmode_drake.scripting import sigterm_as_interrupt
 
     out = Path(args.out) if args.out else RESULTS / f"{args.experiment}.csv"
     rows = read_rows(out)
@@ -476,6 +476,6 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.path.insert(0, str(ROOT))
-    from snmode_drake.cli import run_main
+    from snmode_drake.scripting import run_main
 
     raise SystemExit(run_main(main))

@@ -121,7 +121,7 @@ from experiments.lasa import (  # noqa: E402
     repo_relative,
     write_rows,
 )
-from training.commands import sigterm_as_interrupt  # noqa: E402
+from snmode_drake.scripting import sigterm_as_interrupt  # noqa: E402
 from training.run_specs import config_name, config_path  # noqa: E402
 
 RESULTS = ROOT / "results"
@@ -420,7 +420,7 @@ def run_isolated(spec: dict) -> dict:
     memory); KeyboardInterrupt if the job was interrupted, JobFailed if it failed."""
     with tempfile.TemporaryDirectory(prefix="manytasks-") as tmp:
         spec_path, out_path = Path(tmp) / "spec.json", Path(tmp) / "row.json"
-        from training.commands import git_commit
+        from snmode_drake.scripting import git_commit
 
         spec_path.write_text(json.dumps({"job": spec, "commit": git_commit()}))
         proc = subprocess.run(
@@ -435,7 +435,7 @@ def run_isolated(spec: dict) -> dict:
 
 
 def _child_main(spec_path: str, out_path: str) -> int:
-    from training.commands import pin_commit
+    from snmode_drake.scripting import pin_commit
 
     spec = json.loads(Path(spec_path).read_text())
     pin_commit(spec["commit"])  # the tree as the runner started, not as it is now
@@ -708,7 +708,7 @@ def cmd_fit(args) -> int:
             if _f(r.get(col)) is None:
                 raise UsageError(f"fit: {src}: a row has no number in column {col!r}: {r}")
     summary = fit_summary(rows)
-    from training.commands import git_commit, machine
+    from snmode_drake.scripting import git_commit, machine
 
     summary = {
         "command": args.command,
@@ -1154,7 +1154,7 @@ def cmd_profile(args) -> int:
         print_profile(profiles[key])
         return 0
     from snmode_drake.evaluate import load_dataset
-    from training.commands import git_commit, machine
+    from snmode_drake.scripting import git_commit, machine
     from training.config import ConfigError, for_dataset
     from training.run_specs import resolve
 
@@ -1213,9 +1213,9 @@ def cmd_profile(args) -> int:
 # --- stability: verify and the field sweep --------------------------------------------------
 def cmd_stability(args) -> int:
     from snmode_drake.runtime import load_model
+    from snmode_drake.scripting import git_commit, machine
     from snmode_drake.sweep import field_sweep, plot_basin
     from snmode_drake.verify import verify
-    from training.commands import git_commit, machine
 
     for name in ("starts", "max_steps", "points"):
         v = getattr(args, name)
@@ -1293,7 +1293,7 @@ def cmd_stability(args) -> int:
 # --- floor -------------------------------------------------------------------------------------
 def cmd_floor(args) -> int:
     from snmode_drake.datasets import load
-    from training.commands import git_commit, machine
+    from snmode_drake.scripting import git_commit, machine
 
     ks = parse_ks(args.ks)
     try:
@@ -1434,7 +1434,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     args.command = _command(argv)
-    from training.commands import git_commit
+    from snmode_drake.scripting import git_commit
 
     git_commit()  # rows name the tree as the run starts, whatever is edited while it runs
     handler = {
@@ -1454,6 +1454,6 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.path.insert(0, str(ROOT))
-    from snmode_drake.cli import run_main
+    from snmode_drake.scripting import run_main
 
     raise SystemExit(run_main(main))

@@ -183,8 +183,9 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
     out += [
         "One config for every row, the default of `training/config.py` (`snmode train "
         "--dataset NAME` with nothing else), seed 0, no selection: one trial per row. "
-        "`rmse` is the model's own discretisation (its solver, midpoint steps on every 10th "
-        "sample), `flow` its continuous flow (RK4 at every sample, by the numpy runtime), "
+        "`rmse` is the model's own discretisation (its solver, midpoint steps at its stride: "
+        "every 10th sample until stop 25, from the demos since, `training.config.for_dataset`), "
+        "`flow` its continuous flow (RK4 at every sample, by the numpy runtime), "
         "what the robot follows. SDS-RM: `../shared/baselines/sdsrm.csv` (best of 6-20 GMM "
         "fits per shape), `grid` on every 10th sample, `full` at every sample; for the "
         "`:ambient` SPD rows also its stronger `scale20` variant. `beats` compares the flows: "
@@ -922,6 +923,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from snmode_drake.cli import run_main
+    from snmode_drake.scripting import run_main
 
     raise SystemExit(run_main(main))

@@ -9,13 +9,12 @@ sets its handler with ``set_defaults(handler=...)``. A handler takes the parsed
 from __future__ import annotations
 
 import argparse
-import os
-import select
 import sys
 from collections.abc import Callable, Sequence
 
 from snmode_drake import __version__
 from snmode_drake.fileio import bad_input
+from snmode_drake.scripting import run_main
 
 
 def _run_demo(args: argparse.Namespace) -> int:
@@ -882,36 +881,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(handler(args) or 0)
 
     return run_main(dispatch)
-
-
-def run_main(fn: Callable[[], int | None]) -> int:
-    """``fn()``'s exit code (None counts as 0), ending quietly with 141 when whoever read
-    stdout has gone and with 130 and one line on Ctrl-C (no traceback; outputs are written
-    atomically, so none is left half-written): the CLI and the scripts of ``experiments/`` and
-    ``benchmarks/`` run their ``main`` through it (``python experiments/report.py | head``)."""
-    try:
-        code = int(fn() or 0)
-        sys.stdout.flush()
-        return code
-    except KeyboardInterrupt:
-        print(f"{os.path.basename(sys.argv[0])}: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        if not _stdout_gone():
-            raise  # a pipe of the command's own (a subprocess, a database connection)
-        # Whoever read stdout has gone (`snmode eval MODEL | head`): stop quietly with the status a
-        # shell gives a command killed by SIGPIPE, and point stdout at /dev/null so that the
-        # interpreter's final flush does not fail again.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return 128 + 13
-
-
-def _stdout_gone() -> bool:
-    """Whether stdout is a pipe or socket whose reader has closed it (poll reports an error)."""
-    try:
-        poller = select.poll()
-        poller.register(sys.stdout.fileno(), select.POLLOUT)
-        return any(events & select.POLLERR for _, events in poller.poll(0))
-    except (AttributeError, OSError, ValueError):  # no poll (Windows), or stdout has no fd
-        return False

@@ -70,6 +70,7 @@ def test_systems_and_diagrams_never_import_torch(path):
 
 def test_runtime_import_leaves_torch_out():
     modules = ["snmode_drake", "snmode_drake.manifolds", "snmode_drake.solvers"]
+    modules += ["snmode_drake.scripting", "snmode_drake.cli"]  # what every script imports
     missing = [m for m in modules if importlib.util.find_spec(m) is None]
     if missing:
         pytest.skip(f"not written yet: {missing}")
@@ -78,7 +79,7 @@ def test_runtime_import_leaves_torch_out():
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120
     )
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == "False", "importing the numpy runtime pulled in torch"
+    assert proc.stdout.strip() == "False", "importing the runtime or the CLI pulled in torch"
 
 
 #: modules a dependency imports when they are installed (numba: ``coverage``), which

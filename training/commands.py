@@ -11,42 +11,21 @@ input, 1 when training diverged.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import os
-import platform
 import shlex
-import signal
-import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
+from snmode_drake.scripting import (  # noqa: F401  (re-exported: the scripts' old imports)
+    git_commit,
+    machine,
+    pin_commit,
+    sigterm_as_interrupt,
+)
+
 #: stretches of steps per stage that a model file's learning curves keep (`training_curves`)
 CURVE_POINTS = 200
-
-
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
-
-
-@contextlib.contextmanager
-def sigterm_as_interrupt():
-    """Inside, SIGTERM stops the work as Ctrl-C does (a KeyboardInterrupt), so that what the
-    work saves on Ctrl-C is saved on SIGTERM too. SIGTERM is what ``kill``, ``timeout`` and
-    batch schedulers (SLURM at a job's time limit) send, and a background job started by a
-    shell ignores SIGINT. The previous handler is back on leaving, so a second SIGTERM while
-    the results are written ends the process at once. Outside the main thread (where Python
-    cannot set handlers) it changes nothing."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def check_writable(path: str, flag: str = "--out") -> Path:
@@ -56,53 +35,6 @@ def check_writable(path: str, flag: str = "--out") -> Path:
     from snmode_drake.fileio import check_output
 
     return check_output(path, flag, force=True)
-
-
-_COMMIT: list = []  # git_commit's answer in this process, once asked (or pinned)
-
-
-def git_commit() -> str | None:
-    """The commit of the source tree this code runs from (``+dirty`` if modified), as it was
-    at this process's first call: the entry points call it before any work, so that a file
-    edited while a long job runs does not stamp the job's results with a tree that did not
-    make them."""
-    if not _COMMIT:
-        _COMMIT.append(_git_describe())
-    return _COMMIT[0]
-
-
-def pin_commit(commit: str | None) -> None:
-    """Make `git_commit` answer ``commit`` in this process: a job's own process, given the
-    commit its parent saw as the run started."""
-    _COMMIT[:] = [commit]
-
-
-def _git_describe() -> str | None:
-    here = Path(__file__).resolve().parent
-    try:
-        rev = subprocess.run(
-            ["git", "rev-parse", "--short=12", "HEAD"],
-            cwd=here,
-            capture_output=True,
-            text=True,
-            timeout=5,
-        )
-        if rev.returncode != 0:
-            return None
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=here,
-            capture_output=True,
-            text=True,
-            timeout=5,
-        )
-        return rev.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
-    except (OSError, subprocess.SubprocessError):
-        return None
-
-
-def machine() -> str:
-    return f"{platform.node()} ({platform.machine()}, {os.cpu_count()} CPUs, {platform.system()})"
 
 
 def prepare(args: argparse.Namespace):

@@ -94,7 +94,8 @@ import numpy as np
 import optuna
 
 from snmode_drake.fileio import write_atomic
-from training.commands import check_writable, sigterm_as_interrupt
+from snmode_drake.scripting import sigterm_as_interrupt
+from training.commands import check_writable
 from training.config import (
     STAGES,
     ConfigError,
@@ -423,7 +424,7 @@ class Objective:
     """Trains one model per trial and returns its RMSE (see the module docstring)."""
 
     def __init__(self, job: TuneJob):
-        from training.commands import git_commit, machine
+        from snmode_drake.scripting import git_commit, machine
 
         self.job = job
         self.commit = git_commit()
