@@ -1,0 +1,37 @@
+"""What the commands' parsers share: help texts, defaults and the ``--set`` option."""
+
+from __future__ import annotations
+
+import argparse
+
+DATASET_HELP = (
+    "dataset name (e.g. rlasa2-s3:GShape; `snmode data list`) or a file of your own "
+    "demonstrations: .npz (Dataset.save_npz layout) or .csv (with --manifold); append "
+    "+trimmed to take each demo's leading rest away (shelving+trimmed)"
+)
+
+
+ROOT_HELP = "folder of the RoboTasks9 .npy files (default: $SNMODE_ROBOTTASKS9)"
+
+
+#: the defaults of `snmode simulate` and `snmode record`: the demo's (`diagrams.demo.DURATION`,
+#: `diagrams.demo.RECORD_DURATION`), long enough for the embedded model to converge; written
+#: here so that parsing does not import Drake
+SIMULATE_DURATION = 20.0
+
+
+RECORD_DURATION = 8.0
+
+
+FORCE_HELP = "replace output files that exist already (without it they are refused, exit 2)"
+
+
+def add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--set",
+        action="append",
+        default=None,
+        metavar="KEY=VALUE",
+        help="change one config entry over --config, e.g. --set shoot_f.steps=44800 or --set "
+        "solver=ts (repeatable; KEY is a field or stage.field of training/config.py)",
+    )

@@ -1,0 +1,130 @@
+"""``snmode sweep``: convergence over many initial conditions (field or robot)."""
+
+from __future__ import annotations
+
+import argparse
+
+from snmode_drake.cli.common import FORCE_HELP
+
+
+def _run_sweep(args: argparse.Namespace) -> int:
+    if args.level == "robot":
+        try:
+            from diagrams.sweep import run_sweep_robot
+        except ImportError as e:  # drake missing
+            print(f"snmode sweep: --level robot needs the drake extra ({e})")
+            return 2
+        return run_sweep_robot(args)
+    from snmode_drake.sweep import run_sweep_field
+
+    return run_sweep_field(args)
+
+
+def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
+    from snmode_drake.sampling import BOX_HALF_WIDTH, SPD_RADIUS
+    from snmode_drake.solvers import METHODS, SOLVERS
+    from snmode_drake.sweep import MAX_STEPS, TOL
+
+    p = subparsers.add_parser(
+        "sweep",
+        help="stability sweep over initial conditions: the field alone, or the robot in Drake",
+        description=(
+            "--level field (default; numpy only): integrate the learned field alone on its "
+            "manifold from --starts starts (uniform on sphere parts, all of S3; a box around x_e "
+            "on Euclidean parts; a geodesic ball on SPD parts), all at once with error-controlled "
+            "steps, and report the convergence fraction (d(x(T), x_e) <= --tol), the time to "
+            "converge, the empirical exponential rate of V against alpha, the bound "
+            "V <= V0 exp(-alpha t) and the worst increase of V between steps; starts on the cut "
+            "locus of x_e (f = 0 there) are counted apart. --level robot (Drake): closed-loop "
+            "Panda rollouts from --joint-starts perturbed joint configurations and --pose-starts "
+            "perturbed end-effector poses (solved by IK), in parallel over --workers processes, "
+            "with a CSV and plots in --out-dir. Exit status 0 when every start (off the cut "
+            "locus; reachable) converged, 1 otherwise, 2 on bad input."
+        ),
+    )
+    p.add_argument("model", help="model file (.npz) written by snmode")
+    p.add_argument(
+        "--level",
+        choices=("field", "robot"),
+        default="field",
+        help="what to sweep (default: %(default)s)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="sampling seed (default: %(default)s)")
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="time horizon (field default: the guarantee's time to bring the largest V0 down "
+        "to eps tol^2 at rate alpha, x1.1, at most 1000; robot default: see diagrams/sweep.py)",
+    )
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    f = p.add_argument_group("--level field")
+    f.add_argument(
+        "--starts", type=int, default=10_000, help="sampled starts (default: %(default)s)"
+    )
+    f.add_argument(
+        "--dt", type=float, default=None, help="fixed time step (default: error-controlled)"
+    )
+    f.add_argument(
+        "--tol",
+        type=float,
+        default=TOL,
+        help="convergence radius, manifold distance (default: %(default)s)",
+    )
+    f.add_argument(
+        "--box",
+        type=float,
+        default=BOX_HALF_WIDTH,
+        help="half-width of the box around x_e on Euclidean parts (default: %(default)s)",
+    )
+    f.add_argument(
+        "--spd-radius",
+        type=float,
+        default=SPD_RADIUS,
+        help="geodesic radius around x_e on SPD parts (default: %(default)s)",
+    )
+    f.add_argument(
+        "--solver", choices=SOLVERS, default="exp", help="manifold solver (default: %(default)s)"
+    )
+    f.add_argument(
+        "--method", choices=tuple(METHODS), default="rk4", help="stepper (default: %(default)s)"
+    )
+    f.add_argument(
+        "--max-steps",
+        type=int,
+        default=MAX_STEPS,
+        help="step attempts per start before it is given up (default: %(default)s)",
+    )
+    f.add_argument("--plot", default=None, help="also draw the basin to this picture (PNG)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=FORCE_HELP + "; the field sweep's --plot, the robot sweep's files in --out-dir",
+    )
+    r = p.add_argument_group("--level robot")
+    r.add_argument("--joint-starts", type=int, default=None, help="perturbed joint starts (50)")
+    r.add_argument("--pose-starts", type=int, default=None, help="perturbed pose starts (50)")
+    r.add_argument(
+        "--joint-range", type=float, default=None, metavar="RAD", help="joint perturbation (0.3)"
+    )
+    r.add_argument(
+        "--pose-range",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("M", "DEG"),
+        help="pose perturbation (0.10 m, 30 deg)",
+    )
+    r.add_argument("--workers", type=int, default=None, help="processes (default: CPU count)")
+    r.add_argument(
+        "--scene", choices=("empty", "shelving"), default=None, help="scene (default: empty)"
+    )
+    r.add_argument(
+        "--ik-centering",
+        type=float,
+        default=None,
+        metavar="GAIN",
+        help="null-space pull of the IK integrator towards the ready pose, 1/s (default: 0)",
+    )
+    r.add_argument("--out-dir", default=None, help="folder for the CSV and plots")
+    p.set_defaults(handler=_run_sweep)

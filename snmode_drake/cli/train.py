@@ -1,0 +1,143 @@
+"""``snmode train`` and ``snmode config``: training and its configs."""
+
+from __future__ import annotations
+
+import argparse
+
+from snmode_drake.cli.common import DATASET_HELP, ROOT_HELP, add_set
+
+
+def _run_train(args: argparse.Namespace) -> int:
+    try:
+        from training.commands import run_train
+    except ImportError as e:  # torch or pyyaml missing
+        print(f"snmode train: needs the training extra ({e}); pip install 'snmode-drake[torch]'")
+        return 2
+    return run_train(args)
+
+
+def _add_train(subparsers: argparse._SubParsersAction) -> None:
+    from snmode_drake.solvers import METHODS, SOLVERS
+
+    p = subparsers.add_parser(
+        "train",
+        help="learn an sNMODE from demonstrations (three-stage or direct training)",
+        description=(
+            "Train an sNMODE on a dataset with the three-stage strategy (1a tangents, "
+            "1b multiple shooting of g, 2 Lyapunov function, 3 multiple shooting of f) or "
+            "directly (--direct), and write a model file with its provenance. Progress bars go "
+            "to stderr. --init MODEL fine-tunes a model file instead. Ctrl-C or SIGTERM saves "
+            "the best model so far (exit status 130). Exit "
+            "status 2 on bad input (checked before training), 1 if training diverged."
+        ),
+    )
+    p.add_argument("--dataset", required=True, help=DATASET_HELP)
+    p.add_argument(
+        "--solver",
+        choices=SOLVERS,
+        default=None,
+        help="manifold ODE solver (default: the config's; exp on S3 and R3xS3, ts on SPD2)",
+    )
+    p.add_argument(
+        "--method",
+        choices=tuple(METHODS),
+        default=None,
+        help="stepper (default: the config's, midpoint)",
+    )
+    p.add_argument(
+        "--config",
+        default=None,
+        help="YAML training config (see training/config.py) or a run spec spec:NAME",
+    )
+    add_set(p)
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    p.add_argument(
+        "--max-time",
+        type=float,
+        default=None,
+        help="wall-clock budget in seconds, shared by the stages (default: no limit); a "
+        "stage it stops early is named, with the steps it ran",
+    )
+    p.add_argument("--direct", action="store_true", help="stage 3 alone from random init")
+    p.add_argument(
+        "--init",
+        default=None,
+        metavar="MODEL",
+        help="fine-tune MODEL (a model file for the dataset's goal): stage 4, the config's "
+        "reproduce steps (e.g. --set reproduce.steps=1000), from its weights (with "
+        "--fine-tune-loss shooting: stage 3, the shoot_f steps), "
+        "with its architecture and, without --config, its training config; the result is never "
+        "worse than MODEL",
+    )
+    p.add_argument(
+        "--fine-tune-loss",
+        choices=("rmse", "shooting"),
+        default=None,
+        help="with --init: what fine-tuning minimises; rmse (default): stage 4's reproduction "
+        "loss, the square of the RMSE that snmode eval reports (one solution per demo from its "
+        "first sample over the whole demo); shooting: stage 3's multiple shooting",
+    )
+    p.add_argument("--out", required=True, help="model file to write (.npz)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing --out (an interrupted run still leaves it as it was and "
+        "writes OUT.interrupted.npz)",
+    )
+    p.add_argument("--root", default=None, help=ROOT_HELP)
+    p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="torch threads (default: %(default)s; the tensors are small, more threads rarely "
+        "help and slow a loaded machine down)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(handler=_run_train)
+
+
+def _run_config(args: argparse.Namespace) -> int:
+    try:
+        from training.commands import run_config
+    except ImportError as e:  # pyyaml missing
+        print(f"snmode config: needs the training extra ({e}); pip install 'snmode-drake[torch]'")
+        return 2
+    return run_config(args)
+
+
+def _add_config(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "config",
+        help="print or write the training config that `snmode train` would use, as YAML",
+        description=(
+            "The training config as YAML: the documented defaults for the dataset's manifold "
+            "(--dataset or --manifold; neither: the general defaults), then --config, then each "
+            "--set, in that order, as `snmode train` applies them. Without --out it goes to "
+            "stdout; with --out it is written atomically, after the --header lines and a "
+            "'made with:' line that gives this command. Unknown keys and invalid values are "
+            "refused, naming the key (exit status 2), and nothing is written."
+        ),
+    )
+    p.add_argument(
+        "--dataset", default=None, help=DATASET_HELP + " whose manifold's defaults to start from"
+    )
+    p.add_argument(
+        "--manifold",
+        default=None,
+        help="manifold whose defaults to start from (S3, SPD2, R3xS3, R3)",
+    )
+    p.add_argument("--root", default=None, help=ROOT_HELP)
+    p.add_argument("--config", default=None, help="YAML training config to start from")
+    add_set(p)
+    p.add_argument("--out", default=None, help="YAML file to write (default: stdout)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    p.add_argument(
+        "--header",
+        action="append",
+        default=None,
+        metavar="TEXT",
+        help="a comment line to put first in the file (repeatable): where the config comes from",
+    )
+    p.set_defaults(handler=_run_config)

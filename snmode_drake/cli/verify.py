@@ -1,0 +1,49 @@
+"""``snmode verify``: the stability certificate of a model file."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def _run_verify(args: argparse.Namespace) -> int:
+    from snmode_drake.verify import run_verify
+
+    return run_verify(args)
+
+
+def _add_verify(subparsers: argparse._SubParsersAction) -> None:
+    from snmode_drake.sampling import BOX_HALF_WIDTH, SPD_RADIUS
+
+    p = subparsers.add_parser(
+        "verify",
+        help="check a model file's stability certificate on sampled points",
+        description=(
+            "Sample points over the model's manifold (uniform on sphere parts, a box around x_e "
+            "on Euclidean parts, a geodesic ball on SPD parts), near x_e, near its cut locus and "
+            "along recorded demonstrations, and check V(x_e) = 0, f(x_e) = 0, V >= eps d^2, "
+            "L_f V <= -alpha V, a finite-difference decrease of V along f, and grad V != 0. "
+            "Exit status 1 when a condition fails, 2 when the file cannot be read."
+        ),
+    )
+    p.add_argument("model", help="model file (.npz) written by snmode")
+    p.add_argument(
+        "--points",
+        type=int,
+        default=100_000,
+        help="points sampled over the region (default: %(default)s)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="sampling seed (default: %(default)s)")
+    p.add_argument(
+        "--box",
+        type=float,
+        default=BOX_HALF_WIDTH,
+        help="half-width of the box around x_e on Euclidean parts (default: %(default)s)",
+    )
+    p.add_argument(
+        "--spd-radius",
+        type=float,
+        default=SPD_RADIUS,
+        help="geodesic radius around x_e on SPD parts (default: %(default)s)",
+    )
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(handler=_run_verify)
