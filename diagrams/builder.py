@@ -32,24 +32,8 @@ velocity of the step the IK integrator commands, ``(q_cmd - q_k) / dt`` with ``q
 positions it measured at the tick (`DesiredJointState`): the arm then makes the model's Euler
 step in one period. The alternative ``controller="pd"`` puts PD gains in the plant's actuators
 (implicit in Drake's SAP solver) with the arm's gravity switched off, which is a
-gravity-compensation feed-forward ``-tau_g(q)`` exact at every plant step at no cost. Measured
-with ``benchmarks/closed_loop_speed.py`` (untrained default-size R3xS3 model, starts 3 cm /
-8 deg away, 3 seeds, control 20 ms): the measured TCP deviated from the model's own Exp-Euler
-solution (a perfect kinematic robot) by at most 1.30 mm / 0.27 deg with inverse dynamics (1.41
-mm at control 10 ms; 3.11 mm with kp 400, kd 40) and 5.18 mm / 1.34 deg with the plant PD (kp
-600..50 N m/rad, kd 50..10); without the desired velocity the arm lags by 23 mm (inverse
-dynamics) and 16 mm (PD).
-
-Speed (the same benchmark, 5-s rollouts, 2-core machine at a load average of 5.4-5.7: other
-jobs held the cores, so wall time ran up to twice the CPU time): 0.28 s wall / 0.20 s CPU by
-default (18x / 25x real time); control 10 ms 0.39 / 0.27 s; the arm's collision primitives
-0.49 / 0.33 s, meshes 0.57 / 0.31 s; the shelving scene's illustration geometry 0.54 / 0.28 s;
-the plant PD (SAP) 1.11 / 0.56 s. The loop before the changes of `CONTROL_PERIOD`, the
-geometry, the controller's state, the sNMODE's tick offset and its lean evaluation took 1.77 s
-wall / 0.89 s CPU (2.8x / 5.6x) against 0.52 / 0.27 s (9.7x / 18.7x) in the same alternating
-comparison (``--compare``). `CONTROL_PERIOD` is 20 ms: half the per-tick cost of 10 ms (the
-sNMODE, the IK integrator's QP, the desired state) with the plant still at 1 kHz, and the TCP
-path from 3 cm away stays within 0.56 mm of the path at 10 ms.
+gravity-compensation feed-forward ``-tau_g(q)`` exact at every plant step at no cost. Its accuracy and
+speed against these alternatives: ``benchmarks/closed_loop_speed.py`` (`benchmarks/README.md`).
 
 Unreachable targets. The IK integrator limits joint positions (with a margin), joint velocities
 and the end effector's speed (`DiffIKLimits`), scaling the commanded step down rather than

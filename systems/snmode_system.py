@@ -185,10 +185,7 @@ class SNMODESystem(LeafSystem):
     pose input only: the system's own updates do not invalidate it, so reading every output
     (and logging ``V`` or the goal error at the update times) evaluates ``f`` once per tick.
     Everything around ``f`` is plain float arithmetic (no `RigidTransform` arithmetic, no
-    manifold calls). Measured on the loaded 2-core machine: one evaluation 46 µs, of which
-    `Model.f_single` (compiled) 28 µs; ``X_WE_desired`` 12 µs more (the `RigidTransform` it
-    outputs). The former path (`Model.prepare`, manifold maps, `RotationMatrix` churn) took
-    ~10x ``f``.
+    manifold calls).
 
     State, set at initialisation (``Simulator.Initialize()``) and updated every
     ``control_period`` seconds from t = 0 (offset 0, as the IK integrator's and the plant's
