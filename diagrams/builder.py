@@ -32,8 +32,8 @@ velocity of the step the IK integrator commands, ``(q_cmd - q_k) / dt`` with ``q
 positions it measured at the tick (`DesiredJointState`): the arm then makes the model's Euler
 step in one period. The alternative ``controller="pd"`` puts PD gains in the plant's actuators
 (implicit in Drake's SAP solver) with the arm's gravity switched off, which is a
-gravity-compensation feed-forward ``-tau_g(q)`` exact at every plant step at no cost. Its accuracy and
-speed against these alternatives: ``benchmarks/closed_loop_speed.py`` (`benchmarks/README.md`).
+gravity-compensation feed-forward ``-tau_g(q)`` exact at every plant step at no cost. Their
+tracking and speed: ``benchmarks/closed_loop_speed.py`` (`benchmarks/README.md`).
 
 Unreachable targets. The IK integrator limits joint positions (with a margin), joint velocities
 and the end effector's speed (`DiffIKLimits`), scaling the commanded step down rather than
