@@ -28,15 +28,6 @@ from snmode_drake.scripting import (  # noqa: F401  (re-exported: the scripts' o
 CURVE_POINTS = 200
 
 
-def check_writable(path: str, flag: str = "--out") -> Path:
-    """ValueError naming the problem (and ``flag``, the option that gave ``path``) unless a
-    file can be created at ``path`` (an existing file may be replaced:
-    `snmode_drake.fileio.check_output` with ``force``)."""
-    from snmode_drake.fileio import check_output
-
-    return check_output(path, flag, force=True)
-
-
 def prepare(args: argparse.Namespace):
     """Dataset and config from the command line; ValueError (ConfigError) on bad input."""
     from snmode_drake.evaluate import load_dataset
@@ -356,12 +347,13 @@ def run_config(args: argparse.Namespace) -> int:
     """``snmode config``: the training config that ``snmode train`` would use, as YAML, on
     stdout or written atomically to ``--out`` (which must not exist unless ``--force``)."""
     from snmode_drake.evaluate import load_dataset
+    from snmode_drake.fileio import check_output
     from training.config import ConfigError, dump_config, resolve_config
 
     try:
         out = None
         if args.out is not None:
-            out = check_writable(args.out)
+            out = check_output(args.out, "--out", force=True)
             if out.exists() and not args.force:
                 raise ValueError(f"--out {out}: exists (--force to overwrite)")
             if args.config is not None and out.resolve() == Path(args.config).resolve():

@@ -93,9 +93,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import optuna
 
-from snmode_drake.fileio import write_atomic
+from snmode_drake.fileio import check_output, write_atomic
 from snmode_drake.scripting import sigterm_as_interrupt
-from training.commands import check_writable
 from training.config import (
     STAGES,
     ConfigError,
@@ -264,10 +263,10 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
         if value is not None:
             _positive(flag, value)
     if args.out is not None:
-        _check_output("--out", args.out, (".yaml", ".yml"), "the best training config")
+        _check_suffix("--out", args.out, (".yaml", ".yml"), "the best training config")
     record = args.record
     if record is not None:
-        _check_output("--record", record, (".json",), "the study's record")
+        _check_suffix("--record", record, (".json",), "the study's record")
     ds = load_dataset(args.dataset, args.root, args.manifold)
     sets = tuple(getattr(args, "set", None) or ())
     base = resolve_config(args.config, ds.manifold, sets)
@@ -276,14 +275,19 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
     Trainer(ds, base, seed=args.seed, progress=False)  # the data suit the base config
     study_name = args.study or f"{_slug(ds.name)}-{base.solver}"
     out = Path(args.out) if args.out is not None else Path(f"{_slug(study_name)}.yaml")
-    if args.out is None:
-        check_writable(str(out))
+    sidecar = Path(record) if record is not None else out.with_suffix(".tune.json")
+    # a study run again (more trials, the same storage) rewrites its own config and record;
+    # any other existing file only with --force
+    own = _records_study(sidecar, study_name)
+    force = own or bool(getattr(args, "force", False))
+    check_output(str(out), "--out", force=force)
+    check_output(str(sidecar), "--record", force=force)
     storage = args.storage or f"sqlite:///{out.with_suffix('.db').resolve()}"
     return TuneJob(
         dataset=ds,
         base=base,
         out=out,
-        sidecar=Path(record) if record is not None else out.with_suffix(".tune.json"),
+        sidecar=sidecar,
         storage=storage,
         study_name=study_name,
         trials=args.trials,
@@ -314,12 +318,18 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
     )
 
 
-def _check_output(flag: str, path: str, suffixes: tuple[str, ...], what: str) -> None:
-    """ValueError unless ``path`` (given by ``flag``) names a ``suffixes[0]`` file that can
-    be written."""
+def _check_suffix(flag: str, path: str, suffixes: tuple[str, ...], what: str) -> None:
+    """ValueError unless ``path`` (given by ``flag``) names a ``suffixes[0]`` file."""
     if Path(path).suffix.lower() not in suffixes:
         raise ValueError(f"{flag} {path}: give a {suffixes[0]} file name ({what})")
-    check_writable(path, flag)
+
+
+def _records_study(sidecar: Path, study_name: str) -> bool:
+    """Whether ``sidecar`` is the JSON record `run_tune` wrote for the study ``study_name``."""
+    try:
+        return json.loads(sidecar.read_text()).get("study") == study_name
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 def _command(args: argparse.Namespace) -> str:

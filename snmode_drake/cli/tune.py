@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from snmode_drake.cli.common import DATASET_HELP, ROOT_HELP, add_set
+from snmode_drake.cli.common import DATASET_HELP, FORCE_HELP, ROOT_HELP, add_set
 
 
 def _run_tune(args: argparse.Namespace) -> int:
@@ -76,7 +76,13 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="TPE sampler seed (default: --seed); differ per machine sharing a study",
     )
-    p.add_argument("--out", default=None, help="best config to write (default: STUDY.yaml)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="best config to write (default: STUDY.yaml); a file there is replaced only when "
+        "its record (--record) is this study's, i.e. the study run again, or with --force",
+    )
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument(
         "--record",
         default=None,

@@ -291,7 +291,8 @@ def test_trials_0_rewrites_the_config_and_record_of_a_study(files, tmp, capsys, 
     assert record["study_commands"] == first["study_commands"] == [first["command"]]
     assert "--trials 2" in first["command"]
     # a study name the database does not hold is named, and nothing is created
-    rc, _, _ = _tune(files, tmp, "--trials", "0", "--study", "other")
+    other = ["--out", str(tmp / "other.yaml")]  # (best.yaml is study s's: refused for other)
+    rc, _, _ = _tune(files, tmp, "--trials", "0", "--study", "other", *other)
     assert rc == 2 and "--trials 0: no study other in" in capsys.readouterr().err
     assert optuna.get_all_study_names(url) == ["s"]
 
@@ -446,3 +447,23 @@ def test_bad_input_fails_before_any_trial(files, tmp, capsys, monkeypatch, args,
     assert not (tmp / "best.yaml").exists()
     if given.get("--trials") == "0":  # it writes an existing study's config, never a new study
         assert not (tmp / "best.db").exists()
+
+
+def test_an_existing_out_is_replaced_only_for_its_own_study_or_with_force(
+    files, tmp, capsys, monkeypatch
+):
+    """Issue 29: a file at --out is refused (exit 2, left as it was) unless its record says it
+    is this study's (the study run again, resuming its storage) or --force is given."""
+    _fake_run(monkeypatch, [0.3, 0.2, 0.1])
+    out = tmp / "best.yaml"
+    out.write_text("a config of mine\n")
+    rc, _, _ = _tune(files, tmp, "--trials", "1")
+    assert rc == 2 and "--out" in capsys.readouterr().err
+    assert out.read_text() == "a config of mine\n" and not (tmp / "best.tune.json").exists()
+    rc, _, _ = _tune(files, tmp, "--trials", "1", "--force")
+    assert rc == 0 and out.read_text() != "a config of mine\n"
+    capsys.readouterr()
+    rc, _, _ = _tune(files, tmp, "--trials", "1")  # the same study again: its own files
+    assert rc == 0
+    rc, _, _ = _tune(files, tmp, "--trials", "0", "--study", "t")  # another study's name
+    assert rc == 2 and "exists" in capsys.readouterr().err
