@@ -270,13 +270,16 @@ def _kind(m: Manifold) -> str:
 
 
 #: ``stride: 0``: the solver's step, as a distance along the demos (the manifold's), and the
-#: least and most steps per demo. Original LASA data (mean path 0.7-2 rad) get 25 steps per
-#: demo (stride 40 of 1000 samples), the legible improved set (3.4 rad) 49, large-coverage data
-#: 100 (stride 10). With stride 40 and 2400 steps in stage 4 against stride 10 and 600, in about
-#: the same time: rlasa-s3:Multi_Models_4 0.0136 -> 0.0091, NShape 0.0210 -> 0.0195 (issue 25's
-#: note of stop 26)
+#: least and most steps per demo. Original LASA data (mean path 0.7-2 rad) and the legible
+#: improved set (3.4 rad) get 50 steps per demo (stride 20 of 1000 samples), large-coverage
+#: data 100 (stride 10). Stride 20 with 1200 stage-4 steps against stride 10 with 600, in about
+#: the same time, flow RMSE: rlasa-s3:Multi_Models_4 0.0136 -> 0.0112, BendedLine 0.088 ->
+#: 0.029, NShape 0.0210 -> 0.0206, rlasa-spd:Zshape 0.0291 -> 0.0279, Sshape 0.0315 -> 0.0337.
+#: At 25 steps per demo (stride 40) the midpoint grid ran up to twice below the flow after
+#: stage 4 (rlasa-spd:Sshape 0.032 grid, 0.067 flow): the field learned the midpoint's error
+#: (issue 25's note of stop 26)
 AUTO_STEP_LENGTH = 0.07
-AUTO_STEPS = (25, 100)
+AUTO_STEPS = (50, 100)
 #: with ``stride: 0``, ``reproduce.steps`` counts steps at this many solver steps per demo
 REFERENCE_STEPS = 100
 
