@@ -120,6 +120,17 @@ def test_stage_4_starts_from_stage_3s_best_and_keeps_the_best_step(spec):
     assert again.evaluate("f")[0] == pytest.approx(result.rmse, rel=1e-9)
 
 
+def _stage_4_from_stage_3(data, cfg, rows, **reproduce):
+    """Stage 4 alone (``reproduce`` changes to the config's) from the model of stages 1-3,
+    its rows appended to ``rows``: the result."""
+    three = cfg.replace(reproduce=cfg.reproduce.__class__(steps=0))
+    start = Trainer(data, three, seed=0, progress=False).run().model
+    four = cfg.replace(reproduce=dataclasses.replace(cfg.reproduce, **reproduce))
+    return Trainer(
+        data, four, seed=0, progress=False, model=start, fine_tune=True, on_step=rows.append
+    ).run()
+
+
 def test_stage_4_rolls_back_to_its_best_when_a_leap_does_not_come_back(s3_data):
     """A rate far too high throws stage 4 off; once its best is `ROLLBACK_PATIENCE` of the
     steps old and the model is `ROLLBACK` times worse, the best model comes back (the next step
@@ -127,25 +138,8 @@ def test_stage_4_rolls_back_to_its_best_when_a_leap_does_not_come_back(s3_data):
     from training import trainer
 
     cfg = tiny_config(steps=20)
-    start = (
-        Trainer(
-            s3_data, cfg.replace(reproduce=cfg.reproduce.__class__(steps=0)), seed=0, progress=False
-        )
-        .run()
-        .model
-    )
-    reproduce = dataclasses.replace(cfg.reproduce, steps=60, lr=0.3)
     rows = []
-    tr = Trainer(
-        s3_data,
-        cfg.replace(reproduce=reproduce),
-        seed=0,
-        progress=False,
-        model=start,
-        fine_tune=True,
-        on_step=rows.append,
-    )
-    result = tr.run()
+    result = _stage_4_from_stage_3(s3_data, cfg, rows, steps=60, lr=0.3)
     backs = [k for k, r in enumerate(rows) if "rollback" in r]
     assert backs and result.rollbacks == len(backs)
     assert [rows[k]["rollback"] for k in backs] == [
@@ -168,25 +162,8 @@ def test_stage_4_by_lbfgs_takes_the_best_of_its_evaluations(s3_data):
     """``optimizer: lbfgs``: every loss evaluation (the line search's too) is the squared RMSE
     of a model, ``steps`` of them at most; the RMSE falls and the best is the result."""
     cfg = tiny_config(steps=20)
-    start = (
-        Trainer(
-            s3_data, cfg.replace(reproduce=cfg.reproduce.__class__(steps=0)), seed=0, progress=False
-        )
-        .run()
-        .model
-    )
-    reproduce = dataclasses.replace(cfg.reproduce, steps=30, optimizer="lbfgs")
     rows = []
-    tr = Trainer(
-        s3_data,
-        cfg.replace(reproduce=reproduce),
-        seed=0,
-        progress=False,
-        model=start,
-        fine_tune=True,
-        on_step=rows.append,
-    )
-    result = tr.run()
+    result = _stage_4_from_stage_3(s3_data, cfg, rows, steps=30, optimizer="lbfgs")
     assert 0 < len(rows) <= 30
     assert all(r["rmse"] == pytest.approx(r["loss"] ** 0.5) for r in rows)
     assert result.rmse == pytest.approx(min(r["rmse"] for r in rows), rel=1e-9)
