@@ -255,7 +255,11 @@ MANIFOLD_DEFAULTS: dict[str, dict[str, Any]] = {
     "sphere": {"solver": "exp"},
     # weight 30 cost SPD(2) accuracy where it helped S^3: rlasa2-spd:Sshape 0.17 -> 0.42,
     # rlasa2-spd:Leaf_1:ambient 0.012 -> 0.030 (results/, issue 25's note of stop 25)
-    "spd": {"solver": "ts", "lyapunov_projection": 1.0},
+    # the stride from the demos (stride 0) cost SPD(2) more than it gave: rlasa2-spd:Leaf_1
+    # 0.092 -> 0.163 at stride 16, Multi_Models_3 0.090 -> 0.123 at 20, rlasa-spd:Multi_Models_3
+    # 0.0205 -> 0.0296 at 20 (better: Leaf_1 0.0357 -> 0.0299); S^3 gained on all five
+    # original shapes (issue 25's note of stop 26)
+    "spd": {"solver": "ts", "lyapunov_projection": 1.0, "stride": 10},
     "euclidean": {"solver": "exp"},
     "product": {"solver": "exp"},
 }
