@@ -49,7 +49,7 @@ def run(args) -> dict:
     from snmode_drake.solvers import odeint
     from snmode_drake.sweep import field_sweep
     from training.commands import git_commit, machine, save_result
-    from training.config import default_config
+    from training.config import default_config, for_dataset
     from training.trainer import Trainer
 
     git_commit()  # the tree as the run starts (see git_commit)
@@ -75,7 +75,7 @@ def run(args) -> dict:
     out = {"runs": []}
     for variant in ("snmode", "manek_kolter"):
         for seed in [int(s) for s in args.seeds.split(",")]:
-            cfg = default_config(m)
+            cfg = for_dataset(default_config(m), ds)  # stride 0: from the demos
             cfg = cfg.replace(
                 model=cfg.model.__class__(
                     **{**cfg.model.to_dict(), "manek_kolter": variant == "manek_kolter"}

@@ -227,12 +227,12 @@ def test_rows_name_the_tree_as_the_run_started(tmp_path, monkeypatch):
     """A file edited while a run trains does not stamp its rows ``+dirty`` (or with another
     commit): the commit is the tree's as the run started."""
     from experiments import lasa
+    from snmode_drake import scripting
     from snmode_drake.runtime import load_model
-    from training import commands
 
     trees = iter(["abc123", "abc123+dirty"])  # as the run starts, then after an edit
-    monkeypatch.setattr(commands, "_COMMIT", [])
-    monkeypatch.setattr(commands, "_git_describe", lambda: next(trees))
+    monkeypatch.setattr(scripting, "_COMMIT", [])
+    monkeypatch.setattr(scripting, "_git_describe", lambda: next(trees))
     argv, out = _tiny_wshape_job(tmp_path)
     assert lasa.main(argv) == 0
     (row,) = read_rows(out)

@@ -23,7 +23,7 @@ from shared_data import ROBOTTASKS9, needs_robottasks  # noqa: E402
 from training_data import tiny_config  # noqa: E402
 
 from experiments import manytasks as mt  # noqa: E402
-from training import commands  # noqa: E402
+from snmode_drake import scripting  # noqa: E402
 from training.config import dump_config  # noqa: E402
 
 
@@ -325,7 +325,7 @@ def test_sigterm_in_the_job_process_is_an_interrupt(
         os.kill(os.getpid(), signal.SIGTERM)
 
     monkeypatch.setattr(Trainer, "_run_stage", run_stage_then_sigterm)
-    monkeypatch.setattr(commands, "_COMMIT", [])  # the job pins its parent's commit
+    monkeypatch.setattr(scripting, "_COMMIT", [])  # the job pins its parent's commit
     spec = {"dataset": "robottasks9:openbox", "seed": 0, "root": str(ROBOTTASKS9)}
     spec |= {"config": str(tiny_yaml), "models": str(tmp_path), "command": "test"}
     (tmp_path / "spec.json").write_text(json.dumps({"job": spec, "commit": "abc"}))
@@ -337,8 +337,8 @@ def test_sigterm_in_the_job_process_is_an_interrupt(
 def test_the_job_process_names_the_commit_its_runner_started_at(tmp_path, tiny_yaml, monkeypatch):
     from snmode_drake.runtime import load_model
 
-    monkeypatch.setattr(commands, "_COMMIT", [])
-    monkeypatch.setattr(commands, "_git_describe", lambda: "edited+dirty")  # the tree now
+    monkeypatch.setattr(scripting, "_COMMIT", [])
+    monkeypatch.setattr(scripting, "_git_describe", lambda: "edited+dirty")  # the tree now
     spec = {"dataset": "robottasks9:openbox", "seed": 0, "root": str(ROBOTTASKS9)}
     spec |= {"config": str(tiny_yaml), "models": str(tmp_path), "command": "test"}
     (tmp_path / "spec.json").write_text(json.dumps({"job": spec, "commit": "abc123"}))
