@@ -133,12 +133,11 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
 
     from snmode_drake.evaluate import load_dataset
     from training.commands import git_commit, machine, save_result
-    from training.config import for_dataset
-    from training.run_specs import resolve
+    from training.config import for_dataset, resolve_config
     from training.trainer import Trainer
 
     ds = load_dataset(dataset)
-    cfg = resolve(args.config, ds.manifold)
+    cfg = resolve_config(args.config, ds.manifold)
     cfg = for_dataset(cfg.replace(solver=solver, direct=strategy == "direct"), ds)
     trainer = Trainer(ds, cfg, seed=seed, max_time=args.max_time, progress=args.progress)
     result = trainer.run()

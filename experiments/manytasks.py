@@ -351,15 +351,14 @@ def train_job(
 
     from snmode_drake.evaluate import load_dataset
     from training.commands import git_commit, machine, save_result
-    from training.config import TrainConfig, default_config, for_dataset
-    from training.run_specs import resolve
+    from training.config import TrainConfig, default_config, for_dataset, resolve_config
     from training.trainer import Trainer
 
     ds = load_dataset(dataset, str(root) if root is not None else None)
     if isinstance(config, TrainConfig):
         cfg, cfg_name = config, "given"
     elif config:
-        cfg, cfg_name = resolve(config, ds.manifold), config_name(config)
+        cfg, cfg_name = resolve_config(config, ds.manifold), config_name(config)
     else:
         cfg, cfg_name = default_config(ds.manifold), "default"
     cfg = for_dataset(cfg, ds)  # stride 0: from the demos
@@ -473,11 +472,10 @@ def _check_config(path, dataset: str, root: Path) -> None:
     if not path:
         return
     from snmode_drake.evaluate import load_dataset
-    from training.config import ConfigError
-    from training.run_specs import resolve
+    from training.config import ConfigError, resolve_config
 
     try:
-        resolve(path, load_dataset(dataset, str(root)).manifold)
+        resolve_config(path, load_dataset(dataset, str(root)).manifold)
     except (ConfigError, ValueError) as e:
         raise UsageError(str(e)) from None
 
@@ -1155,12 +1153,11 @@ def cmd_profile(args) -> int:
         return 0
     from snmode_drake.evaluate import load_dataset
     from snmode_drake.scripting import git_commit, machine
-    from training.config import ConfigError, for_dataset
-    from training.run_specs import resolve
+    from training.config import ConfigError, for_dataset, resolve_config
 
     ds = load_dataset(dataset, str(root))
     try:
-        cfg = for_dataset(resolve(args.config, ds.manifold), ds)
+        cfg = for_dataset(resolve_config(args.config, ds.manifold), ds)
     except (ConfigError, ValueError) as e:
         raise UsageError(str(e)) from None
     steps = {"shoot_f": args.steps, "shoot_g": args.steps, "lyapunov": args.steps_lyapunov}

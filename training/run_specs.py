@@ -1,7 +1,8 @@
 """Run specs: the experiments' variants of the default recipe (`training/run_specs.yaml`).
 
 A spec is a ``--set`` list over the per-manifold defaults of `training.config`; commands name
-one as ``--config spec:NAME`` wherever they take a YAML file (`resolve`).
+one as ``--config spec:NAME`` wherever they take a YAML file (`training.config.load_config`
+reads it through `spec_config`).
 """
 
 from __future__ import annotations
@@ -46,13 +47,6 @@ def spec_config(config: str, manifold):
         return apply_sets(default_config(manifold), specs()[name]["sets"])
     except ConfigError as e:
         raise ConfigError(f"{config}: {e}") from None
-
-
-def resolve(config, manifold, sets=()):
-    """`training.config.resolve_config`, which reads run specs too (``spec:NAME``)."""
-    from training.config import resolve_config
-
-    return resolve_config(config, manifold, sets)
 
 
 def config_digest(cfg) -> str:

@@ -108,13 +108,14 @@ def test_stride_0_takes_one_step_per_step_length_of_the_demos_path():
 
     def line(length):  # two straight demos of this length ending at the origin
         s = (1 - t)[:, None] * np.array([length, 0.0])
-        return Dataset("line", m, np.stack([s, 0.5 * s + s[::-1] * 0]), t, np.zeros(2))
+        return Dataset("line", m, np.stack([s, s[:, ::-1]]), t, np.zeros(2))
 
     cfg = default_config("R2")
     assert cfg.stride == 0
+    # per demo: clamped below, 50.5 step lengths (51 steps), clamped above
     for length, per_demo in (
         (0.1, AUTO_STEPS[0]),
-        (50 * AUTO_STEP_LENGTH / 0.75, 50),
+        (50.5 * AUTO_STEP_LENGTH, 51),
         (100.0, AUTO_STEPS[1]),
     ):
         ds = line(length)
