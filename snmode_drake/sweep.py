@@ -24,7 +24,9 @@ the evaluation that gave ``V`` at the step's start (4 evaluations per RK4 step).
 Exp-Euler step ``exp_x(h f(x))`` (``~ h^2 |f' f| / 2``) is at most `STEP_RTOL` times its length
 ``h |f|`` (``f`` changes by at most ~10 % over a step), else retried shorter; ``h`` is at most
 ``duration / MIN_STEPS`` and ``STEP_LENGTH / |f|``, at least ``H_MIN`` times that (accepted there
-regardless, counted as forced). A start gets `MAX_STEPS` step attempts (``max_steps``); one that
+regardless, counted as forced). A step whose trial stages leave the field's domain (an SPD
+stage past float range, rounded indefinite) or whose end has a non-finite ``V`` is rejected the
+same way; at the smallest step the start ends "non-finite". A start gets `MAX_STEPS` step attempts (``max_steps``); one that
 spends them ends as "step budget", not converged.
 
 Stiffness: with a small ``eps`` the field is stiff in a thin layer at the edge of the zone where
@@ -390,22 +392,24 @@ def field_sweep(
     traces: dict[int, list] = {i: [] for i in trace_ids}
     with tqdm(total=n, desc="sweep", unit="start", disable=not progress, mininterval=0.5) as bar:
         bar.update(int(on_cut.sum()))
-        _integrate(
-            model,
-            out,
-            np.flatnonzero(off),
-            traces,
-            pool=int(chunk),
-            duration=duration,
-            dt_fixed=dt,
-            h_max=h_max,
-            max_steps=int(max_steps),
-            v_stop=v_stop,
-            tol=tol,
-            solver=solver,
-            method=method,
-            bar=bar,
-        )
+        # trial stages past float range are rejected (non-finite), not warned about
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            _integrate(
+                model,
+                out,
+                np.flatnonzero(off),
+                traces,
+                pool=int(chunk),
+                duration=duration,
+                dt_fixed=dt,
+                h_max=h_max,
+                max_steps=int(max_steps),
+                v_stop=v_stop,
+                tol=tol,
+                solver=solver,
+                method=method,
+                bar=bar,
+            )
     out.final_distance[on_cut] = d0[on_cut]
     out.V_final[on_cut] = V0[on_cut]
     settings = {
@@ -564,7 +568,7 @@ def _integrate(
         e = np.concatenate([fresh, new])
         stale = e[~known[e]]  # f and V not yet evaluated at the current point
         if stale.size:
-            ev = model.evaluate(x[stale])
+            ev = _evaluate_or_nan(model, x[stale])
             f[stale], V[stale] = ev["f"], ev["V"]
             known[stale] = True
         if new.size:
@@ -619,13 +623,19 @@ def _integrate(
         def field(z, xa=xa, hf=hf, hb=hb):
             # x' = h f(x) over [0, 1] is x' = f(x) over [0, h], start by start; the first
             # evaluation of a step is at exactly xa, whose f is known
-            return hf if z is xa else hb * model.f(z)
+            return hf if z is xa else hb * _f_or_nan(model, z)
 
         xn = odeint(
             field, xa, np.array([0.0, 1.0]), m, solver=solver, method=method, x_ref=xe, check=False
         )[-1]
-        if dt_fixed is not None:
+        # a stage past float range can leave the domain (an SPD matrix rounded indefinite):
+        # such a step is too long; the old point stands in for it until it is rejected
+        dom = _in_domain(m, xn)
+        if not dom.all():
+            xn = np.where(dom[bshape], xn, xa)
+        if dt_fixed is not None:  # a fixed step out of the domain ends its start there
             ok = np.ones(len(a), bool)
+            xn[~dom] = np.nan
         else:
             # the step's error scale: its distance from the same solver's Euler step (for Exp
             # exp_x(h f(x)), no new evaluation), ~ h^2 |f'f| / 2, against the length of the
@@ -633,6 +643,7 @@ def _integrate(
             move = np.sqrt(np.maximum(m.inner(xa, hf, hf), 0.0))
             if solver == "exp":
                 xe1 = m.exp(xa, hf)
+                xe1 = np.where(_in_domain(m, xe1)[bshape], xe1, xa)
             else:
                 xe1 = odeint(
                     field,
@@ -648,17 +659,22 @@ def _integrate(
             target = STEP_RTOL * move + STEP_ATOL
             # a step that raises V is an error of the step (the exact flow of f does not):
             # rejected and halved, as an error over the target would be
-            evn = model.evaluate(xn)
+            evn = _evaluate_or_nan(model, xn)
             Va = V[a]
             rise = (evn["V"] > Va + INCREASE_RTOL * np.abs(Va) + INCREASE_ATOL) & monotone
-            bad = (err > target) | rise
+            # a step whose trial stages left the manifold's domain (an SPD stage past float
+            # range: no Cholesky factor) is too long, as one over the error target is
+            bad = ~(err <= target) | ~np.isfinite(evn["V"]) | ~dom | rise
             forced = bad & (ha <= h_min)
-            ok = ~bad | forced | ~np.isfinite(err)
+            ok = ~bad | forced
+            if (forced & ~dom).any():  # even the shortest step leaves the domain: stop there
+                xn[forced & ~dom] = np.nan
+                evn["V"][forced & ~dom] = np.nan
             out.forced[a[forced]] += 1
             out.rejected_rise[a[rise & ~forced]] += 1
             with np.errstate(divide="ignore", invalid="ignore"):
                 fac = np.clip(0.9 * target / err, 0.2, GROWTH)  # err / move grows like h
-            fac = np.where(np.isfinite(fac), fac, GROWTH)
+            fac = np.where(np.isfinite(fac), fac, np.where(np.isfinite(err), GROWTH, 0.2))
             fac = np.where(rise, np.minimum(fac, 0.5), fac)
             speed = move / np.maximum(ha, 1e-300)
             cap = np.minimum(h_max, STEP_LENGTH / np.maximum(speed, 1e-300))
@@ -678,6 +694,39 @@ def _integrate(
         if rej.size:  # rejected starts at their old point still count against the budget
             over = rej[out.steps[rej] + out.rejected[rej] >= max_steps]
             fresh = np.concatenate([fresh, over])
+
+
+def _in_domain(m, x) -> np.ndarray:
+    """Per point: finite, and positive definite in every SPD part (the field's domain)."""
+    finite = np.all(np.isfinite(m.to_flat(x)), axis=-1)
+    ok = finite.copy()
+    if finite.any():
+        err = m._manifold_error(np.asarray(x[finite], dtype=np.float64))
+        if err is not None:
+            ok[finite] = np.isfinite(err)
+    return ok
+
+
+def _evaluate_or_nan(model, x) -> dict[str, np.ndarray]:
+    """``model.evaluate(x)``, with NaN ``f`` and ``V`` at the points where the field is not
+    defined (an SPD matrix that rounding made indefinite) instead of an error for the batch."""
+    try:
+        return model.evaluate(x)
+    except np.linalg.LinAlgError:
+        pass
+    f = np.full_like(x, np.nan)
+    V = np.full(len(x), np.nan)
+    for i in range(len(x)):
+        try:
+            ev = model.evaluate(x[i : i + 1])
+        except np.linalg.LinAlgError:
+            continue
+        f[i], V[i] = ev["f"][0], ev["V"][0]
+    return {"f": f, "V": V}
+
+
+def _f_or_nan(model, x) -> np.ndarray:
+    return _evaluate_or_nan(model, x)["f"]
 
 
 def _check_positive(name: str, v) -> None:

@@ -287,3 +287,30 @@ def test_a_step_that_raises_v_is_rejected_on_a_stiff_trained_model():
     assert r.summary()["V increase"]["max"] < 1e-6
     assert r.bound_excess.max() < 0.05
     assert r.summary()["steps"]["rejected for a rise of V"] == r.rejected_rise.sum()
+
+
+def test_a_step_that_leaves_the_spd_domain_is_rejected_not_raised(files, monkeypatch):
+    """A trial step so long that an SPD stage rounds to an indefinite matrix (no Cholesky
+    factor) is rejected and shortened like a step over its error target; before, the
+    whole sweep ended in numpy's LinAlgError."""
+    import snmode_drake.sweep as sweep
+
+    monkeypatch.setattr(sweep, "MIN_STEPS", 1)  # first trial steps over the whole horizon
+    monkeypatch.setattr(sweep, "STEP_LENGTH", 1e12)
+    r = field_sweep(load_model(files["SPD2"]), starts=40, seed=1)
+    assert r.passed and r.rejected.sum() > 0
+
+
+def test_points_outside_the_field_get_nan_not_an_error(files):
+    from snmode_drake.sweep import _evaluate_or_nan, _in_domain
+
+    model = load_model(files["SPD2"])
+    x = np.array([[[2.0, 0.3], [0.3, 1.0]], [[1.0, 2.0], [2.0, 1.0]], [[1.5, 0.0], [0.0, 1.0]]])
+    assert _in_domain(model.manifold, x).tolist() == [True, False, True]
+    with pytest.raises(np.linalg.LinAlgError):
+        model.evaluate(x)
+    ev = _evaluate_or_nan(model, x)
+    assert np.isnan(ev["V"][1]) and np.all(np.isnan(ev["f"][1]))
+    good = model.evaluate(x[[0, 2]])
+    np.testing.assert_allclose(ev["V"][[0, 2]], good["V"], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(ev["f"][[0, 2]], good["f"], rtol=1e-12, atol=1e-14)
