@@ -46,7 +46,7 @@ from pydrake.systems.framework import EventStatus
 
 from diagrams.builder import SOLUTION_FOUND, ClosedLoop, as_model, build_closed_loop
 from diagrams.ik import IKError, solve_pose_ik
-from snmode_drake.quaternion import quat_mul
+from snmode_drake.quaternion import quat_mul, sign_continuous
 from snmode_drake.runtime import Model
 
 #: convergence: the error must stay within these from some time on (m, deg)
@@ -70,7 +70,9 @@ class RolloutResult:
     Attributes:
         times: ``(N,)`` s.
         q, v: ``(N, 7)`` joint positions (rad) and velocities (rad/s).
-        poses: ``(N, 7)`` TCP poses ``[p (m), q wxyz]``, quaternions in the goal's hemisphere.
+        poses: ``(N, 7)`` TCP poses ``[p (m), q wxyz]``, the quaternions' signs continuous
+            along the rollout from the goal's hemisphere (as the sNMODE chooses them,
+            `snmode_drake.quaternion.sign_continuous`).
         V: ``(N,)`` the model's Lyapunov function along the measured poses.
         position_error: ``(N,)`` m; angle_error: ``(N,)`` deg.
         final_position_error (m), final_orientation_error (deg): at the last sample.
@@ -393,6 +395,8 @@ class RolloutRunner:
         m = min(len(times), len(X))
         times, poses, q, v = times[:m], poses[:m], X[:m, :n].copy(), X[:m, n:].copy()
         finite = np.all(np.isfinite(poses), axis=1)
+        if np.any(finite):
+            poses[finite, 3:] = sign_continuous(poses[finite, 3:], goal[3:])
         pos_err = np.linalg.norm(poses[:, :3] - goal[:3], axis=1)
         ang_err = np.degrees(angle_to(poses[:, 3:], goal[3:]))
         V = np.full(m, np.nan)
@@ -402,7 +406,7 @@ class RolloutRunner:
             else:
                 x = np.concatenate([self._scale * poses[finite, :3], poses[finite, 3:]], axis=1)
             x[:, -4:] /= np.linalg.norm(x[:, -4:], axis=1, keepdims=True)
-            V[finite] = model.V(model.align(x))
+            V[finite] = model.V(x)
         ok = (pos_err <= CONVERGED_POSITION) & (ang_err <= CONVERGED_ANGLE_DEG)
         bad = np.nonzero(~ok)[0]
         if m == 0 or (len(bad) and bad[-1] == m - 1):

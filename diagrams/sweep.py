@@ -275,7 +275,7 @@ def model_path_out_of_reach(
                     continue
             else:
                 return k * dt
-        x = model.align(model.manifold.exp(x, dt * model.f_single(x)))
+        x = model.manifold.exp(x, dt * model.f_single(x))  # on S^3 from its aligned start
     return None
 
 

@@ -34,3 +34,23 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
         ],
         axis=-2,
     )
+
+
+def sign_continuous(q: np.ndarray, first_reference: np.ndarray) -> np.ndarray:
+    """A path of unit quaternions ``q (N, 4)`` with each sign chosen as a continuous path on
+    S^3 would: the first in the hemisphere of ``first_reference (4,)`` (``<q_0, r> >= 0``),
+    each next one on the side of the one before (``<q_k, q_(k-1)> >= 0``). ``q`` and ``-q``
+    are one rotation; a model on S^3 must see a measured orientation path as the continuous
+    path it is (a flip to a fixed hemisphere at every sample jumps by 180 deg on S^3 where
+    the path crosses that hemisphere's edge). Returns a new ``(N, 4)`` array."""
+    q = np.array(q, dtype=np.float64)
+    if q.ndim != 2 or q.shape[1] != 4:
+        raise ValueError(f"q: expected (N, 4) quaternions, got shape {q.shape}")
+    if len(q) == 0:
+        return q
+    turns = np.concatenate(
+        [[q[0] @ np.asarray(first_reference, dtype=np.float64) < 0], np.sum(q[1:] * q[:-1], 1) < 0]
+    )
+    flip = np.cumsum(turns) % 2 == 1
+    q[flip] *= -1.0
+    return q

@@ -26,10 +26,14 @@ Conventions (DESIGN.md §2):
   ``tests/systems/test_snmode_system.py`` against Drake's ``RotationMatrix`` / ``AngleAxis``.
 - Drake orders spatial velocities ``[w; v]``; ``V_WE_desired`` is ``[w_W; v_W]`` (rad/s, m/s),
   the spatial velocity of E in W expressed in W, as ``DoDifferentialInverseKinematics`` takes it.
-- Double cover: Drake's ``RotationMatrix.ToQuaternion()`` returns ``w >= 0``; the measured
-  quaternion is flipped into the hemisphere of the model's goal (``<q, q_e> >= 0``,
-  `Model.prepare`) before the field is evaluated, so ``q`` and ``-q`` give the same command.
-  The desired pose is a ``RigidTransform``, where the sign does not matter.
+- Double cover: Drake's ``RotationMatrix.ToQuaternion()`` returns ``w >= 0``, and ``q`` and
+  ``-q`` are one rotation but two points of S^3 where the field differs. The sign is chosen
+  once, at initialisation, in the hemisphere of the model's goal (``<q, q_e> >= 0``); from
+  then on each measurement takes the sign nearer the last one evaluated at an update
+  (``<q, q_last> >= 0``), so the model sees the measured orientations as the continuous path
+  on S^3 they are, also where that path leaves the goal's hemisphere (a start about 180 deg
+  from the goal: a flip to the goal's side at every tick would jump by 180 deg on S^3 there,
+  and ``V`` with it). The desired pose is a ``RigidTransform``, where the sign does not matter.
 """
 
 from __future__ import annotations
@@ -163,7 +167,7 @@ class SNMODESystem(LeafSystem):
     """Maps the measured end-effector pose to the sNMODE's commanded motion.
 
     For the measured pose ``X_WE`` the system makes the model point ``x`` (positions times
-    ``position_scale``, quaternion flipped into the goal's hemisphere, as `Model.prepare`),
+    ``position_scale``, quaternion sign continuous along the motion: module docstring),
     evaluates ``f(x)`` (`Model.f_single`: compiled where numba is installed) and outputs
 
     - ``V_WE_desired = speed * [w_W; v_W / position_scale]`` from ``f(x)`` (module docstring),
@@ -191,7 +195,8 @@ class SNMODESystem(LeafSystem):
     ``control_period`` seconds from t = 0 (offset 0, as the IK integrator's and the plant's
     periodic events, so their ticks fall on the same floating-point times and the simulator
     takes no extra steps between them): the last accepted desired pose, whether there is one,
-    the held position of an S3 model, and the number of rejected measurements. The
+    the held position of an S3 model, the quaternion the next measurement's sign is chosen
+    against (the goal's until initialisation), and the number of rejected measurements. The
     initialisation event only seeds the state; rejected measurements are counted by the
     periodic updates, once per tick (t = 0 included).
 
@@ -329,6 +334,8 @@ class SNMODESystem(LeafSystem):
         self._hold = self.DeclareDiscreteState(np.concatenate([[held], p0]))  # [held?, p (m)]
         self._has_desired = self.DeclareDiscreteState(1)
         self._rejected = self.DeclareDiscreteState(1)
+        self._side = self.DeclareDiscreteState(self._q_e.copy())  # sign reference (module doc)
+        self._memo = (None, None)  # (x, f(x)) of the last evaluation: f is a function of x
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         # offset 0, as the IK integrator and the plant: their ticks coincide exactly
         self.DeclarePeriodicDiscreteUpdateEvent(self.control_period, 0.0, self._update)
@@ -339,7 +346,10 @@ class SNMODESystem(LeafSystem):
                 allocate=lambda: AbstractValue.Make(_REJECTED),
                 calc=lambda context, value: value.set_value(self._evaluate(context)),
             ),
-            prerequisites_of_calc={self._pose_port.ticket()},
+            prerequisites_of_calc={
+                self._pose_port.ticket(),
+                self.discrete_state_ticket(self._side),
+            },
         )
         ev = self._eval_cache.ticket()
         last = self.discrete_state_ticket(self._last_desired)
@@ -431,8 +441,9 @@ class SNMODESystem(LeafSystem):
             M = M @ self._M_BE
         return M.tolist()
 
-    def _evaluate(self, context) -> _Evaluation:
-        """One measured pose -> `_Evaluation` (plain float arithmetic around ``f``)."""
+    def _evaluate(self, context, side=None) -> _Evaluation:
+        """One measured pose -> `_Evaluation` (plain float arithmetic around ``f``), its
+        quaternion's sign chosen against ``side`` (default: the state's; module docstring)."""
         (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = self._measured_matrix(
             context
         )
@@ -442,17 +453,22 @@ class SNMODESystem(LeafSystem):
         if q is None:
             return _REJECTED
         qw, qx, qy, qz = q
+        if side is None:
+            side = context.get_discrete_state(self._side).get_value()
+        rw, rx, ry, rz = side.tolist() if isinstance(side, np.ndarray) else side
+        if qw * rw + qx * rx + qy * ry + qz * rz < 0:  # on the side of the reference
+            qw, qx, qy, qz = -qw, -qx, -qy, -qz
         ew, ex, ey, ez = self._q_e_t
-        c = qw * ew + qx * ex + qy * ey + qz * ez
-        if c < 0:  # into the goal's hemisphere (`Model.align`)
-            qw, qx, qy, qz, c = -qw, -qx, -qy, -qz, -c
+        c = abs(qw * ew + qx * ex + qy * ey + qz * ez)
         s = self.position_scale
         if self._orientation_only:
-            x = np.array((qw, qx, qy, qz))
-            uw, ux, uy, uz = self.model.f_single(x).tolist()
+            key = (qw, qx, qy, qz)
+            x = np.array(key)
+            uw, ux, uy, uz = self._f(key, x)
         else:
-            x = np.array((s * px, s * py, s * pz, qw, qx, qy, qz))
-            vx, vy, vz, uw, ux, uy, uz = self.model.f_single(x).tolist()
+            key = (s * px, s * py, s * pz, qw, qx, qy, qz)
+            x = np.array(key)
+            vx, vy, vz, uw, ux, uy, uz = self._f(key, x)
         k, dt = self.speed, self.control_period
         uw, ux, uy, uz = k * uw, k * ux, k * uy, k * uz
         # w_W = 2 Im(u (x) conj(q))
@@ -479,6 +495,15 @@ class SNMODESystem(LeafSystem):
         p_next = (px + dt * vx, py + dt * vy, pz + dt * vz)
         return _Evaluation(True, x, V_WE, p, p_next, q_next, angle)
 
+    def _f(self, key: tuple, x: np.ndarray) -> list:
+        """``f(x)`` as floats, from the memo when ``x`` is the last point evaluated (a state
+        update that leaves the sign as it was re-runs the cache's calculation, not ``f``)."""
+        last, value = self._memo
+        if last != key:
+            value = self.model.f_single(x).tolist()
+            self._memo = (key, value)
+        return value
+
     def _p_desired(self, context, e: _Evaluation):
         if self._orientation_only:
             hold = context.get_discrete_state(self._hold).get_value()
@@ -495,8 +520,8 @@ class SNMODESystem(LeafSystem):
         d = math.dist(e.p, goal)
         return np.array((d, e.angle))
 
-    def _store(self, context, discrete_state, count: bool):
-        e = self._eval_cache.Eval(context)
+    def _store(self, context, discrete_state, count: bool, e: _Evaluation | None = None):
+        e = self._eval_cache.Eval(context) if e is None else e
         if not e.accepted:
             if count:
                 n = context.get_discrete_state(self._rejected).get_value()[0]
@@ -507,11 +532,14 @@ class SNMODESystem(LeafSystem):
             np.array((*p_des, *e.q_next))
         )
         discrete_state.get_mutable_vector(self._has_desired).SetAtIndex(0, 1.0)
+        discrete_state.get_mutable_vector(self._side).SetFromVector(e.x[-4:])
         if self._orientation_only and not context.get_discrete_state(self._hold).get_value()[0]:
             discrete_state.get_mutable_vector(self._hold).SetFromVector(np.array((1.0, *p_des)))
 
     def _initialize(self, context, discrete_state):
-        self._store(context, discrete_state, count=False)
+        # the sign starts on the goal's side, whatever a reused context's state says
+        discrete_state.get_mutable_vector(self._side).SetFromVector(self._q_e)
+        self._store(context, discrete_state, count=False, e=self._evaluate(context, self._q_e_t))
 
     def _update(self, context, discrete_state):
         self._store(context, discrete_state, count=True)

@@ -191,6 +191,53 @@ def test_double_cover_q_and_minus_q_give_one_command(models):
     assert flipped >= 3  # the flip was exercised
 
 
+def test_the_sign_follows_the_path_past_the_goals_hemisphere(models):
+    """Measured orientations turning steadily from 150 to 210 deg off the goal cross the edge
+    of the goal's hemisphere (<q, q_e> = 0 at 180 deg). The system keeps the sign of the last
+    update's quaternion: the model point and the command move continuously across it, where
+    a flip into the goal's hemisphere at every tick jumps by 180 deg on S^3."""
+    rt = models["S3"]
+    system = SNMODESystem(rt, control_period=0.01)
+    context = system.CreateDefaultContext()
+    axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    R_e = RotationMatrix(Quaternion(Q_E))
+    simulator = Simulator(system, context)
+    xs, ws, jumps_if_flipped = [], [], 0
+    for k, deg in enumerate(np.linspace(150.0, 210.0, 61)):
+        R = RotationMatrix(AngleAxis(np.radians(deg), axis)).multiply(R_e)
+        system.get_pose_input_port().FixValue(context, RigidTransform(R, P_E))
+        if k == 0:
+            simulator.Initialize()
+        else:
+            simulator.AdvanceTo(0.01 * k)  # one update: the sign reference moves on
+        e = system.command(context)
+        xs.append(e.x)
+        ws.append(e.V_WE[:3])
+        jumps_if_flipped += k > 0 and (xs[-1] @ Q_E < 0)
+    xs, ws = np.array(xs), np.array(ws)
+    assert xs[0] @ Q_E > 0  # the first on the goal's side
+    assert np.all(np.sum(xs[1:] * xs[:-1], axis=1) > 0.99)  # 1 deg apart: no jump on S^3
+    assert jumps_if_flipped > 20  # half the path lies outside the goal's hemisphere
+    steps = np.linalg.norm(np.diff(ws, axis=0), axis=1)
+    assert steps.max() < 10 * np.median(steps) + 1e-9  # the command has no jump either
+    # the goal error is the physical angle (at most 180 deg) on either side
+    assert np.degrees(system.get_goal_error_output_port().Eval(context)[1]) == pytest.approx(
+        150.0, abs=1e-6
+    )
+
+
+def test_initialisation_puts_the_sign_on_the_goals_side_in_a_reused_context(models):
+    rt = models["S3"]
+    system = SNMODESystem(rt, control_period=0.01)
+    q = near(Q_E, 0.5, np.random.default_rng(4))
+    context = fixed(system, pose(P_E, q))
+    fresh = system.command(context).x
+    context.get_mutable_discrete_state(system._side).SetFromVector(-Q_E)  # a past rollout's
+    assert system.command(context).x @ Q_E < 0
+    Simulator(system, context).Initialize()
+    np.testing.assert_array_equal(system.command(context).x, fresh)
+
+
 # --- S^3 models: orientation only ---------------------------------------------------------------
 def test_s3_model_commands_orientation_and_holds_position(models):
     rt = models["S3"]
