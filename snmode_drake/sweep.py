@@ -26,8 +26,8 @@ Exp-Euler step ``exp_x(h f(x))`` (``~ h^2 |f' f| / 2``) is at most `STEP_RTOL` t
 ``duration / MIN_STEPS`` and ``STEP_LENGTH / |f|``, at least ``H_MIN`` times that (accepted there
 regardless, counted as forced). A step whose trial stages leave the field's domain (an SPD
 stage past float range, rounded indefinite) or whose end has a non-finite ``V`` is rejected the
-same way; at the smallest step the start ends "non-finite". A start gets `MAX_STEPS` step attempts (``max_steps``); one that
-spends them ends as "step budget", not converged.
+same way; at the smallest step the start ends "non-finite". A start gets `MAX_STEPS` step
+attempts (``max_steps``); one that spends them ends as "step budget", not converged.
 
 Stiffness: with a small ``eps`` the field is stiff in a thin layer at the edge of the zone where
 the ReHU term of ``V`` switches on (``C(F(x)) ~ C(F(x_e))``): there ``V ~ eps d^2``, ``grad V``
