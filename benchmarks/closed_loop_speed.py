@@ -3,8 +3,8 @@
 Time per 5-s rollout and the real-time factor (simulated seconds per wall-clock second; target
 >= 10x on the project's 2-core machine with the plant at 1 kHz), for the default loop and for
 the settings that trade fidelity for speed; then how closely the arm follows the model's own
-Exp-Euler solution (a perfect kinematic robot) with each controller, with and without the
-velocity feed-forward.
+Exp-Euler solution (a perfect kinematic robot) with each controller, and with an unmodelled
+payload.
 
 The model is an untrained default-size R3xS3 sNMODE (stable by construction) with its goal near
 the ready pose; rollouts start from seeded pose perturbations (3 cm, 8 deg). One
@@ -62,12 +62,11 @@ SETTINGS = [
     ("  plant 2 ms (not 1 kHz)", {"time_step": 2e-3}),
 ]
 TRACKING = [
-    ("inverse dynamics, kp 100, kd 20, feed-forward", {}),
+    ("inverse dynamics, kp 100, kd 20", {}),
     ("  control 10 ms", {"control_period": 0.01}),
-    ("inverse dynamics, no feed-forward", {"feedforward": False}),
-    ("inverse dynamics, kp 400, kd 40, feed-forward", {"gains": (400.0, 40.0)}),
-    ("PD in the plant (600..50 N m/rad), feed-forward", {"controller": "pd"}),
-    ("PD in the plant, no feed-forward", {"controller": "pd", "feedforward": False}),
+    ("inverse dynamics, kp 400, kd 40", {"gains": (400.0, 40.0)}),
+    ("  with an unmodelled 1 kg payload", {"payload": 1.0}),
+    ("PD in the plant (600..50 N m/rad)", {"controller": "pd"}),
 ]
 #: run in a fresh process by --compare, with the tree to measure first on sys.path
 _CHILD = """

@@ -1,5 +1,5 @@
 """The closed loop: the Panda in a discrete `MultibodyPlant`, driven by an sNMODE through Drake's
-differential inverse kinematics.
+differential inverse kinematics into a joint reference with a position memory.
 
     loop = build_closed_loop("motion.npz", scene="shelving")
     simulator = Simulator(loop.diagram)
@@ -9,11 +9,13 @@ differential inverse kinematics.
 
 Signal flow (one control period ``dt``, default `CONTROL_PERIOD`; the plant steps at 1 kHz)::
 
-    plant body poses -> SNMODESystem -> X_WE_desired = exp_x(dt f(x)), has_desired_pose
-      -> DifferentialInverseKinematicsIntegrator (step dt, from the measured joint positions)
-      -> q_cmd -> DesiredJointState [q_cmd; (q_cmd - q_sampled) / dt] (0 when it holds;
-         [q_hold; 0] while the sNMODE has no desired pose yet)
-      -> computed torque (inverse dynamics, gravity included) -> plant actuation
+    plant body poses -> SNMODESystem -> V_WE_desired = [w_W; v_W] from f(x) at the measured
+      pose, has_desired_pose
+      -> JointReference (`diagrams.reference`): v = DoDifferentialInverseKinematics at the
+         reference q_ref within the joint position, velocity and acceleration limits (the
+         direction of V kept, its size scaled down when a limit binds); q_ref += dt v, kept;
+         the integral z of q_ref - q; desired state [q_ref + ki z; v]
+      -> computed torque (inverse dynamics of the known arm, gravity included) -> actuation
 
 Timing. Every periodic event of the loop has offset 0 (the plant's 1 ms steps, the sNMODE's,
 the IK integrator's and the desired state's ticks, the loggers), so a tick is one simulator
@@ -25,21 +27,21 @@ controllers see the same state, and the sNMODE evaluates its field once per tick
 
 The controller. The default, ``controller="inverse_dynamics"``, is computed-torque control on
 an arm-only copy of the plant (`computed_torque_controller`: Drake's `InverseDynamics` after a
-gain, the law of `InverseDynamicsController` without its PID's integral state): ``tau = M(q)
-(kp e + kd e') + C(q, v) v - tau_g(q)``, gravity compensation included, with ``kp = 100 /s^2``
-and ``kd = 20 /s`` (critically damped, 10 rad/s) on every joint. Its desired velocity is the
-velocity of the step the IK integrator commands, ``(q_cmd - q_k) / dt`` with ``q_k`` the joint
-positions it measured at the tick (`DesiredJointState`): the arm then makes the model's Euler
-step in one period. The alternative ``controller="pd"`` puts PD gains in the plant's actuators
-(implicit in Drake's SAP solver) with the arm's gravity switched off, which is a
+gain): ``tau = M(q) (kp e + kd e') + C(q, v) v - tau_g(q)``, gravity compensation included,
+with ``kp = 100 /s^2`` and ``kd = 20 /s`` (critically damped, 10 rad/s) on every joint. It
+tracks the reference's desired state; the reference's integral action (`diagrams.reference`)
+takes up what the known arm's model lacks: an unmodelled payload (``payload``, kg at the
+hand), a steady push. The alternative ``controller="pd"`` puts PD gains in the plant's
+actuators (implicit in Drake's SAP solver) with the arm's gravity switched off, which is a
 gravity-compensation feed-forward ``-tau_g(q)`` exact at every plant step at no cost. Their
 tracking and speed: ``benchmarks/closed_loop_speed.py`` (`benchmarks/README.md`).
 
-Unreachable targets. The IK integrator limits joint positions (with a margin), joint velocities
-and the end effector's speed (`DiffIKLimits`), scaling the commanded step down rather than
-following it; a target it cannot approach makes it report "stuck" and chatter. Its last status
-is state of the integrator: `ClosedLoop.diff_ik_status` reads it, and `diagrams.rollout` stops a
-rollout whose IK stays stuck.
+Limits. The reference never leaves the URDF's joint position limits less a margin, nor the
+velocity and acceleration limits (`diagrams.reference.ReferenceLimits`); the commanded
+velocity is scaled down, its direction kept, when they bind, and in the Jacobian's null space
+the joints are pulled from their limits. A command it cannot follow at all scales to nearly
+zero and the reference reports "stuck": `ClosedLoop.diff_ik_status` reads its last status, and
+`diagrams.rollout` stops a rollout whose reference stays stuck.
 
 Scenes: ``"empty"`` (the arm alone) and ``"shelving"``: the table, the shelf and the book of
 `snmode_drake.datasets.shelving` (its `ShelvingScene`), the book welded to the tool centre point
@@ -50,6 +52,7 @@ the goal).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Sequence
@@ -61,11 +64,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.geometry import Box as BoxShape
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.inverse_kinematics import (
-    DifferentialInverseKinematicsIntegrator,
-    DifferentialInverseKinematicsParameters,
-    DifferentialInverseKinematicsStatus,
-)
+from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsStatus
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import (
     AddMultibodyPlantSceneGraph,
@@ -77,7 +76,6 @@ from pydrake.multibody.plant import (
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import (
-    ConstantValueSource,
     ConstantVectorSource,
     LogVectorOutput,
     MatrixGain,
@@ -85,6 +83,7 @@ from pydrake.systems.primitives import (
 )
 
 from diagrams.panda import PandaModel, add_panda
+from diagrams.reference import JointReference, ReferenceLimits
 from snmode_drake.runtime import Model, load_model
 from systems.snmode_system import (
     SUPPORTED_MANIFOLDS,
@@ -113,54 +112,6 @@ _STATUS = {
     int(DifferentialInverseKinematicsStatus.kNoSolutionFound): "no_solution",
     int(DifferentialInverseKinematicsStatus.kStuck): "stuck",
 }
-
-
-@dataclass(frozen=True)
-class DiffIKLimits:
-    """Limits handed to the IK integrator (`DifferentialInverseKinematicsParameters`).
-
-    Attributes:
-        joint_margin: rad kept from each joint's position limits.
-        velocity_fraction: share of the URDF joint speed limits allowed.
-        ee_speed: m/s, bound on each coordinate of the TCP's translational velocity.
-        ee_angular_speed: rad/s, bound on the TCP's angular speed.
-        centering_gain: 1/s, pull of the arm's null-space motion towards ``nominal`` (the ready
-            pose when None). Default 0: the pull towards the ready pose drove the arm into a
-            joint limit from starts far from it (robot sweeps of the embedded shelving model,
-            100 starts each, ``snmode sweep MODEL --level robot --seed S --ik-centering G``:
-            99/100 converged at 0.5 on seeds 0 and 1, 100/100 at 0; then 100/100 at 0 on
-            seed 2, not used to choose).
-    """
-
-    joint_margin: float = 0.02
-    velocity_fraction: float = 0.9
-    ee_speed: float = 1.0
-    ee_angular_speed: float = 2.0
-    centering_gain: float = 0.0
-    nominal: tuple[float, ...] | None = None
-
-    def parameters(self, panda: PandaModel, control_period: float):
-        """The `DifferentialInverseKinematicsParameters` for ``panda`` at this step."""
-        for name in ("joint_margin", "velocity_fraction", "ee_speed", "ee_angular_speed"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"DiffIKLimits.{name} must be a finite number > 0, got {v!r}")
-        if not (self.velocity_fraction <= 1.0 and self.centering_gain >= 0):
-            raise ValueError("DiffIKLimits: velocity_fraction must be <= 1, centering_gain >= 0")
-        n = len(panda.joints)
-        p = DifferentialInverseKinematicsParameters(n, n)
-        p.set_time_step(control_period)
-        lo, hi = panda.q_lower + self.joint_margin, panda.q_upper - self.joint_margin
-        p.set_joint_position_limits((lo, hi))
-        v = self.velocity_fraction * panda.v_max
-        p.set_joint_velocity_limits((-v, v))
-        s = np.full(3, self.ee_speed)
-        p.set_end_effector_translational_velocity_limits(-s, s)
-        p.set_end_effector_angular_speed_limit(self.ee_angular_speed)
-        nominal = panda.q_ready if self.nominal is None else np.asarray(self.nominal, float)
-        p.set_nominal_joint_position(nominal)
-        p.set_joint_centering_gain(self.centering_gain * np.eye(n))
-        return p
 
 
 @dataclass(frozen=True)
@@ -207,84 +158,6 @@ class SpatialForcePulse(LeafSystem):
     def _calc(self, context, output):
         t0, t1 = self._window
         output.set_value([self._force] if t0 <= context.get_time() < t1 else [])
-
-
-class DesiredJointState(LeafSystem):
-    """The controller's desired state from the IK integrator's command.
-
-    At every control tick (and at initialisation) it samples the measured joint positions
-    ``q_k`` (the ones the IK integrator linearises about at the same tick), whether the
-    sNMODE commands a motion (``V_WE_desired != 0``) and whether it has a desired pose at all
-    (``has_desired_pose``). Its output is ``[q_cmd; (q_cmd - q_k) / dt]``: the commanded
-    positions and the velocity that makes the commanded step in one period, which is the
-    model's velocity ``J+ f(x_k)`` mapped to the joints. When the sNMODE holds a desired pose (a
-    rejected measurement: ``V_WE_desired = 0``) the desired velocity is zero: the step towards a
-    held pose is an error to correct, and feeding it forward at ``1/dt`` would make the hold
-    ring. When the sNMODE has no desired pose yet (every measurement so far rejected,
-    ``has_desired_pose = 0``), the IK integrator's command is ignored and the output is
-    ``[q_hold; 0]``, ``q_hold`` the joints sampled at the first tick of the hold: the arm stays
-    where it is (a true hold) until a measurement is accepted. The output depends on ``q_cmd``
-    and the system's own state only (not on time or the plant's state), so Drake's caches keep
-    it between ticks.
-
-    ``feedforward=False`` gives ``[q_cmd; 0]`` always (for comparison: the arm then lags).
-
-    Ports: input ``q_cmd`` (n), input ``robot_state`` (2n, ``[q; v]``), input
-    ``V_WE_desired`` (6), input ``has_desired_pose`` (1; optional: unconnected means 1), output
-    ``desired_state`` (2n). State groups: ``q_k`` (n), ``moving`` (1), ``holding`` (1),
-    ``q_hold`` (n).
-    """
-
-    def __init__(self, num_positions: int, control_period: float, feedforward: bool = True):
-        super().__init__()
-        n = int(num_positions)
-        self._n, self._dt = n, float(control_period)
-        self._ff = 1.0 if feedforward else 0.0
-        self._q_cmd = self.DeclareVectorInputPort("q_cmd", n)
-        self._state = self.DeclareVectorInputPort("robot_state", 2 * n)
-        self._motion = self.DeclareVectorInputPort("V_WE_desired", 6)
-        self._valid = self.DeclareVectorInputPort("has_desired_pose", 1)
-        self._q_k = self.DeclareDiscreteState(n)
-        self._moving = self.DeclareDiscreteState(1)
-        self._holding = self.DeclareDiscreteState(1)
-        self._q_hold = self.DeclareDiscreteState(n)
-        self.DeclareInitializationDiscreteUpdateEvent(self._sample)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._sample)
-        self.DeclareVectorOutputPort(
-            "desired_state",
-            2 * n,
-            self._calc,
-            prerequisites_of_calc={
-                self._q_cmd.ticket(),
-                self.discrete_state_ticket(self._q_k),
-                self.discrete_state_ticket(self._moving),
-                self.discrete_state_ticket(self._holding),
-                self.discrete_state_ticket(self._q_hold),
-            },
-        )
-
-    def _sample(self, context, discrete_state):
-        q = self._state.Eval(context)[: self._n]
-        discrete_state.get_mutable_vector(self._q_k).SetFromVector(q)
-        moving = self._motion.Eval(context).any()
-        discrete_state.get_mutable_vector(self._moving).SetAtIndex(0, self._ff * moving)
-        valid = not self._valid.HasValue(context) or self._valid.Eval(context)[0] > 0
-        was_holding = context.get_discrete_state(self._holding).get_value()[0] > 0
-        discrete_state.get_mutable_vector(self._holding).SetAtIndex(0, 0.0 if valid else 1.0)
-        if not valid and not was_holding:
-            discrete_state.get_mutable_vector(self._q_hold).SetFromVector(q)
-
-    def _calc(self, context, output):
-        if context.get_discrete_state(self._holding).get_value()[0] > 0:
-            q_hold = context.get_discrete_state(self._q_hold).get_value()
-            output.SetFromVector(np.concatenate((q_hold, np.zeros(self._n))))
-            return
-        q_cmd = self._q_cmd.Eval(context)
-        if context.get_discrete_state(self._moving).get_value()[0] > 0:
-            q_k = context.get_discrete_state(self._q_k).get_value()
-            output.SetFromVector(np.concatenate((q_cmd, (q_cmd - q_k) / self._dt)))
-        else:
-            output.SetFromVector(np.concatenate((q_cmd, np.zeros(self._n))))
 
 
 def computed_torque_controller(plant: MultibodyPlant, kp, kd) -> Diagram:
@@ -385,8 +258,7 @@ class ClosedLoop:
 
     - ``plant`` (discrete), ``scene_graph`` (None when the loop has no geometry:
       `build_closed_loop`), ``panda`` (`PandaModel`), ``model`` (the runtime
-      `Model`), ``snmode`` (`SNMODESystem`), ``diff_ik``
-      (`DifferentialInverseKinematicsIntegrator`), ``desired_state`` (`DesiredJointState`),
+      `Model`), ``snmode`` (`SNMODESystem`), ``reference`` (`diagrams.reference.JointReference`),
       ``controller`` (`computed_torque_controller`, or None for ``"pd"``) and its arm-only
       ``controller_plant``;
     - ``tcp_pose`` (`FramePose`: the measured TCP pose, also what the sNMODE sees when a
@@ -396,7 +268,7 @@ class ClosedLoop:
       2), both None unless ``log_snmode``; ``rejected_logger`` (rejected measurements, 1);
     - ``disturbance`` (`SpatialForcePulse` or None), ``meshcat`` and ``visualizer`` (or None);
     - ``scene``, ``scene_bodies`` (names of the scene's geometries), ``control_period``,
-      ``time_step``, ``log_period``, ``limits`` (`DiffIKLimits`), ``options`` (the main
+      ``time_step``, ``log_period``, ``limits`` (`ReferenceLimits`), ``options`` (the main
       keyword arguments it was built with);
       ``fk_context``: a plant context of its own, for `fk`.
     """
@@ -407,8 +279,7 @@ class ClosedLoop:
     panda: PandaModel
     model: Model
     snmode: SNMODESystem
-    diff_ik: DifferentialInverseKinematicsIntegrator
-    desired_state: DesiredJointState
+    reference: JointReference
     controller: Diagram | None
     controller_plant: MultibodyPlant | None
     tcp_pose: FramePose
@@ -425,7 +296,7 @@ class ClosedLoop:
     control_period: float
     time_step: float
     log_period: float
-    limits: DiffIKLimits
+    limits: ReferenceLimits
     options: dict = field(default_factory=dict)
     fk_context: object = field(default=None, repr=False)
 
@@ -443,8 +314,8 @@ class ClosedLoop:
 
     def set_initial_positions(self, root_context, q0) -> None:
         """Put the arm at rest at ``q0`` (7 joint positions, rad) in ``root_context``: the
-        plant's positions (velocities zero), the IK integrator's state and the desired-state
-        sample, so the controller starts with zero error. Clears the loggers' logs."""
+        plant's positions (velocities zero) and the reference (at rest, no integral), so the
+        controller starts with zero error. Clears the loggers' logs."""
         q0 = np.asarray(q0, dtype=np.float64).reshape(-1)
         n = len(self.panda.joints)
         if q0.shape != (n,) or not np.all(np.isfinite(q0)):
@@ -453,26 +324,21 @@ class ClosedLoop:
         pc = self.plant.GetMyMutableContextFromRoot(root_context)
         self.plant.SetPositions(pc, mi, q0)
         self.plant.SetVelocities(pc, mi, np.zeros(n))
-        self.diff_ik.SetPositions(self.diff_ik.GetMyMutableContextFromRoot(root_context), q0)
-        dc = self.desired_state.GetMyMutableContextFromRoot(root_context)
-        dc.SetDiscreteState(0, q0)
-        dc.SetDiscreteState(1, [0.0])
-        dc.SetDiscreteState(2, [0.0])
-        dc.SetDiscreteState(3, q0)
+        ref = self.reference
+        ref.set_positions(ref.GetMyMutableContextFromRoot(root_context), q0)
         for logger in self.loggers:
             logger.FindMutableLog(root_context).Clear()
 
     def holding(self, root_context) -> bool:
-        """Whether the loop holds the joints at the last tick because the sNMODE has no desired
-        pose yet (`DesiredJointState`); the IK integrator's command is then not followed."""
-        ctx = self.desired_state.GetMyContextFromRoot(root_context)
-        return bool(ctx.get_discrete_state(2).get_value()[0] > 0)
+        """Whether the reference holds at the last tick because the sNMODE has no desired pose
+        yet (`diagrams.reference.JointReference`)."""
+        return self.reference.holding(self.reference.GetMyContextFromRoot(root_context))
 
     def diff_ik_status(self, root_context) -> str:
-        """The IK integrator's last status: ``"solution_found"``, ``"no_solution"`` or
-        ``"stuck"``."""
-        ctx = self.diff_ik.GetMyContextFromRoot(root_context)
-        return _STATUS[int(round(ctx.get_discrete_state(1).get_value()[0]))]
+        """The reference's last differential-IK status: ``"solution_found"``, ``"no_solution"``
+        or ``"stuck"``."""
+        ref = self.reference
+        return _STATUS[ref.status(ref.GetMyContextFromRoot(root_context))]
 
     def fk(self, q) -> RigidTransform:
         """The TCP pose at joint positions ``q`` (a private plant context)."""
@@ -504,9 +370,12 @@ def as_model(model: Model | str | os.PathLike) -> Model:
 
 def add_shelving_scene(plant: MultibodyPlant, panda: PandaModel, *, collision: bool = False):
     """Register the shelving scene (`snmode_drake.datasets.shelving.SCENE`) on ``plant`` (not
-    finalized): the table and the shelf boxes on the world body, the book on the TCP's body
-    (book frame = TCP frame, no mass). Illustration geometry always; proximity geometry too
-    with ``collision`` (friction 0.5). Returns the geometry names."""
+    finalized): the table and the shelf boxes on the world body, the book a body of its own
+    welded to the TCP (book frame = TCP frame) with `BOOK_MASS` kg and a solid box's inertia.
+    Illustration geometry always; proximity geometry too with ``collision`` (friction 0.5).
+    Returns the geometry names."""
+    from pydrake.multibody.tree import SpatialInertia
+
     try:
         from snmode_drake.datasets.shelving import SCENE
     except ImportError as e:
@@ -518,15 +387,19 @@ def add_shelving_scene(plant: MultibodyPlant, panda: PandaModel, *, collision: b
     friction = CoulombFriction(0.5, 0.5)
     colours = {"table": [0.55, 0.42, 0.3, 1.0], "book": [0.75, 0.15, 0.12, 1.0]}
     shelf = [0.82, 0.7, 0.52, 1.0]
-    body = panda.ee_frame.body()
-    X_BE = panda.ee_frame.GetFixedPoseInBodyFrame()
     names = []
     book = SCENE.book_box()
+    book_body = plant.AddRigidBody(
+        "book", panda.model_instance, SpatialInertia.SolidBoxWithMass(BOOK_MASS, *book.size)
+    )
+    X_EBook = RigidTransform(Quaternion(np.asarray(book.quat, dtype=np.float64)), book.center)
+    plant.WeldFrames(panda.ee_frame, book_body.body_frame(), X_EBook)
     for b, on_world in [(b, True) for b in SCENE.boxes()] + [(book, False)]:
-        X = RigidTransform(Quaternion(np.asarray(b.quat, dtype=np.float64)), np.asarray(b.center))
-        target = plant.world_body() if on_world else body
-        if not on_world:
-            X = X_BE.multiply(X)
+        if on_world:
+            X = RigidTransform(Quaternion(np.asarray(b.quat, dtype=np.float64)), b.center)
+        else:
+            X = RigidTransform()
+        target = plant.world_body() if on_world else book_body
         shape = BoxShape(*b.size)
         plant.RegisterVisualGeometry(target, X, shape, b.name, colours.get(b.name, shelf))
         if collision:
@@ -545,8 +418,7 @@ def build_closed_loop(
     speed: float = 1.0,
     position_scale: float = 1.0,
     gains: tuple[Sequence[float] | float, Sequence[float] | float] | None = None,
-    feedforward: bool = True,
-    limits: DiffIKLimits | None = None,
+    limits: ReferenceLimits | None = None,
     collision: str = "none",
     scene_collision: bool = False,
     log_period: float | None = None,
@@ -556,6 +428,7 @@ def build_closed_loop(
     meshcat: Meshcat | None = None,
     publish_period: float = 1 / 32,
     cache: str | os.PathLike | None = None,
+    payload: float = 0.0,
 ) -> ClosedLoop:
     """Build the closed loop (module docstring) and return its `ClosedLoop` handles.
 
@@ -563,14 +436,12 @@ def build_closed_loop(
         model: a runtime `Model` or a model file (``R3xS3`` or ``S3``; `as_model`).
         scene: ``"empty"`` or ``"shelving"``.
         controller: ``"inverse_dynamics"`` (default) or ``"pd"`` (module docstring).
-        control_period: s, the sNMODE's step, the IK integrator's step and the update period
-            of the desired state.
+        control_period: s, the sNMODE's step and the reference's update period.
         time_step: s, the plant's discrete step (1 ms).
         speed, position_scale: passed to `SNMODESystem`.
         gains: ``(kp, kd)``, a number or 7 per joint: 1/s^2 and 1/s for inverse dynamics
             (default `ID_KP`, `ID_KD`), N m/rad and N m s/rad for ``"pd"`` (`PD_KP`, `PD_KD`).
-        feedforward: feed the IK step's velocity forward (`DesiredJointState`).
-        limits: `DiffIKLimits` (default ``DiffIKLimits()``).
+        limits: `diagrams.reference.ReferenceLimits` (default ``ReferenceLimits()``).
         collision: the Panda's collision geometry: ``"none"`` (default: no contact is
             simulated, the arm's links only move), ``"primitive"`` (spheres and cylinders) or
             ``"mesh"`` (convex meshes).
@@ -590,6 +461,7 @@ def build_closed_loop(
         meshcat: add a `MeshcatVisualizer` (illustration role) publishing every
             ``publish_period`` s.
         cache: root of the converted Panda cache (`diagrams.panda.panda_cache`).
+        payload: kg, an unmodelled mass at the hand (`add_payload`; 0: none).
 
     Raises ValueError for unknown options and models it cannot drive.
     """
@@ -616,7 +488,7 @@ def build_closed_loop(
         t0, t1 = (float(t) for t in measurement_fault)
         if not (math.isfinite(t0) and math.isfinite(t1) and 0 <= t0 < t1):
             raise ValueError(f"measurement_fault must be (t0, t1) with 0 <= t0 < t1, got {t0, t1}")
-    limits = DiffIKLimits() if limits is None else limits
+    limits = ReferenceLimits() if limits is None else limits
     options = {
         "scene": scene,
         "controller": controller,
@@ -626,7 +498,7 @@ def build_closed_loop(
         "position_scale": float(position_scale),
         "collision": collision,
         "scene_collision": bool(scene_collision),
-        "feedforward": bool(feedforward),
+        "payload": float(payload),
     }
 
     builder = DiagramBuilder()
@@ -648,6 +520,8 @@ def build_closed_loop(
     mi = panda.model_instance
     if collision == "none" and scene_graph is not None:
         _remove_proximity(plant, scene_graph, mi)
+    if payload:
+        add_payload(plant, panda, payload)
     scene_bodies: tuple[str, ...] = ()
     if scene == "shelving":
         scene_bodies = add_shelving_scene(plant, panda, collision=scene_collision)
@@ -679,22 +553,23 @@ def build_closed_loop(
         motion.set_name("snmode")
         builder.Connect(tcp.GetOutputPort("X_WE"), motion.get_pose_input_port())
 
-    diff_ik = builder.AddSystem(
-        DifferentialInverseKinematicsIntegrator(
-            plant, panda.ee_frame, control_period, limits.parameters(panda, control_period)
+    n = len(panda.joints)
+    arm_plant = MultibodyPlant(0.0)  # the known arm alone: the reference's kinematics
+    arm = add_panda(arm_plant, collision="primitive", cache=cache)
+    arm_plant.Finalize()
+    if use_pd and limits.compensation == "observer":  # it models computed-torque tracking
+        limits = dataclasses.replace(limits, compensation="integral")
+    desired = builder.AddSystem(
+        JointReference(
+            arm_plant,
+            arm.ee_frame,
+            arm,
+            control_period,
+            limits,
+            tracking_gains=None if use_pd else (kp, kd),
         )
     )
-    diff_ik.set_name("diff_ik")
-    builder.Connect(motion.get_X_WE_desired_output_port(), diff_ik.GetInputPort("X_AE_desired"))
-    builder.Connect(plant.get_state_output_port(mi), diff_ik.GetInputPort("robot_state"))
-    use_state = builder.AddSystem(ConstantValueSource(AbstractValue.Make(True)))
-    use_state.set_name("use_robot_state")
-    builder.Connect(use_state.get_output_port(), diff_ik.GetInputPort("use_robot_state"))
-
-    n = len(panda.joints)
-    desired = builder.AddSystem(DesiredJointState(n, control_period, feedforward))
-    desired.set_name("desired_state")
-    builder.Connect(diff_ik.get_output_port(), desired.GetInputPort("q_cmd"))
+    desired.set_name("reference")
     builder.Connect(plant.get_state_output_port(mi), desired.GetInputPort("robot_state"))
     builder.Connect(motion.get_V_WE_desired_output_port(), desired.GetInputPort("V_WE_desired"))
     builder.Connect(
@@ -756,8 +631,7 @@ def build_closed_loop(
         panda=panda,
         model=model,
         snmode=motion,
-        diff_ik=diff_ik,
-        desired_state=desired,
+        reference=desired,
         controller=idc,
         controller_plant=controller_plant,
         tcp_pose=tcp,
@@ -778,6 +652,28 @@ def build_closed_loop(
         options=options,
         fk_context=plant.CreateDefaultContext(),
     )
+
+
+#: kg, the shelving scene's book (a hardcover of its size); the controllers' model lacks it
+BOOK_MASS = 0.5
+#: radius (m) of the solid sphere that stands for an unmodelled payload (`add_payload`)
+PAYLOAD_RADIUS = 0.03
+
+
+def add_payload(plant: MultibodyPlant, panda: PandaModel, mass: float) -> None:
+    """Weld an unmodelled payload to the hand of ``plant`` (not finalized): a solid sphere of
+    ``mass`` kg and radius `PAYLOAD_RADIUS` centred at the tool centre point. Only the
+    simulated plant carries it; the controllers' models of the arm do not."""
+    from pydrake.multibody.tree import SpatialInertia
+
+    if not (math.isfinite(mass) and mass > 0):
+        raise ValueError(f"payload must be a finite mass > 0 kg, got {mass!r}")
+    body = plant.AddRigidBody(
+        "payload",
+        panda.model_instance,
+        SpatialInertia.SolidSphereWithMass(float(mass), PAYLOAD_RADIUS),
+    )
+    plant.WeldFrames(panda.ee_frame, body.body_frame(), RigidTransform())
 
 
 def _remove_proximity(plant: MultibodyPlant, scene_graph, model_instance) -> None:

@@ -480,7 +480,7 @@ class _Monitor:
         size = max(1, int(round(window / self._dt)))
         self._history: deque[bool] = deque(maxlen=size)
         self._stop = stop_when_stuck
-        self._ik = loop.diff_ik
+        self._ik = loop.reference
         self._plant = loop.plant
         self._mi = loop.panda.model_instance
         self.failures = 0
@@ -497,8 +497,7 @@ class _Monitor:
             return EventStatus.ReachedTermination(self._loop.diagram, "non-finite plant state")
         if self._loop.holding(root_context):
             return _NOTHING
-        code = self._ik.GetMyContextFromRoot(root_context).get_discrete_state(1).get_value()[0]
-        failed = int(round(code)) != SOLUTION_FOUND
+        failed = self._ik.status(self._ik.GetMyContextFromRoot(root_context)) != SOLUTION_FOUND
         self.failures += failed
         h = self._history
         h.append(failed)

@@ -790,9 +790,9 @@ def run_sweep_robot(args) -> int:
     if centering is not None:
         if not (math.isfinite(centering) and centering >= 0):
             return fail(f"--ik-centering must be a finite number >= 0, got {centering!r}")
-        from diagrams.builder import DiffIKLimits
+        from diagrams.reference import ReferenceLimits
 
-        options["limits"] = DiffIKLimits(centering_gain=float(centering))
+        options["limits"] = ReferenceLimits(centering_gain=float(centering))
     as_json = bool(getattr(args, "json", False))
     out_dir = Path(getattr(args, "out_dir", None) or "sweep-robot")
     if out_dir.exists() and not out_dir.is_dir():

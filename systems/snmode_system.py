@@ -218,7 +218,7 @@ class SNMODESystem(LeafSystem):
     ``has_desired_pose`` is 0 and ``X_WE_desired`` is the model's goal (for S3 at
     ``hold_position``, else the origin), which is not a pose to drive to. Whoever follows
     ``X_WE_desired`` must hold the robot where it is while ``has_desired_pose`` is 0; the
-    closed loop of `diagrams.builder` does (its `DesiredJointState` holds the joints).
+    closed loop of `diagrams.builder` does (its `diagrams.reference.JointReference` holds).
 
     Ports:
 

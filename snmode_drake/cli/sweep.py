@@ -124,7 +124,8 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         metavar="GAIN",
-        help="null-space pull of the IK integrator towards the ready pose, 1/s (default: 0)",
+        help="null-space pull of the joint reference away from the joint limits, 1/s "
+        "(default: diagrams.reference.ReferenceLimits' 1)",
     )
     r.add_argument("--out-dir", default=None, help="folder for the CSV and plots")
     p.set_defaults(handler=_run_sweep)

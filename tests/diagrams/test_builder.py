@@ -1,5 +1,6 @@
 """The closed-loop diagram (diagrams/builder.py): it builds with its named handles and the
-shelving scene, refuses bad options, and its desired-state system commands the IK step."""
+shelving scene and its book's mass, an unmodelled payload, and refuses bad options. The joint
+reference itself: tests/diagrams/test_reference.py."""
 
 from __future__ import annotations
 
@@ -13,12 +14,12 @@ from loop_models import make_models  # noqa: E402
 from pydrake.systems.analysis import Simulator  # noqa: E402
 
 from diagrams.builder import (  # noqa: E402
+    BOOK_MASS,
     CONTROL_PERIOD,
-    DesiredJointState,
-    DiffIKLimits,
     build_closed_loop,
     computed_torque_controller,
 )
+from diagrams.reference import ReferenceLimits  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -32,22 +33,26 @@ def test_the_diagram_builds_with_named_handles(models, panda_cache_root):
     plant = loop.plant
     assert plant.is_finalized() and plant.time_step() == pytest.approx(1e-3)
     assert plant.num_actuated_dofs() == 7 and plant.num_positions() == 7
-    names = {loop.diagram.GetSubsystemByName(n).get_name() for n in ("plant", "snmode", "diff_ik")}
-    assert names == {"plant", "snmode", "diff_ik"}
+    names = {
+        loop.diagram.GetSubsystemByName(n).get_name() for n in ("plant", "snmode", "reference")
+    }
+    assert names == {"plant", "snmode", "reference"}
     assert loop.controller is not None and loop.controller_plant.num_positions() == 7
     assert loop.snmode.control_period == loop.control_period == pytest.approx(CONTROL_PERIOD)
-    assert loop.diff_ik.get_parameters().get_time_step() == pytest.approx(loop.control_period)
-    lo, hi = loop.diff_ik.get_parameters().get_joint_position_limits()
-    np.testing.assert_allclose(lo, loop.panda.q_lower + loop.limits.joint_margin)
-    np.testing.assert_allclose(hi, loop.panda.q_upper - loop.limits.joint_margin)
+    assert loop.reference.limits is loop.limits
+    # the book: a body of its own at the TCP with its mass, unknown to the controller's model
+    book_body = plant.GetBodyByName("book")
+    assert book_body.default_mass() == pytest.approx(BOOK_MASS) and BOOK_MASS >= 0.4
+    assert not loop.controller_plant.HasBodyNamed("book")
     # the shelving scene's table, shelf and the book held at the TCP
     assert {"table", "shelf_back", "book"} <= set(loop.scene_bodies)
     inspector = loop.scene_graph.model_inspector()
     book = [g for g in inspector.GetAllGeometryIds() if inspector.GetName(g).endswith("book")]
     assert len(book) == 1
-    assert inspector.GetFrameId(book[0]) == plant.GetBodyFrameIdOrThrow(
-        loop.panda.ee_frame.body().index()
-    )
+    assert inspector.GetFrameId(book[0]) == plant.GetBodyFrameIdOrThrow(book_body.index())
+    ctx0 = plant.CreateDefaultContext()
+    X_E = loop.panda.ee_frame.CalcPoseInWorld(ctx0)
+    assert book_body.EvalPoseInWorld(ctx0).IsNearlyEqualTo(X_E, 1e-12)  # centred at the TCP
     # at rest at the ready pose the loop starts with the IK integrator there
     sim = Simulator(loop.diagram)
     ctx = sim.get_mutable_context()
@@ -69,7 +74,9 @@ def test_the_diagram_builds_with_named_handles(models, panda_cache_root):
         ({"time_step": -1.0}, "time_step"),
         ({"measurement_fault": (1.0, 0.5)}, "measurement_fault"),
         ({"gains": (-1.0, 1.0)}, "kp"),
-        ({"limits": DiffIKLimits(ee_speed=0.0)}, "ee_speed"),
+        ({"limits": ReferenceLimits(ee_speed=0.0)}, "ee_speed"),
+        ({"limits": ReferenceLimits(acceleration=(1.0,))}, "acceleration"),
+        ({"payload": -1.0}, "payload"),
         ({"collision": "spheres"}, "collision"),
     ],
 )
@@ -78,61 +85,20 @@ def test_invalid_options_are_refused(models, kwargs, match):
         build_closed_loop(models["R3xS3"], **kwargs)
 
 
-def test_desired_joint_state_commands_the_step_in_one_period():
-    dt = 0.01
-    system = DesiredJointState(7, dt)
-    ctx = system.CreateDefaultContext()
-    q = np.linspace(-1, 1, 7)
-    q_cmd = q + 0.003
-    system.GetInputPort("robot_state").FixValue(ctx, np.concatenate([q, np.ones(7)]))
-    system.GetInputPort("q_cmd").FixValue(ctx, q_cmd)
-    system.GetInputPort("V_WE_desired").FixValue(ctx, np.full(6, 0.1))
-    sim = Simulator(system, ctx)
-    sim.Initialize()  # samples q and that the sNMODE commands a motion
-    out = system.get_output_port().Eval(ctx)
-    np.testing.assert_allclose(out[:7], q_cmd)
-    np.testing.assert_allclose(out[7:], 0.3, atol=1e-12)
-    # the sNMODE holds (V_WE_desired = 0): from the next tick on, no velocity feed-forward
-    system.GetInputPort("V_WE_desired").FixValue(ctx, np.zeros(6))
-    sim.AdvanceTo(0.015)
-    out = system.get_output_port().Eval(ctx)
-    np.testing.assert_allclose(out, np.concatenate([q_cmd, np.zeros(7)]), atol=1e-15)
+def test_an_unmodelled_payload_is_in_the_plant_only(models, panda_cache_root):
+    bare = build_closed_loop(models["R3xS3"], cache=panda_cache_root)
+    loaded = build_closed_loop(models["R3xS3"], payload=1.0, cache=panda_cache_root)
+    mi = loaded.panda.model_instance
 
+    def mass(plant):
+        ctx = plant.CreateDefaultContext()
+        return plant.CalcTotalMass(
+            ctx, [plant.GetModelInstanceByName(plant.GetModelInstanceName(mi))]
+        )
 
-def test_desired_joint_state_holds_the_joints_without_a_desired_pose():
-    """While the sNMODE has no desired pose (``has_desired_pose`` 0) the output is the joints
-    sampled at the first tick of the hold with zero velocity, whatever the IK integrator
-    commands; once there is one, it follows the IK integrator again."""
-    dt = 0.01
-    system = DesiredJointState(7, dt)
-    ctx = system.CreateDefaultContext()
-    q = np.linspace(-1, 1, 7)
-    system.GetInputPort("robot_state").FixValue(ctx, np.concatenate([q, np.zeros(7)]))
-    system.GetInputPort("q_cmd").FixValue(ctx, q + 0.05)  # towards somewhere else
-    system.GetInputPort("V_WE_desired").FixValue(ctx, np.zeros(6))
-    system.GetInputPort("has_desired_pose").FixValue(ctx, [0.0])
-    sim = Simulator(system, ctx)
-    sim.Initialize()
-    np.testing.assert_array_equal(system.get_output_port().Eval(ctx), np.r_[q, np.zeros(7)])
-    # the arm drifts, the command changes: the hold stays at the joints of its first tick
-    system.GetInputPort("robot_state").FixValue(ctx, np.concatenate([q + 0.01, np.zeros(7)]))
-    system.GetInputPort("q_cmd").FixValue(ctx, q + 0.2)
-    sim.AdvanceTo(0.035)
-    np.testing.assert_array_equal(system.get_output_port().Eval(ctx), np.r_[q, np.zeros(7)])
-    # a desired pose: the IK integrator's command with the step's velocity from the next tick
-    system.GetInputPort("has_desired_pose").FixValue(ctx, [1.0])
-    system.GetInputPort("V_WE_desired").FixValue(ctx, np.full(6, 0.1))
-    sim.AdvanceTo(0.045)
-    out = system.get_output_port().Eval(ctx)
-    np.testing.assert_allclose(out, np.r_[q + 0.2, np.full(7, 0.19 / dt)], rtol=1e-12)
-    # unconnected, the input counts as "has a desired pose"
-    free = DesiredJointState(7, dt)
-    fc = free.CreateDefaultContext()
-    free.GetInputPort("robot_state").FixValue(fc, np.concatenate([q, np.zeros(7)]))
-    free.GetInputPort("q_cmd").FixValue(fc, q + 0.05)
-    free.GetInputPort("V_WE_desired").FixValue(fc, np.zeros(6))
-    free.ExecuteInitializationEvents(fc)
-    np.testing.assert_array_equal(free.get_output_port().Eval(fc), np.r_[q + 0.05, np.zeros(7)])
+    assert mass(loaded.plant) == pytest.approx(mass(bare.plant) + 1.0)
+    assert not loaded.controller_plant.HasBodyNamed("payload")
+    assert loaded.options["payload"] == 1.0
 
 
 def test_geometry_only_where_it_is_used(models, panda_cache_root):

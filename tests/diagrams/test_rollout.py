@@ -13,7 +13,7 @@ pytest.importorskip("torch")
 
 from loop_models import Q_GOAL, make_models, save_model, tcp_pose  # noqa: E402
 
-from diagrams.builder import DiffIKLimits  # noqa: E402
+from diagrams.reference import ReferenceLimits  # noqa: E402
 from diagrams.rollout import STUCK_WINDOW, RolloutRunner, simulate_rollout  # noqa: E402
 
 DURATION = 2.5
@@ -237,7 +237,7 @@ def test_a_stuck_ik_integrator_stops_the_rollout(models, panda_cache_root):
     """Joint speeds capped at 1e-5 of the limits: every commanded step needs scaling far below
     the stuck threshold; the monitor stops the run after half a second."""
     runner = RolloutRunner(
-        models["R3xS3"], limits=DiffIKLimits(velocity_fraction=1e-5), cache=panda_cache_root
+        models["R3xS3"], limits=ReferenceLimits(velocity_fraction=1e-5), cache=panda_cache_root
     )
     r = runner.run(q0=Q_GOAL, duration=3.0, perturb_pose=(0.03, 8.0), seed=0)
     assert r.status == "stuck" and not r.converged
