@@ -62,9 +62,9 @@ SETTINGS = [
     ("  plant 2 ms (not 1 kHz)", {"time_step": 2e-3}),
 ]
 TRACKING = [
-    ("inverse dynamics, kp 100, kd 20", {}),
+    ("inverse dynamics, kp 400, kd 40", {}),
     ("  control 10 ms", {"control_period": 0.01}),
-    ("inverse dynamics, kp 400, kd 40", {"gains": (400.0, 40.0)}),
+    ("inverse dynamics, kp 100, kd 20", {"gains": (100.0, 20.0)}),
     ("  with an unmodelled 1 kg payload", {"payload": 1.0}),
     ("PD in the plant (600..50 N m/rad)", {"controller": "pd"}),
 ]

@@ -28,7 +28,7 @@ controllers see the same state, and the sNMODE evaluates its field once per tick
 The controller. The default, ``controller="inverse_dynamics"``, is computed-torque control on
 an arm-only copy of the plant (`computed_torque_controller`: Drake's `InverseDynamics` after a
 gain): ``tau = M(q) (kp e + kd e') + C(q, v) v - tau_g(q)``, gravity compensation included,
-with ``kp = 100 /s^2`` and ``kd = 20 /s`` (critically damped, 10 rad/s) on every joint. It
+with ``kp = 400 /s^2`` and ``kd = 40 /s`` (critically damped, 20 rad/s) on every joint. It
 tracks the reference's desired state; the reference's integral action (`diagrams.reference`)
 takes up what the known arm's model lacks: an unmodelled payload (``payload``, kg at the
 hand), a steady push. The alternative ``controller="pd"`` puts PD gains in the plant's
@@ -100,9 +100,10 @@ CONTROLLERS = ("inverse_dynamics", "pd")
 TIME_STEP = 1e-3
 #: control period (s): the sNMODE's Euler step and the IK integrator's step
 CONTROL_PERIOD = 0.02
-#: inverse-dynamics gains, per joint: kp in 1/s^2, kd in 1/s (critically damped at 10 rad/s)
-ID_KP = 100.0
-ID_KD = 20.0
+#: inverse-dynamics gains, per joint: kp in 1/s^2, kd in 1/s (critically damped at 20 rad/s;
+#: at 10 rad/s the arm left the embedded model's own path by 19 mm / 5.8 deg, README)
+ID_KP = 400.0
+ID_KD = 40.0
 #: plant PD gains (N m/rad, N m s/rad), joints 1..7 (Franka's joint-impedance example values)
 PD_KP = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)
 PD_KD = (50.0, 50.0, 50.0, 20.0, 20.0, 20.0, 10.0)
@@ -520,7 +521,7 @@ def build_closed_loop(
     mi = panda.model_instance
     if collision == "none" and scene_graph is not None:
         _remove_proximity(plant, scene_graph, mi)
-    if payload:
+    if check_payload(payload):
         add_payload(plant, panda, payload)
     scene_bodies: tuple[str, ...] = ()
     if scene == "shelving":
@@ -656,8 +657,25 @@ def build_closed_loop(
 
 #: kg, the shelving scene's book (a hardcover of its size); the controllers' model lacks it
 BOOK_MASS = 0.5
+#: kg, the most `add_payload` takes: the Panda's rated payload
+MAX_PAYLOAD = 3.0
 #: radius (m) of the solid sphere that stands for an unmodelled payload (`add_payload`)
 PAYLOAD_RADIUS = 0.03
+
+
+def check_payload(mass) -> float:
+    """``mass`` as a float if it is a payload the loop takes (0 .. `MAX_PAYLOAD` kg), else
+    ValueError naming it."""
+    if (
+        isinstance(mass, bool)
+        or not isinstance(mass, int | float)
+        or not (math.isfinite(mass) and 0 <= mass <= MAX_PAYLOAD)
+    ):
+        raise ValueError(
+            f"payload must be a mass in 0..{MAX_PAYLOAD:g} kg (the Panda's rated payload), "
+            f"got {mass!r}"
+        )
+    return float(mass)
 
 
 def add_payload(plant: MultibodyPlant, panda: PandaModel, mass: float) -> None:
@@ -666,8 +684,7 @@ def add_payload(plant: MultibodyPlant, panda: PandaModel, mass: float) -> None:
     simulated plant carries it; the controllers' models of the arm do not."""
     from pydrake.multibody.tree import SpatialInertia
 
-    if not (math.isfinite(mass) and mass > 0):
-        raise ValueError(f"payload must be a finite mass > 0 kg, got {mass!r}")
+    check_payload(mass)
     body = plant.AddRigidBody(
         "payload",
         panda.model_instance,

@@ -55,6 +55,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     from diagrams.rollout import simulate_rollout
 
     perturb_pose = tuple(args.perturb_pose) if args.perturb_pose is not None else (0.0, 0.0)
+    payload = getattr(args, "payload", 0.0) or 0.0
     try:
         if args.plot is not None:
             _check_out(args.plot, ".png", "--plot", args)
@@ -65,11 +66,14 @@ def run_simulate(args: argparse.Namespace) -> int:
             perturb_joints=args.perturb_joints,
             perturb_pose=perturb_pose,
             scene=args.scene,
+            payload=payload,
         )
     except (ValueError, RuntimeError) as e:
         print(f"snmode simulate: {e}", file=sys.stderr)
         return 2
     report = {"model": str(args.model), "scene": args.scene, "seed": args.seed}
+    if payload:
+        report["payload_kg"] = payload
     report.update(result.summary())
     if args.plot is not None:
         try:

@@ -389,8 +389,15 @@ def run_demo(args: argparse.Namespace) -> int:
         return fail(f"--out {out}: {e}")
     print(provenance_line(model, model_path, embedded), flush=True)
 
+    from diagrams.builder import check_payload
+
+    payload = getattr(args, "payload", None) or 0.0
     try:
-        runner = RolloutRunner(model, scene="shelving")
+        check_payload(payload)
+    except ValueError as e:
+        return fail(f"--{e}")
+    try:
+        runner = RolloutRunner(model, scene="shelving", payload=payload)
         q_nominal = runner.default_start()
     except ValueError as e:
         return fail(str(e))

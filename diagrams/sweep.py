@@ -786,6 +786,15 @@ def run_sweep_robot(args) -> int:
     workers = getattr(args, "workers", None)
     scene = getattr(args, "scene", None) or "empty"
     options = {"scene": scene}
+    from diagrams.builder import check_payload
+
+    payload = getattr(args, "payload", None) or 0.0
+    try:
+        check_payload(payload)
+    except ValueError as e:
+        return fail(f"--{e}")
+    if payload:
+        options["payload"] = float(payload)
     centering = getattr(args, "ik_centering", None)
     if centering is not None:
         if not (math.isfinite(centering) and centering >= 0):
@@ -851,6 +860,7 @@ def run_sweep_robot(args) -> int:
             "duration_s": duration,
             "seed": seed,
             "ik_centering_gain": centering,
+            "payload_kg": payload,
             "workers": n_workers,
             "wall_time_s": wall,
             "summary": summary,

@@ -205,6 +205,15 @@ def test_cli_table_json_plot_and_exit_status(files, tmp_path, capsys):
     assert "sweep: FAIL" in out and "farthest not converged" in out and "duration 50" in out
 
 
+@pytest.mark.parametrize("option", ["--joint-starts", "--payload", "--scene"])
+def test_robot_options_are_refused_at_the_field_level(files, capsys, option):
+    from snmode_drake.cli import main
+
+    value = {"--joint-starts": "3", "--payload": "1", "--scene": "shelving"}[option]
+    assert main(["sweep", str(files["S3"]), "--starts", "5", option, value]) == 2
+    assert f"{option}: options of --level robot" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(
     "change",
     [

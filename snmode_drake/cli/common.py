@@ -35,3 +35,14 @@ def add_set(p: argparse.ArgumentParser) -> None:
         help="change one config entry over --config, e.g. --set shoot_f.steps=44800 or --set "
         "solver=ts (repeatable; KEY is a field or stage.field of training/config.py)",
     )
+
+
+def add_payload(p) -> None:
+    """``--payload KG``: an unmodelled mass at the hand (`diagrams.builder.add_payload`)."""
+    p.add_argument(
+        "--payload",
+        type=float,
+        default=0.0,
+        metavar="KG",
+        help="an unmodelled mass at the hand, kg (the controllers do not know it; default: 0)",
+    )

@@ -15,6 +15,7 @@ def _run_demo(args: argparse.Namespace) -> int:
         "--perturbed": args.perturbed is not None,
         "--duration": args.duration is not None,
         "--sweep-starts": args.sweep_starts is not None,
+        "--payload": args.payload is not None,
         "--no-record": args.no_record,
         "--screenshot": args.screenshot,
     }
@@ -148,6 +149,13 @@ def _add_demo(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         metavar="N",
         help="starts of the field sweep (default: 1000; 0: no sweep)",
+    )
+    g.add_argument(
+        "--payload",
+        type=float,
+        default=None,
+        metavar="KG",
+        help="an unmodelled mass at the hand besides the book, kg (default: 0)",
     )
     g.add_argument("--no-record", action="store_true", help="write no Meshcat recording")
     g.add_argument(

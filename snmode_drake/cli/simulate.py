@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from snmode_drake.cli.common import FORCE_HELP, RECORD_DURATION, SIMULATE_DURATION
+from snmode_drake.cli.common import FORCE_HELP, RECORD_DURATION, SIMULATE_DURATION, add_payload
 
 
 def _run_simulate(args: argparse.Namespace) -> int:
@@ -61,6 +61,7 @@ def _add_simulate(subparsers: argparse._SubParsersAction) -> None:
         default="empty",
         help="scene around the arm (default: %(default)s)",
     )
+    add_payload(p)
     p.add_argument(
         "--plot", default=None, metavar="FILE.png", help="draw errors, V and joint positions"
     )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from snmode_drake.cli.common import FORCE_HELP
+from snmode_drake.cli.common import FORCE_HELP, add_payload
 
 
 def _run_sweep(args: argparse.Namespace) -> int:
@@ -15,9 +15,35 @@ def _run_sweep(args: argparse.Namespace) -> int:
             print(f"snmode sweep: --level robot needs the drake extra ({e})")
             return 2
         return run_sweep_robot(args)
+    robot_only = [
+        opt for opt, dest in ROBOT_OPTIONS if getattr(args, dest, None) not in (None, 0.0)
+    ]
+    if robot_only:
+        import sys
+
+        print(
+            f"snmode sweep: {', '.join(robot_only)}: options of --level robot (this is a field "
+            "sweep)",
+            file=sys.stderr,
+        )
+        return 2
     from snmode_drake.sweep import run_sweep_field
 
     return run_sweep_field(args)
+
+
+#: the robot sweep's options (flag, argparse dest): refused at --level field
+ROBOT_OPTIONS = (
+    ("--joint-starts", "joint_starts"),
+    ("--pose-starts", "pose_starts"),
+    ("--joint-range", "joint_range"),
+    ("--pose-range", "pose_range"),
+    ("--workers", "workers"),
+    ("--scene", "scene"),
+    ("--payload", "payload"),
+    ("--ik-centering", "ik_centering"),
+    ("--out-dir", "out_dir"),
+)
 
 
 def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
@@ -119,6 +145,7 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
     r.add_argument(
         "--scene", choices=("empty", "shelving"), default=None, help="scene (default: empty)"
     )
+    add_payload(r)
     r.add_argument(
         "--ik-centering",
         type=float,

@@ -80,6 +80,8 @@ def test_simulate_json(models, capsys):
         ("far", {}, "out of the Panda's reach"),
         ("R3xS3", {"plot": "/nonexistent/folder/x.png"}, "does not exist"),
         ("R3xS3", {"scene": "moon"}, "scene"),
+        ("R3xS3", {"payload": 5.0}, "rated payload"),
+        ("R3xS3", {"payload": -0.5}, "payload must be a mass"),
     ],
 )
 def test_simulate_bad_input_exits_2_with_a_message(models, tmp_path, capsys, which, kw, match):

@@ -24,7 +24,7 @@ from diagrams.reference import (  # noqa: E402
 )
 
 DT = 0.02
-KP, KD = 100.0, 20.0  # the computed-torque gains of diagrams.builder
+KP, KD = 400.0, 40.0  # the computed-torque gains of diagrams.builder
 
 
 @pytest.fixture(scope="module")
