@@ -104,6 +104,8 @@ def format_report(result, report: dict) -> str:
         f"{result.max_V_increase_relative:.3g}; V {result.V[0]:.3g} -> {result.V[-1]:.3g})",
         f"  min joint-limit margin   {result.min_joint_margin:.3f} rad; per joint "
         + " ".join(f"{m:.2f}" for m in result.joint_margins),
+        f"  off the model's own path {1e3 * result.path_deviation:.3g} mm, "
+        f"{result.path_deviation_deg:.3g} deg at most (its flow from the same start)",
     ]
     if result.rejected_measurements or result.diff_ik_failures:
         lines.append(

@@ -194,6 +194,7 @@ _COLUMNS = (
     ("final ori err (deg)", 19),
     ("conv time (s)", 13),
     ("max V increase", 14),
+    ("path dev (mm / deg)", 19),
     ("min joint margin (rad)", 22),
     ("converged", 9),
 )
@@ -214,6 +215,7 @@ def format_table(rows: list[DemoRow]) -> str:
                 f"{r.final_orientation_error:.3g}",
                 "-" if r.convergence_time is None else f"{r.convergence_time:.2f}",
                 f"{r.max_V_increase:.3g}",
+                f"{1e3 * r.path_deviation:.3g} / {r.path_deviation_deg:.3g}",
                 f"{r.min_joint_margin:.3f}",
                 "yes" if r.converged else f"no ({r.status})",
             ]
@@ -248,6 +250,8 @@ def write_csv(rows: list[DemoRow], path) -> None:
         "final_orientation_error_deg",
         "convergence_time_s",
         "max_V_increase",
+        "path_deviation_mm",
+        "path_deviation_deg",
         "min_joint_margin_rad",
         "converged",
         "wall_time_s",
@@ -258,7 +262,7 @@ def write_csv(rows: list[DemoRow], path) -> None:
         for row in rows:
             p, r = row.perturbation, row.result
             if r is None:
-                w.writerow([p.name, p.text, p.seed, "unreachable", "", "", "", "", "", "", ""])
+                w.writerow([p.name, p.text, p.seed, "unreachable"] + [""] * 9)
                 continue
             w.writerow(
                 [
@@ -270,6 +274,8 @@ def write_csv(rows: list[DemoRow], path) -> None:
                     f"{r.final_orientation_error:.6g}",
                     "" if r.convergence_time is None else f"{r.convergence_time:.3f}",
                     f"{r.max_V_increase:.6g}",
+                    f"{1e3 * r.path_deviation:.6g}",
+                    f"{r.path_deviation_deg:.6g}",
                     f"{r.min_joint_margin:.6g}",
                     int(r.converged),
                     f"{r.wall_time:.3f}",

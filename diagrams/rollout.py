@@ -81,7 +81,10 @@ class RolloutResult:
         max_V_increase: the largest rise of ``V`` between consecutive samples (0 if it never
             rises); ``max_V_increase_relative``: the same divided by ``V`` before the rise.
         joint_margins: ``(7,)`` rad, per joint the smallest distance to a position limit over
-            the run; min_joint_margin: their minimum.
+            the run; min_joint_margin: their minimum (negative: a limit was crossed).
+        path_deviation: m, path_deviation_deg: the largest distance of the measured TCP pose
+            from the model's own flow from the same start at the same time (`model_path`):
+            how closely the arm moved as the model says, not only where it ended.
         converged: the errors end (and stay) within the tolerances.
         status: ``"converged"``, ``"not converged"``, ``"stuck"`` (stopped: the IK
             integrator could not follow) or ``"diverged"`` (stopped: non-finite plant state).
@@ -109,6 +112,8 @@ class RolloutResult:
     max_V_increase_relative: float
     joint_margins: np.ndarray
     min_joint_margin: float
+    path_deviation: float
+    path_deviation_deg: float
     converged: bool
     status: str
     rejected_measurements: int
@@ -136,6 +141,8 @@ class RolloutResult:
             "V_start": float(self.V[0]) if len(self.V) else math.nan,
             "V_end": float(self.V[-1]) if len(self.V) else math.nan,
             "min_joint_margin_rad": float(self.min_joint_margin),
+            "path_deviation_m": float(self.path_deviation),
+            "path_deviation_deg": float(self.path_deviation_deg),
             "joint_margins_rad": [float(m) for m in self.joint_margins],
             "rejected_measurements": int(self.rejected_measurements),
             "diff_ik_failures": int(self.diff_ik_failures),
@@ -431,6 +438,20 @@ class RolloutRunner:
         )[0]
         converged = t_conv is not None and monitor.status is None
         status = monitor.status or ("converged" if converged else "not converged")
+        dev_p = dev_q = math.nan
+        if m and np.all(finite):
+            x0 = poses[0, 3:] if self._orientation_only else poses[0].copy()
+            if not self._orientation_only:
+                x0[:3] *= self._scale
+            flow = model_path(model, x0, times)
+            if not self._orientation_only:
+                dev_p = float(
+                    np.max(np.linalg.norm(flow[:, :3] / self._scale - poses[:, :3], axis=1))
+                )
+            else:
+                dev_p = float(np.max(np.linalg.norm(poses[:, :3] - poses[0, :3], axis=1)))
+            cos = np.abs(np.sum(flow[:, -4:] * poses[:, 3:], axis=1))
+            dev_q = float(np.degrees(2 * np.arccos(np.clip(np.min(cos), 0.0, 1.0))))
         simulated = float(context.get_time())
         return RolloutResult(
             times=times,
@@ -447,6 +468,8 @@ class RolloutRunner:
             max_V_increase_relative=rise_rel,
             joint_margins=margins,
             min_joint_margin=float(np.min(margins)),
+            path_deviation=dev_p,
+            path_deviation_deg=dev_q,
             converged=bool(converged),
             status=status,
             rejected_measurements=int(rejected),
@@ -461,6 +484,31 @@ class RolloutRunner:
             wall_time=float(wall),
             real_time_factor=simulated / wall if wall > 0 else math.inf,
         )
+
+
+#: Exp-Euler steps of `model_path` per logged sample
+MODEL_PATH_SUBSTEPS = 10
+
+
+def model_path(model: Model, x0: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """The model's own flow from the model point ``x0`` (model units), sampled at ``times``
+    (s, from ``times[0]``): Exp-Euler with `MODEL_PATH_SUBSTEPS` steps per sample interval,
+    the quaternion's sign continuous from ``x0``'s. Once a step moves less than 1e-12 the
+    point is held (the flow has converged). Returns ``(len(times), *point_shape)``."""
+    m = model.manifold
+    x = np.array(x0, dtype=np.float64)
+    out = np.empty((len(times),) + x.shape)
+    out[0] = x
+    still = False
+    for k in range(1, len(times)):
+        if not still:
+            h = (times[k] - times[k - 1]) / MODEL_PATH_SUBSTEPS
+            for _ in range(MODEL_PATH_SUBSTEPS):
+                u = h * model.f_single(x)
+                x = m.exp(x, u)
+            still = float(np.max(np.abs(u))) < 1e-12
+        out[k] = x
+    return out
 
 
 _NOTHING = EventStatus.DidNothing()

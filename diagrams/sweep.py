@@ -124,6 +124,8 @@ CSV_COLUMNS = (
     "max_V_increase",
     "max_V_increase_relative",
     "min_joint_margin_rad",
+    "path_deviation_mm",
+    "path_deviation_deg",
     "start_x_m",
     "start_y_m",
     "start_z_m",
@@ -545,6 +547,11 @@ def summarize(rows: Sequence[dict]) -> dict:
             "max_convergence_time_s": max(times) if times else None,
             "min_joint_margin_rad": worst("min_joint_margin_rad", min),
             "max_V_increase": worst("max_V_increase", max),
+            "max_path_deviation_mm": worst("path_deviation_m", max, 1e3),
+            "max_path_deviation_deg": worst("path_deviation_deg", max),
+            "limit_crossings": sum(
+                (r.get("min_joint_margin_rad") or 0.0) < 0 for r in rs if r["status"] != UNREACHABLE
+            ),
             "statuses": {s: sum(r["status"] == s for r in rs) for s in sorted(_statuses(rs))},
             "path_out_of_reach": [
                 (r["kind"], r["index"], r["model_path_out_of_reach_s"])
@@ -596,6 +603,13 @@ def format_summary(summary: dict, header: str = "") -> str:
         )
     a = summary["all"]
     notes = []
+    if a.get("limit_crossings"):
+        notes.append(f"{a['limit_crossings']} rollout(s) went past a joint limit")
+    if a.get("max_path_deviation_mm") is not None:
+        notes.append(
+            f"largest deviation from the model's own path: {a['max_path_deviation_mm']:.3g} mm, "
+            f"{a['max_path_deviation_deg']:.3g} deg"
+        )
     if a["unreachable"]:
         notes.append(f"{a['unreachable']} unreachable start(s), left out (outside the workspace)")
     if a["errors"]:
@@ -640,6 +654,10 @@ def csv_row(row: dict) -> dict:
         "max_V_increase": row.get("max_V_increase"),
         "max_V_increase_relative": row.get("max_V_increase_relative"),
         "min_joint_margin_rad": row.get("min_joint_margin_rad"),
+        "path_deviation_mm": None
+        if row.get("path_deviation_m") is None
+        else 1e3 * row["path_deviation_m"],
+        "path_deviation_deg": row.get("path_deviation_deg"),
         "start_offset_m": row.get("start_offset_m"),
         "start_offset_deg": row.get("start_offset_deg"),
         "diff_ik_failures": row.get("diff_ik_failures"),

@@ -209,13 +209,17 @@ def test_nan_from_the_start_holds_the_arm_then_it_converges(models, panda_cache_
 
 
 def test_one_field_evaluation_per_tick_and_one_simulator_step_per_plant_step(
-    models, panda_cache_root
+    models, panda_cache_root, monkeypatch
 ):
     """The sNMODE's ticks coincide with the IK integrator's and the plant's (offset 0): a 1-s
     rollout takes 1000 simulator steps, and the field is evaluated once per tick, also with V
     and the goal error logged in the diagram. Before (sNMODE offset = period, sampled plant
     output ports; control 10 ms): 1017 steps, its ticks split from the others by rounding, and
     103 evaluations for 100 ticks, 204 with V and the goal error logged."""
+    import diagrams.rollout as rollout
+
+    # the model's own path, measured after the run, evaluates f too: not counted here
+    monkeypatch.setattr(rollout, "model_path", lambda m, x0, t: np.repeat(x0[None], len(t), 0))
     runner = RolloutRunner(models["R3xS3"], log_snmode=True, cache=panda_cache_root)
     model = runner.model
     calls = []
@@ -244,3 +248,24 @@ def test_a_stuck_ik_integrator_stops_the_rollout(models, panda_cache_root):
     # stopped once half the ticks of the last STUCK_WINDOW seconds failed
     ticks = round(STUCK_WINDOW / runner.loop.control_period)
     assert r.simulated < 1.0 and r.diff_ik_failures >= ticks / 2
+
+
+def test_the_path_deviation_is_measured_against_the_models_own_flow(runner):
+    """The rollout's path deviation is the largest distance from the model's own flow from the
+    same start (`model_path`), which at the control period's substeps agrees with a plain
+    Exp-Euler at 1 ms to well under a millimetre."""
+    from diagrams.rollout import model_path
+
+    r = runner.run(q0=Q_GOAL, duration=1.5, perturb_pose=(0.03, 8.0), seed=3)
+    model = runner.model
+    flow = model_path(model, r.poses[0].copy(), r.times)
+    x, fine = r.poses[0].copy(), [r.poses[0].copy()]
+    for _ in range(len(r.times) - 1):
+        for _ in range(20):
+            x = model.manifold.exp(x, 1e-3 * model.f_single(x))
+        fine.append(x)
+    fine = np.array(fine)
+    assert np.max(np.linalg.norm(flow[:, :3] - fine[:, :3], axis=1)) < 2e-4
+    dev = np.max(np.linalg.norm(r.poses[:, :3] - flow[:, :3], axis=1))
+    assert r.path_deviation == pytest.approx(dev, rel=1e-12)
+    assert 0 < r.path_deviation < 3e-3 and 0 <= r.path_deviation_deg < 0.5
