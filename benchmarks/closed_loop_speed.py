@@ -62,7 +62,7 @@ SETTINGS = [
     ("  plant 2 ms (not 1 kHz)", {"time_step": 2e-3}),
 ]
 TRACKING = [
-    ("inverse dynamics, kp 400, kd 40", {}),
+    ("inverse dynamics, kp 400 (wrist 800, 1600), kd 2 sqrt(kp)", {}),
     ("  control 10 ms", {"control_period": 0.01}),
     ("inverse dynamics, kp 100, kd 20", {"gains": (100.0, 20.0)}),
     ("  with an unmodelled 1 kg payload", {"payload": 1.0}),

@@ -28,7 +28,8 @@ controllers see the same state, and the sNMODE evaluates its field once per tick
 The controller. The default, ``controller="inverse_dynamics"``, is computed-torque control on
 an arm-only copy of the plant (`computed_torque_controller`: Drake's `InverseDynamics` after a
 gain): ``tau = M(q) (kp e + kd e') + C(q, v) v - tau_g(q)``, gravity compensation included,
-with ``kp = 400 /s^2`` and ``kd = 40 /s`` (critically damped, 20 rad/s) on every joint. It
+with ``kp = 400 /s^2`` and ``kd = 40 /s`` (critically damped, 20 rad/s) on joints 1-4, 800
+and 1600 /s^2 on the wrist (`ID_KP`, `ID_KD`). It
 tracks the reference's desired state; the reference's integral action (`diagrams.reference`)
 takes up what the known arm's model lacks: an unmodelled payload (``payload``, kg at the
 hand), a steady push. The alternative ``controller="pd"`` puts PD gains in the plant's
@@ -100,10 +101,11 @@ CONTROLLERS = ("inverse_dynamics", "pd")
 TIME_STEP = 1e-3
 #: control period (s): the sNMODE's Euler step and the IK integrator's step
 CONTROL_PERIOD = 0.02
-#: inverse-dynamics gains, per joint: kp in 1/s^2, kd in 1/s (critically damped at 20 rad/s;
-#: at 10 rad/s the arm left the embedded model's own path by 19 mm / 5.8 deg, README)
-ID_KP = 400.0
-ID_KD = 40.0
+#: inverse-dynamics gains, joints 1..7: kp in 1/s^2, kd = 2 sqrt(kp) in 1/s (critically
+#: damped at 20 rad/s, the wrist's faster: computed torque's stiffness is M(q) kp, and the
+#: wrist's inertia is small); README and benchmarks/README.md say why these values
+ID_KP = (400.0, 400.0, 400.0, 400.0, 800.0, 800.0, 1600.0)
+ID_KD = tuple(2.0 * math.sqrt(k) for k in ID_KP)
 #: plant PD gains (N m/rad, N m s/rad), joints 1..7 (Franka's joint-impedance example values)
 PD_KP = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)
 PD_KD = (50.0, 50.0, 50.0, 20.0, 20.0, 20.0, 10.0)
