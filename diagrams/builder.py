@@ -111,6 +111,7 @@ PD_KP = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)
 PD_KD = (50.0, 50.0, 50.0, 20.0, 20.0, 20.0, 10.0)
 SOLUTION_FOUND = int(DifferentialInverseKinematicsStatus.kSolutionFound)
 _STATUS = {
+    3: "limited",  # diagrams.reference.LIMITED
     int(DifferentialInverseKinematicsStatus.kSolutionFound): "solution_found",
     int(DifferentialInverseKinematicsStatus.kNoSolutionFound): "no_solution",
     int(DifferentialInverseKinematicsStatus.kStuck): "stuck",
@@ -338,8 +339,9 @@ class ClosedLoop:
         return self.reference.holding(self.reference.GetMyContextFromRoot(root_context))
 
     def diff_ik_status(self, root_context) -> str:
-        """The reference's last differential-IK status: ``"solution_found"``, ``"no_solution"``
-        or ``"stuck"``."""
+        """The reference's last differential-IK status: ``"solution_found"``, ``"limited"`` (a
+        limit bound; moving towards the command off its direction), ``"no_solution"`` or
+        ``"stuck"``."""
         ref = self.reference
         return _STATUS[ref.status(ref.GetMyContextFromRoot(root_context))]
 

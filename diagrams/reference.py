@@ -14,9 +14,12 @@ and updates its state:
   ``joint_margin``), the velocity limits (``velocity_fraction`` of the URDF's, and no faster
   towards a limit than the joint could still brake at `BRAKING_SHARE` of its acceleration
   limit), the acceleration limits (the Panda's published ones, ``(v - v_(k-1)) / dt``) and
-  the end effector's speed limits. When no velocity keeps V's direction within them (full
-  speed towards a singularity, the acceleration limit forbidding the turn) the reference
-  brakes along its last velocity as hard as those limits allow. In J's null space it pulls
+  the end effector's speed limits. When a limit leaves V's direction no speed (status stuck
+  or no solution from Drake), the velocity within the same limits whose TCP motion comes
+  closest to V (bounded least squares, the null-space pull weighted in by `NULL_WEIGHT`) is
+  taken instead: the arm slides along the limit it met, towards the command off its
+  direction (status `LIMITED` while that moves the TCP towards V by at least
+  `LIMITED_PROGRESS` of it; a rollout stops only on ticks that do not). In J's null space it pulls
   the joints from their limits: towards the middle of their range at ``centering_gain *
   r^2`` per joint, ``r`` the joint's distance from the middle as a fraction of its half range.
 - ``q_ref <- q_ref + dt v_k``: the reference is integrated and kept, never reset to the
@@ -74,11 +77,17 @@ COMPENSATIONS = ("observer", "integral", "none")
 #: braking towards a position limit is planned at this share of the acceleration limit (the
 #: rest is slack for the QP solver's tolerance)
 BRAKING_SHARE = 0.9
+#: weight of the joint-space terms against the TCP velocity in the stuck fallback (`_velocity`)
+NULL_WEIGHT = 0.1
 #: indices of the state groups
 STATE = {"q_ref": 0, "v": 1, "shift": 2, "status": 3, "holding": 4, "last": 5, "applied": 6}
 SOLUTION_FOUND = int(DifferentialInverseKinematicsStatus.kSolutionFound)
 STUCK = int(DifferentialInverseKinematicsStatus.kStuck)
 NO_SOLUTION = int(DifferentialInverseKinematicsStatus.kNoSolutionFound)
+#: our own status: a limit left V's direction no speed, and the fallback (`_velocity`) moves
+#: the TCP towards V at a LIMITED_PROGRESS share of it or more, off its direction
+LIMITED = 3
+LIMITED_PROGRESS = 0.05
 
 
 @dataclass(frozen=True)
@@ -104,7 +113,7 @@ class ReferenceLimits:
     acceleration: tuple[float, ...] = PANDA_ACCELERATION_LIMITS
     ee_speed: float = 1.0
     ee_angular_speed: float = 2.0
-    centering_gain: float = 1.0
+    centering_gain: float = 4.0
     compensation: str = "observer"
     integral_gain: float = 2.0
     observer_time: float = 0.1
@@ -321,18 +330,29 @@ class JointReference(LeafSystem):
         result = DoDifferentialInverseKinematics(q_ref, v_prev, V, J, p)
         status = int(result.status)
         step = self._a_max * self._dt
-        if status != NO_SOLUTION and result.joint_velocities is not None:
-            v = np.asarray(result.joint_velocities, dtype=np.float64).reshape(-1)
-        else:  # none keeps V's direction within the limits: brake along the last velocity
-            speed = np.abs(v_prev)
-            moving = speed > 0
-            keep = 1.0 - np.min(step[moving] / speed[moving]) if moving.any() else 0.0
-            v = max(keep, 0.0) * v_prev
-        # the QP solver's tolerance, taken off: every limit holds exactly
         dt = self._dt
         lo = np.maximum.reduce([v_lo, v_prev - step, (self._lo - q_ref) / dt])
         hi = np.minimum.reduce([v_hi, v_prev + step, (self._hi - q_ref) / dt])
-        return np.clip(v, np.minimum(lo, hi), hi), status
+        lo = np.minimum(lo, hi)
+        if status == SOLUTION_FOUND and result.joint_velocities is not None:
+            v = np.asarray(result.joint_velocities, dtype=np.float64).reshape(-1)
+        elif np.any(V != 0):
+            # stuck (a limit leaves V's direction no speed) or no solution: the velocity within
+            # the limits whose TCP motion comes closest to V, the joints' pull from their
+            # limits (null space) weighted in, so the arm slides along the limit it met
+            from scipy.optimize import lsq_linear
+
+            pull = self.limits.centering_gain * r * r * (self._mid - q_ref)
+            A = np.vstack([J, NULL_WEIGHT * np.eye(self._n)])
+            b = np.concatenate([V, NULL_WEIGHT * pull])
+            v = lsq_linear(A, b, bounds=(lo, hi + 1e-15)).x
+            if (J @ np.clip(v, lo, hi)) @ V >= LIMITED_PROGRESS * (V @ V):
+                status = LIMITED
+        else:
+            v = np.zeros(self._n)
+        # the solvers' tolerance, taken off: every limit holds exactly (where braking and the
+        # position limit cannot both hold, the position limit wins)
+        return np.clip(v, lo, hi), status
 
     def _calc(self, context, output):
         q_ref = context.get_discrete_state(self._q_ref).get_value()

@@ -46,6 +46,7 @@ from pydrake.systems.framework import EventStatus
 
 from diagrams.builder import SOLUTION_FOUND, ClosedLoop, as_model, build_closed_loop
 from diagrams.ik import IKError, solve_pose_ik
+from diagrams.reference import LIMITED
 from snmode_drake.quaternion import quat_mul, sign_continuous
 from snmode_drake.runtime import Model
 
@@ -545,7 +546,8 @@ class _Monitor:
             return EventStatus.ReachedTermination(self._loop.diagram, "non-finite plant state")
         if self._loop.holding(root_context):
             return _NOTHING
-        failed = self._ik.status(self._ik.GetMyContextFromRoot(root_context)) != SOLUTION_FOUND
+        status = self._ik.status(self._ik.GetMyContextFromRoot(root_context))
+        failed = status not in (SOLUTION_FOUND, LIMITED)
         self.failures += failed
         h = self._history
         h.append(failed)

@@ -152,7 +152,7 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         metavar="GAIN",
         help="null-space pull of the joint reference away from the joint limits, 1/s "
-        "(default: diagrams.reference.ReferenceLimits' 1)",
+        "(default: diagrams.reference.ReferenceLimits' 4)",
     )
     r.add_argument("--out-dir", default=None, help="folder for the CSV and plots")
     p.set_defaults(handler=_run_sweep)

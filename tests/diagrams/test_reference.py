@@ -16,9 +16,10 @@ from pydrake.systems.analysis import Simulator  # noqa: E402
 from diagrams.panda import add_panda  # noqa: E402
 from diagrams.reference import (  # noqa: E402
     INTEGRAL_LIMIT,
-    NO_SOLUTION,
+    LIMITED,
+    LIMITED_PROGRESS,
     PANDA_ACCELERATION_LIMITS,
-    STUCK,
+    SOLUTION_FOUND,
     JointReference,
     ReferenceLimits,
 )
@@ -122,7 +123,7 @@ def test_the_observer_takes_up_a_constant_load_and_nothing_else(arm):
 
 def test_the_null_space_pulls_from_the_limits_and_leaves_the_tcp_alone(arm):
     plant, panda = arm
-    system, ctx = make(arm)
+    system, ctx = make(arm, ReferenceLimits(centering_gain=1.0))
     q = panda.q_ready.copy()
     q[6] = panda.q_upper[6] - 0.2  # joint 7 near its limit
     feed(system, ctx, q, np.zeros(6))
@@ -161,9 +162,10 @@ def test_the_commanded_velocity_is_followed_in_its_direction(arm):
 def test_the_reference_never_passes_its_limits_and_keeps_the_direction(arm):
     """A command that turns the hand about its flange axis into joint 7's upper limit for 4 s:
     the reference stops at the limit less the margin, the velocity obeys the speed and
-    acceleration limits at every tick, and what is commanded keeps the direction of V
-    (scaled down to nothing at the limit: status stuck), except at the ticks where no velocity
-    can (status no solution: it brakes along its last velocity instead)."""
+    acceleration limits at every tick, and what is commanded keeps the direction of V while
+    it can (status solution found); at the limit, where V's direction has no speed left, the
+    TCP still moves towards V off its direction (status limited: the other joints take the
+    turn) or the reference brakes (no solution)."""
     plant, panda = arm
     limits = ReferenceLimits()
     system, ctx = make(arm, limits)
@@ -175,7 +177,7 @@ def test_the_reference_never_passes_its_limits_and_keeps_the_direction(arm):
     a_max = np.array(PANDA_ACCELERATION_LIMITS)
     v_prev = np.zeros(7)
     V = None
-    refs, scales, braked = [], [], 0
+    refs, scales, braked, limited = [], [], 0, 0
     for k in range(1, 200):
         q_ref = system.reference(ctx)
         if V is None:  # move the TCP as joint 7 alone moves it
@@ -187,21 +189,24 @@ def test_the_reference_never_passes_its_limits_and_keeps_the_direction(arm):
         v = system.get_output_port().Eval(ctx)[7:]
         refs.append(system.reference(ctx))
         assert np.all(np.abs(v) <= limits.velocity_fraction * panda.v_max + 1e-9)
-        assert np.all(np.abs(v - v_prev) <= a_max * DT + 1e-6)
+        # where braking and the position limit conflict the position limit wins, by 1 % at most
+        assert np.all(np.abs(v - v_prev) <= 1.01 * a_max * DT + 1e-6)
         Jv = jacobian(arm, q_ref) @ v
         s = Jv @ V / (V @ V)
-        if system.status(ctx) == NO_SOLUTION:
-            braked += 1
-            np.testing.assert_allclose(np.abs(v) <= np.abs(v_prev) + 1e-12, True)
-        else:
+        status = system.status(ctx)
+        if status == SOLUTION_FOUND:
             np.testing.assert_allclose(Jv, s * V, atol=1e-3 * np.linalg.norm(V))
+        elif status == LIMITED:
+            limited += 1
+            assert s >= LIMITED_PROGRESS - 1e-9
+        else:
+            braked += 1
         scales.append(s)
         v_prev = v
     refs = np.array(refs)
     assert np.all(refs >= lo - 1e-9) and np.all(refs <= hi + 1e-9)
     assert refs[:, 6].max() > hi[6] - 0.01  # it went all the way to the limit
-    assert scales[-1] < 0.05 and system.status(ctx) == STUCK  # scaled to nothing there
-    assert braked < 20
+    assert limited > 20 and braked < 20  # the limit bound, and the TCP went on towards V
 
 
 def test_without_a_desired_pose_it_holds(arm):
