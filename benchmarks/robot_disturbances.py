@@ -12,7 +12,10 @@ the model's own flow. The cases:
 
 - none; an unmodelled payload of 0.5 and 1 kg at the TCP (``payload``);
 - a constant 5 N push on the hand along x and along -z (the whole rollout);
-- torque pulses of 10 N m about x, y and z (world frame) on the hand for 0.1 s at 1 s.
+- torque pulses of 10 N m about x, y and z (world frame) on the hand for 0.1 s at 1 s;
+- and, no disturbance, ``--far`` starts at the goal's position turned 170-180 deg about random
+  axes (seeds 0, 1, ...; starts the arm cannot reach are skipped and counted): where the
+  orientation path leaves the goal's hemisphere (the double cover, `systems.snmode_system`).
 
 Figures come from this machine, one process; nothing is timed here (see
 ``benchmarks/closed_loop_speed.py`` for speed).
@@ -53,6 +56,7 @@ def main(argv=None) -> int:
     ap.add_argument("--model", default=str(EMBEDDED))
     ap.add_argument("--starts", type=int, default=10, help="perturbed starts per case")
     ap.add_argument("--duration", type=float, default=20.0, help="seconds per rollout")
+    ap.add_argument("--far", type=int, default=8, help="starts 170-180 deg from the goal")
     args = ap.parse_args(argv)
     if args.starts < 0 or not (math.isfinite(args.duration) and args.duration > 0):
         ap.error("--starts must be >= 0 and --duration > 0")
@@ -89,8 +93,42 @@ def main(argv=None) -> int:
             f"{dev:8.1f}/{dev_deg:<7.2f}",
             flush=True,
         )
+    far, skipped = far_starts(RolloutRunner(args.model), args.far, args.duration)
+    if far:
+        conv = sum(r.converged for r in far)
+        mm = max(1e3 * r.final_position_error for r in far)
+        deg = max(r.final_orientation_error for r in far)
+        margin = min(r.min_joint_margin for r in far)
+        print(
+            f"{'start 170-180 deg off':26s} {conv:>4d}/{len(far):<4d} {mm:9.3f} {deg:9.3f} "
+            f"{margin:14.3f}   ({skipped} unreachable start(s) skipped)"
+        )
+        total += len(far)
+        crossings += sum(r.min_joint_margin < 0 for r in far)
     print(f"{total} rollouts, {crossings} past a joint limit")
     return 0
+
+
+def far_starts(runner, n: int, duration: float):
+    """``n`` rollouts from the goal's position turned by 170-180 deg about a random axis
+    (seeded 0, 1, ...), and how many drawn starts were out of reach."""
+    import numpy as np
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    goal = runner.goal_pose()
+    results, skipped, seed = [], 0, 0
+    while len(results) < n and seed < 20 * max(n, 1):
+        rng = np.random.default_rng(seed)
+        seed += 1
+        axis = rng.normal(size=3)
+        turn = AngleAxis(math.radians(rng.uniform(170.0, 180.0)), axis / np.linalg.norm(axis))
+        X = RigidTransform(RotationMatrix(turn).multiply(goal.rotation()), goal.translation())
+        try:
+            results.append(runner.run(X_WE0=X, q0=runner.goal_q, duration=duration))
+        except ValueError:
+            skipped += 1
+    return results, skipped
 
 
 if __name__ == "__main__":
