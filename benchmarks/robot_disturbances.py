@@ -132,4 +132,4 @@ def far_starts(runner, n: int, duration: float):
 
 
 if __name__ == "__main__":
-    sys.exit(run_main(main))
+    raise SystemExit(run_main(main))
