@@ -559,7 +559,8 @@ def build_closed_loop(
         builder.Connect(tcp.GetOutputPort("X_WE"), motion.get_pose_input_port())
 
     n = len(panda.joints)
-    arm_plant = MultibodyPlant(0.0)  # the known arm alone: the reference's kinematics
+    # the known arm alone: the reference's kinematics and the computed torque's dynamics
+    arm_plant = MultibodyPlant(0.0)
     arm = add_panda(arm_plant, collision="primitive", cache=cache)
     arm_plant.Finalize()
     if use_pd and limits.compensation == "observer":  # it models computed-torque tracking
@@ -587,9 +588,7 @@ def build_closed_loop(
         zero = builder.AddSystem(ConstantVectorSource(np.zeros(n)))
         builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(mi))
     else:
-        controller_plant = MultibodyPlant(0.0)
-        add_panda(controller_plant, collision="primitive", cache=cache)
-        controller_plant.Finalize()
+        controller_plant = arm_plant
         idc = builder.AddSystem(computed_torque_controller(controller_plant, kp, kd))
         idc.set_name("controller")
         builder.Connect(plant.get_state_output_port(mi), idc.GetInputPort("estimated_state"))

@@ -272,11 +272,11 @@ class JointReference(LeafSystem):
             get(self._v).get_value(),
             get(self._shift).get_value(),
         )
-        if np.all(np.isfinite(x)):
-            shift = self._compensate(
-                x, q_ref, shift, get(self._last).get_value(), get(self._applied).get_value()
-            )
-        discrete_state.get_mutable_vector(self._last).SetFromVector(x)
+        last = get(self._last).get_value()
+        if np.all(np.isfinite(x)):  # a diverged plant state changes nothing here
+            if np.all(np.isfinite(last)):
+                shift = self._compensate(x, q_ref, shift, last, get(self._applied).get_value())
+            discrete_state.get_mutable_vector(self._last).SetFromVector(x)
         discrete_state.get_mutable_vector(self._shift).SetFromVector(shift)
         valid = not self._valid.HasValue(context) or self._valid.Eval(context)[0] > 0
         discrete_state.get_mutable_vector(self._holding).SetAtIndex(0, 0.0 if valid else 1.0)
