@@ -102,8 +102,9 @@ TIME_STEP = 1e-3
 #: control period (s): the sNMODE's Euler step and the IK integrator's step
 CONTROL_PERIOD = 0.02
 #: inverse-dynamics gains, joints 1..7: kp in 1/s^2, kd = 2 sqrt(kp) in 1/s (critically
-#: damped at 20 rad/s, the wrist's faster: computed torque's stiffness is M(q) kp, and the
-#: wrist's inertia is small); README and benchmarks/README.md say why these values
+#: damped at 20 rad/s, the wrist's faster: computed torque's stiffness is M(q) kp and the
+#: wrist's inertia is small, so at 400 a torque pulse on the hand drove joint 7 past its limit;
+#: `benchmarks/robot_disturbances.py` measures it)
 ID_KP = (400.0, 400.0, 400.0, 400.0, 800.0, 800.0, 1600.0)
 ID_KD = tuple(2.0 * math.sqrt(k) for k in ID_KP)
 #: plant PD gains (N m/rad, N m s/rad), joints 1..7 (Franka's joint-impedance example values)
