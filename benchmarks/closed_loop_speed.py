@@ -1,8 +1,10 @@
 """Speed and tracking of the closed loop (diagrams/builder.py, diagrams/rollout.py).
 
 Time per 5-s rollout and the real-time factor (simulated seconds per wall-clock second; target
->= 10x on the project's 2-core machine with the plant at 1 kHz), for the default loop and for
-the settings that trade fidelity for speed; then how closely the arm follows the model's own
+>= 20x on the project's 2-core machine with the plant at 1 kHz), for the default loop and for
+the settings that trade fidelity for speed, and beside them the same plant and controller
+holding a constant reference (`constant_reference`: the arm's own simulation, which the loop
+should cost at most 1.5x of); then how closely the arm follows the model's own
 Exp-Euler solution (a perfect kinematic robot) with each controller, and with an unmodelled
 payload.
 
@@ -118,6 +120,51 @@ def make_model(folder: str) -> str:
     )
 
 
+def constant_reference(reps: int) -> dict:
+    """The same plant (1 kHz, TAMSI, no geometry) and computed-torque controller (the default
+    gains) holding a constant desired state ``[q_goal; 0]``, without the sNMODE and the
+    reference: what the loop costs beyond the arm's own simulation. Median wall and CPU time
+    of ``reps`` runs of `DURATION` s from ``q_goal`` moved by 0.05 rad per joint."""
+    from pydrake.multibody.plant import DiscreteContactApproximation, MultibodyPlant
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from diagrams.builder import ID_KD, ID_KP, TIME_STEP, computed_torque_controller
+    from diagrams.panda import add_panda
+
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(MultibodyPlant(TIME_STEP))
+    panda = add_panda(plant, collision="primitive")
+    plant.set_discrete_contact_approximation(DiscreteContactApproximation.kTamsi)
+    plant.SetUseSampledOutputPorts(False)
+    plant.Finalize()
+    arm = MultibodyPlant(0.0)
+    add_panda(arm, collision="primitive")
+    arm.Finalize()
+    mi = panda.model_instance
+    ctrl = builder.AddSystem(computed_torque_controller(arm, ID_KP, ID_KD))
+    hold = builder.AddSystem(ConstantVectorSource(np.concatenate([q_goal(), np.zeros(7)])))
+    builder.Connect(plant.get_state_output_port(mi), ctrl.GetInputPort("estimated_state"))
+    builder.Connect(hold.get_output_port(), ctrl.GetInputPort("desired_state"))
+    builder.Connect(ctrl.GetOutputPort("control"), plant.get_actuation_input_port(mi))
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    default = sim.get_context().Clone()
+    walls, cpus = [], []
+    for _ in range(reps + 1):  # the first is a warm-up
+        ctx = sim.get_mutable_context()
+        ctx.SetTimeStateAndParametersFrom(default)
+        plant.SetPositions(plant.GetMyMutableContextFromRoot(ctx), mi, q_goal() + 0.05)
+        c0, t0 = time.process_time(), time.perf_counter()
+        sim.Initialize()
+        sim.AdvanceTo(DURATION)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    wall, cpu = statistics.median(walls[1:]), statistics.median(cpus[1:])
+    return {"wall": wall, "cpu": cpu, "rtf": DURATION / wall, "rtf_cpu": DURATION / cpu}
+
+
 def timed(runner, reps: int) -> dict:
     runner.run(q0=q_goal(), duration=0.5, seed=99, **START)  # warm-up
     walls, cpus, results = [], [], []
@@ -209,19 +256,28 @@ def main() -> None:
             f"{'setting':55s} {'wall s':>7s} {'x real':>7s} {'CPU s':>7s} {'x (CPU)':>8s}"
             f" {'steps':>5s}  converged"
         )
-        default_runner = None
+        default_runner = default_wall = None
         for name, options in SETTINGS:
             t0 = time.perf_counter()
             runner = RolloutRunner(path, **options)
             build = time.perf_counter() - t0
             m = timed(runner, args.reps)
             if not options:
-                default_runner = runner
+                default_runner, default_wall, default_cpu = runner, m["wall"], m["cpu"]
             print(
                 f"{name:55s} {m['wall']:7.3f} {m['rtf']:7.1f} {m['cpu']:7.3f} "
                 f"{m['rtf_cpu']:8.1f} {m['steps']:5d}  {m['converged']}/{args.reps} "
                 f"(build {build:.1f} s)"
             )
+        c = constant_reference(args.reps)
+        print(
+            f"{'the plant and controller holding a constant reference':55s} {c['wall']:7.3f} "
+            f"{c['rtf']:7.1f} {c['cpu']:7.3f} {c['rtf_cpu']:8.1f}"
+        )
+        print(
+            f"the default loop costs {default_wall / c['wall']:.2f}x (wall), "
+            f"{default_cpu / c['cpu']:.2f}x (CPU) the constant-reference run"
+        )
         if not args.speed_only:
             print(
                 "\ntracking: max deviation from the model's own Exp-Euler solution (2 s, 3 seeds)"
