@@ -223,6 +223,45 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
     return out
 
 
+def seeds_section(seeds: list[dict], defaults: list[dict], sdsrm: dict | None = None) -> list[str]:
+    """The default recipe at seeds 1 and 2 (``results/seeds-*.csv``) beside its seed-0 row of
+    the default section: per dataset the continuous flow's RMSE at each seed, their mean and
+    how many seeds are at or below SDS-RM's ``rmse_full``."""
+    if not seeds:
+        return []
+    sdsrm = sdsrm_rows() if sdsrm is None else sdsrm
+    by: dict[str, dict[int, float]] = {}
+    for r in defaults + seeds:
+        if r.get("rmse_flow"):
+            by.setdefault(r["dataset"], {})[int(r["seed"])] = float(r["rmse_flow"])
+    shown = list(dict.fromkeys(r["dataset"] for r in seeds))
+    all_seeds = sorted({int(r["seed"]) for r in seeds} | {0})
+    out = [
+        "## The default recipe across seeds (issue 25)",
+        "",
+        "The default section's recipe (one config, one trial per row) trained again at other "
+        "seeds; seed 0 is the default section's row. `flow` RMSE as there; `at or below` "
+        "counts the seeds whose flow is at or below SDS-RM's `full`.",
+        "",
+        "| dataset | SDS-RM full | "
+        + " | ".join(f"seed {k}" for k in all_seeds)
+        + " | mean | at or below |",
+        "|---|---|" + "---|" * len(all_seeds) + "---|---|",
+    ]
+    for d in shown:
+        vals = [by.get(d, {}).get(k) for k in all_seeds]
+        base = sdsrm.get((d, "script"))
+        full = float(base["rmse_full"]) if base else None
+        have = [v for v in vals if v is not None]
+        met = "—" if full is None else f"{sum(v <= full for v in have)}/{len(have)}"
+        out.append(
+            f"| {d} | {'—' if full is None else base['rmse_full']} | "
+            + " | ".join("—" if v is None else f"{v:.4g}" for v in vals)
+            + f" | {statistics.mean(have):.4g} | {met} |"
+        )
+    return out + ["", _provenance(seeds), ""]
+
+
 def comparison_section(rows: list[dict]) -> list[str]:
     out = ["## Solver comparison (Table comparison-lasa)", ""]
     if not rows:
@@ -638,7 +677,9 @@ def main() -> int:
         "the machine named (a shared 2-core CPU unless stated), so they vary from run to run.",
         "",
     ]
-    lines += default_section(latest([r for r in _rows("default") if ":scale=" not in r["dataset"]]))
+    defaults = latest([r for r in _rows("default") if ":scale=" not in r["dataset"]])
+    lines += default_section(defaults)
+    lines += seeds_section(_rows("seeds"), [r for r in defaults if r["seed"] == "0"])
     lines += coverage_section(*load_curve())
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))
