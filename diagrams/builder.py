@@ -84,7 +84,7 @@ from pydrake.systems.primitives import (
 )
 
 from diagrams.panda import PandaModel, add_panda
-from diagrams.reference import JointReference, ReferenceLimits
+from diagrams.reference import LIMITED, JointReference, ReferenceLimits
 from snmode_drake.runtime import Model, load_model
 from systems.snmode_system import (
     SUPPORTED_MANIFOLDS,
@@ -110,9 +110,8 @@ ID_KD = tuple(2.0 * math.sqrt(k) for k in ID_KP)
 #: plant PD gains (N m/rad, N m s/rad), joints 1..7 (Franka's joint-impedance example values)
 PD_KP = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)
 PD_KD = (50.0, 50.0, 50.0, 20.0, 20.0, 20.0, 10.0)
-SOLUTION_FOUND = int(DifferentialInverseKinematicsStatus.kSolutionFound)
 _STATUS = {
-    3: "limited",  # diagrams.reference.LIMITED
+    LIMITED: "limited",
     int(DifferentialInverseKinematicsStatus.kSolutionFound): "solution_found",
     int(DifferentialInverseKinematicsStatus.kNoSolutionFound): "no_solution",
     int(DifferentialInverseKinematicsStatus.kStuck): "stuck",

@@ -49,7 +49,7 @@ and the arm sits on the reference.
 Hold: while the sNMODE has no desired pose (``has_desired_pose = 0``: every measurement so far
 rejected) the reference stays where it is (velocity zero); the compensation goes on.
 
-State groups (`STATE` names their indices): ``q_ref`` (n), ``v`` (n), ``shift`` (n), ``status``
+State groups, in this order: ``q_ref`` (n), ``v`` (n), ``shift`` (n), ``status``
 (1: the last `DifferentialInverseKinematicsStatus`, as an integer), ``holding`` (1), ``last``
 (2n: the state measured at the last tick), ``applied`` (2n: the output since then).
 """
@@ -79,8 +79,7 @@ COMPENSATIONS = ("observer", "integral", "none")
 BRAKING_SHARE = 0.9
 #: weight of the joint-space terms against the TCP velocity in the stuck fallback (`_velocity`)
 NULL_WEIGHT = 0.1
-#: indices of the state groups
-STATE = {"q_ref": 0, "v": 1, "shift": 2, "status": 3, "holding": 4, "last": 5, "applied": 6}
+#: Drake's statuses, as the ``status`` state holds them
 SOLUTION_FOUND = int(DifferentialInverseKinematicsStatus.kSolutionFound)
 STUCK = int(DifferentialInverseKinematicsStatus.kStuck)
 NO_SOLUTION = int(DifferentialInverseKinematicsStatus.kNoSolutionFound)

@@ -44,9 +44,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
-from diagrams.builder import SOLUTION_FOUND, ClosedLoop, as_model, build_closed_loop
+from diagrams.builder import ClosedLoop, as_model, build_closed_loop
 from diagrams.ik import IKError, solve_pose_ik
-from diagrams.reference import LIMITED
+from diagrams.reference import LIMITED, SOLUTION_FOUND
 from snmode_drake.quaternion import quat_mul, sign_continuous
 from snmode_drake.runtime import Model
 

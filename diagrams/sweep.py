@@ -244,15 +244,15 @@ def run_task(task: RobotSweepTask) -> dict:
 def model_path_out_of_reach(
     runner: RolloutRunner, q_start, duration: float, every: float = PATH_CHECK_EVERY
 ) -> float | None:
-    """Where the learned field itself leads out of the arm's reach: the model's own Exp-Euler
-    solution (at the control period: a perfect kinematic robot) from the TCP pose at
+    """Where the learned field itself leads out of the arm's reach: the model's own flow
+    (`diagrams.rollout.model_path`, a perfect kinematic robot) from the TCP pose at
     ``q_start``, checked every ``every`` s of its ``duration`` by inverse kinematics within the
     joint limits (seeded at the previous solution, the goal's joints, the ready pose and
     `PATH_CHECK_SEEDS` random ones). Returns the first time (s) with no solution, or None
     when every checked pose is reachable. For rollouts that did not converge: it tells a field
     that leaves the workspace from a loop that fails to follow a reachable path."""
     from diagrams.ik import IKError
-    from diagrams.rollout import pose_from_vector
+    from diagrams.rollout import model_path, pose_from_vector
 
     model, panda = runner.model, runner.panda
     if model.manifold.name != "R3xS3":
@@ -264,20 +264,21 @@ def model_path_out_of_reach(
     stride = max(1, round(every / dt))
     rng = np.random.default_rng(0)
     q = np.asarray(q_start, dtype=np.float64)
-    for k in range(round(duration / dt) + 1):
-        if k % stride == 0:
-            target = pose_from_vector(np.concatenate([x[:3] / scale, x[3:]]))
-            seeds = [q, runner.goal_q, panda.q_ready]
-            seeds += [rng.uniform(panda.q_lower, panda.q_upper) for _ in range(PATH_CHECK_SEEDS)]
-            for seed in seeds:
-                try:
-                    q = runner.ik(target, seed)
-                    break
-                except IKError:
-                    continue
-            else:
-                return k * dt
-        x = model.manifold.exp(x, dt * model.f_single(x))  # on S^3 from its aligned start
+    ticks = np.arange(round(duration / dt) + 1)
+    path = model_path(model, x, ticks * dt)
+    for k in ticks[::stride]:
+        x = path[k]
+        target = pose_from_vector(np.concatenate([x[:3] / scale, x[3:]]))
+        seeds = [q, runner.goal_q, panda.q_ready]
+        seeds += [rng.uniform(panda.q_lower, panda.q_upper) for _ in range(PATH_CHECK_SEEDS)]
+        for seed in seeds:
+            try:
+                q = runner.ik(target, seed)
+                break
+            except IKError:
+                continue
+        else:
+            return float(k * dt)
     return None
 
 

@@ -32,15 +32,9 @@ attempts (``max_steps``); one that spends them ends as "step budget", not conver
 Stiffness: with a small ``eps`` the field is stiff in a thin layer at the edge of the zone where
 the ReHU term of ``V`` switches on (``C(F(x)) ~ C(F(x_e))``): there ``V ~ eps d^2``, ``grad V``
 turns over a distance ``~ eps * rehu_d``, and trajectories slide along the layer. An explicit
-step must resolve it (measured on default-size R3xS3 models, eps = 1e-3: steps of 2e-5 to 3e-4 s);
-larger fixed steps chatter across it, raise ``V`` and stall. Such starts end as "step budget".
-The remedy is at training time: a larger ``eps`` and ReHU width. Measured on the 9-task RoboTasks
-model on (R3xS3)^9 (``python experiments/manytasks.py stability``): with the defaults eps = 1e-3,
-rehu_d = 0.1, none of 100 starts converged in 10,000 step attempts each; they had reached t = 0.3
-to 120 s (median 43 s) of the 275 s horizon. Trained with eps = 0.5, rehu_d = 1
-(``training/configs/manytasks-stable.yaml``), it converged from all 10,000 of 10,000 starts, each in
-at most 5,159 steps (1,325 s on one core); the model of the config tuned from it
-(``spec:multi-4-exp``) needed at most 385.
+step must resolve it; larger fixed steps chatter across it, raise ``V`` and stall. Such starts
+end as "step budget", and no budget cures it: the remedy is at training time, a larger ``eps``
+and ReHU width (measurements: ``benchmarks/README.md``, "The field sweep").
 
 Stopping and convergence (``tol``, default `TOL` = 1e-3 in the manifold distance: rad on S^3,
 data units on R^n, affine-invariant on SPD, ``sqrt(dp^2 + dtheta^2)`` on products):
@@ -60,17 +54,12 @@ relative (a solver can show increases of the order of its step error; an increas
 exceeds ``INCREASE_RTOL V + INCREASE_ATOL``). Since the exact flow of ``f`` never raises ``V``,
 the adaptive step control rejects and halves a step that raises it by more than that (not for
 ``ts``; a step at the smallest size is accepted and counted as forced), so increases left in the
-report come from forced steps (measured on the embedded shelving model, 10,000 starts,
-``snmode sweep snmode_drake/models/shelving.npz --starts 10000``: before this rule, at commit
-4b4783f with its model file, 8.3 % of the starts rose, the worst by 0.9 and the bound was
-exceeded by e^5.5; after it the worst rise is 2e-8 and the excess e^0.22, at the same cost for
-an accepted step: the step's evaluation at the new point is the next step's first; a rejected
-one costs that evaluation more). The Exp solver is second order whatever the stepper
-(`snmode_drake.solvers`): at the default step control its own excess over the bound is a few 1e-3
-on spheres and ~0.1 on SPD(2); ``solver="dc"`` keeps RK4's order (~1e-5) at about twice the cost.
+report come from forced steps (an accepted step costs no more for the rule: its evaluation at
+the new point is the next step's first; a rejected one costs that evaluation more). The Exp
+solver is second order whatever the stepper (`snmode_drake.solvers`), so its own excess over
+the bound is larger than RK4's; ``solver="dc"`` keeps RK4's order at about twice the cost.
 ``solver="ts"`` integrates a different ODE away from ``x_e`` (the projection onto the tangent
-space at ``x_e`` is not the push-forward of ``f``), which the guarantee does not cover: measured
-on S^3, 43 % of uniform starts converged and V exceeded the bound by e^18.
+space at ``x_e`` is not the push-forward of ``f``), which the guarantee does not cover.
 ``V(t)`` of the first `TRACES` starts is kept for the picture (`plot_basin`).
 """
 
@@ -708,20 +697,30 @@ def _in_domain(m, x) -> np.ndarray:
 
 
 def _evaluate_or_nan(model, x) -> dict[str, np.ndarray]:
-    """``model.evaluate(x)``, with NaN ``f`` and ``V`` at the points where the field is not
-    defined (an SPD matrix that rounding made indefinite) instead of an error for the batch."""
-    try:
-        return model.evaluate(x)
-    except np.linalg.LinAlgError:
-        pass
+    """``model.evaluate(x)``, with NaN ``f`` and ``V`` at the points outside the field's domain
+    (`_in_domain`: an SPD matrix that rounding made indefinite) instead of an error for the
+    batch; the points inside are evaluated together."""
+    dom = _in_domain(model.manifold, x)
+    if dom.all():
+        try:
+            return model.evaluate(x)
+        except np.linalg.LinAlgError:  # positive eigenvalues, yet no Cholesky factor: rare
+            pass
     f = np.full_like(x, np.nan)
     V = np.full(len(x), np.nan)
-    for i in range(len(x)):
-        try:
-            ev = model.evaluate(x[i : i + 1])
-        except np.linalg.LinAlgError:
-            continue
-        f[i], V[i] = ev["f"][0], ev["V"][0]
+    idx = np.flatnonzero(dom)
+    if not idx.size:
+        return {"f": f, "V": V}
+    try:
+        ev = model.evaluate(x[idx])
+        f[idx], V[idx] = ev["f"], ev["V"]
+    except np.linalg.LinAlgError:  # the rare point again: one by one
+        for j in idx:
+            try:
+                ev = model.evaluate(x[j : j + 1])
+            except np.linalg.LinAlgError:
+                continue
+            f[j], V[j] = ev["f"][0], ev["V"][0]
     return {"f": f, "V": V}
 
 
