@@ -18,7 +18,11 @@ first, because this package never imports torch):
    cannot reach is reported as unreachable and left out of the exit status.
 3. A table (`format_table`): final position and orientation errors, convergence time (errors
    stay <= 2 mm and 1 deg), largest increase of ``V`` between samples, smallest joint-limit
-   margin, converged; then the fraction converged.
+   margin, converged, and the shelving task's outcome (`diagrams.task`: the book ends upright
+   on the shelf board inside the compartment, and the hand and book never press more than
+   `PENETRATION_TOLERANCE` into the table or the shelf; ``ok``, ``start in scene`` for a start
+   whose book or hand is already inside the table, or the first failure); then the fraction
+   converged and the task's count over the converged rollouts from a clear start.
 4. Files in ``--out DIR`` (created): ``rollouts.csv`` (the table, `write_csv`),
    ``rollouts.png`` (errors against time for every rollout, `plot_rollouts`),
    ``recording.html`` (the nominal motion recorded by `diagrams.commands.record_html`, as
@@ -28,7 +32,9 @@ first, because this package never imports torch):
    from ``--sweep-starts`` starts over all of S^3 and a box around the goal, and its basin
    picture).
 
-Exit status 0 when every reachable rollout converged, 1 when one did not, 2 on bad input
+Exit status 0 when every reachable rollout converged, 1 when one did not (the task's outcome is
+reported, not part of the exit status: perturbed starts inside the table are common), 2 on bad
+input
 (missing or unusable model, unreachable goal or nominal start, an ``--out`` that is a file).
 
 Time: from a fresh install (Panda mesh conversion and numba compilation included) the whole job
@@ -52,6 +58,7 @@ import numpy as np
 from tqdm import tqdm
 
 from diagrams.rollout import CONVERGED_ANGLE_DEG, CONVERGED_POSITION, RolloutResult, RolloutRunner
+from diagrams.task import PENETRATION_TOLERANCE
 
 DEFAULT_OUT = "snmode-demo"
 #: seconds simulated per rollout (the slowest perturbed start of the default set converges at
@@ -196,7 +203,8 @@ _COLUMNS = (
     ("max V increase", 14),
     ("path dev (mm / deg)", 19),
     ("min joint margin (rad)", 22),
-    ("converged", 9),
+    ("converged", 22),
+    ("task", 9),
 )
 
 
@@ -218,11 +226,29 @@ def format_table(rows: list[DemoRow]) -> str:
                 f"{1e3 * r.path_deviation:.3g} / {r.path_deviation_deg:.3g}",
                 f"{r.min_joint_margin:.3f}",
                 "yes" if r.converged else f"no ({r.status})",
+                "-" if r.task is None else r.task.short(),
             ]
         lines.append(
             "  ".join(f"{c:<{w}}" for c, (_, w) in zip(cells, _COLUMNS, strict=False)).rstrip()
         )
     return "\n".join(lines)
+
+
+def task_line(rows: list[DemoRow]) -> str | None:
+    """``task (...): k of n converged rollouts with a clear start``, and how many starts lay
+    inside the scene; None when no rollout has a task (not the shelving scene)."""
+    done = [r.result for r in rows if r.result is not None and r.result.task is not None]
+    if not done:
+        return None
+    clear = [r for r in done if r.converged and r.task.start_clear]
+    k = sum(r.task.success for r in clear)
+    inside = sum(not r.task.start_clear for r in done)
+    return (
+        "task (book upright on the shelf board, hand and book never "
+        f"{1e3 * PENETRATION_TOLERANCE:g} mm into the table or shelf): {k} of {len(clear)} "
+        "converged rollouts from a clear start"
+        + (f"; {inside} start(s) inside the table or shelf" if inside else "")
+    )
 
 
 def summary_line(rows: list[DemoRow], elapsed: float) -> str:
@@ -255,6 +281,13 @@ def write_csv(rows: list[DemoRow], path) -> None:
         "min_joint_margin_rad",
         "converged",
         "wall_time_s",
+        "shelving_success",
+        "shelving_start_clear",
+        "shelving_max_penetration_mm",
+        "shelving_penetration_pair",
+        "shelving_upright_deg",
+        "shelving_board_gap_mm",
+        "shelving_reason",
     )
     with open(path, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
@@ -262,8 +295,22 @@ def write_csv(rows: list[DemoRow], path) -> None:
         for row in rows:
             p, r = row.perturbation, row.result
             if r is None:
-                w.writerow([p.name, p.text, p.seed, "unreachable"] + [""] * 9)
+                w.writerow([p.name, p.text, p.seed, "unreachable"] + [""] * (len(fields) - 4))
                 continue
+            t = r.task
+            task = (
+                [""] * 7
+                if t is None
+                else [
+                    int(t.success),
+                    int(t.start_clear),
+                    f"{1e3 * t.max_penetration:.6g}",
+                    t.penetration_pair,
+                    f"{t.upright_deg:.6g}",
+                    f"{1e3 * t.board_gap:.6g}",
+                    t.reason,
+                ]
+            )
             w.writerow(
                 [
                     p.name,
@@ -280,6 +327,7 @@ def write_csv(rows: list[DemoRow], path) -> None:
                     int(r.converged),
                     f"{r.wall_time:.3f}",
                 ]
+                + task
             )
 
 
@@ -426,6 +474,9 @@ def run_demo(args: argparse.Namespace) -> int:
     reach = [r for r in rows if r.reachable]
     n_conv = sum(r.converged for r in reach)
     print(f"{n_conv} of {len(reach)} reachable rollouts converged", flush=True)
+    task = task_line(rows)
+    if task:
+        print(task, flush=True)
 
     written = []
     write_csv(rows, out / FILES["csv"])

@@ -32,11 +32,13 @@ samples).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
 from collections import deque
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis, Quaternion
@@ -50,6 +52,9 @@ from diagrams.reference import LIMITED, SOLUTION_FOUND
 from snmode_drake.quaternion import quat_mul, sign_continuous
 from snmode_drake.runtime import Model
 
+if TYPE_CHECKING:
+    from diagrams.task import TaskOutcome
+
 #: convergence: the error must stay within these from some time on (m, deg)
 CONVERGED_POSITION = 2e-3
 CONVERGED_ANGLE_DEG = 1.0
@@ -60,6 +65,10 @@ IK_POS_TOL = 1e-4
 IK_ANGLE_TOL = 1e-3
 #: extra seeds (besides the start and the ready pose) for the goal's reachability check
 GOAL_IK_SEEDS = 4
+#: shelving scene: a start inside the table or shelf is lifted by its depth plus this (m), at
+#: most this many times (`RolloutRunner.start`)
+START_CLEARANCE = 2e-3
+START_LIFTS = 3
 
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])
 
@@ -97,6 +106,8 @@ class RolloutResult:
         duration: s asked for; simulated: s simulated (less when stopped).
         wall_time: s of wall clock for ``Initialize`` + ``AdvanceTo``;
         real_time_factor: ``simulated / wall_time``.
+        task: in the shelving scene, the task's outcome (`diagrams.task.TaskOutcome`: the book
+            upright on the board, no penetration along the way); None in other scenes.
     """
 
     times: np.ndarray
@@ -128,10 +139,12 @@ class RolloutResult:
     simulated: float
     wall_time: float
     real_time_factor: float
+    task: TaskOutcome | None = None
 
     def summary(self) -> dict:
-        """The scalar figures (and the per-joint margins, start and goal) as a JSON-able dict."""
-        return {
+        """The scalar figures (and the per-joint margins, start and goal) as a JSON-able dict;
+        in the shelving scene also the task's (`TaskOutcome.summary`, keys ``shelving_*``)."""
+        out = {
             "status": self.status,
             "converged": bool(self.converged),
             "final_position_error_m": float(self.final_position_error),
@@ -154,6 +167,9 @@ class RolloutResult:
             "q0": [float(v) for v in self.q0],
             "goal": [float(v) for v in self.goal],
         }
+        if self.task is not None:
+            out.update(self.task.summary())
+        return out
 
 
 def pose_from_vector(x) -> RigidTransform:
@@ -203,6 +219,9 @@ class RolloutRunner:
         self.simulator = Simulator(self.loop.diagram)
         self._default_context = self.simulator.get_context().Clone()
         self.stop_when_stuck = bool(stop_when_stuck)
+        self.scene = scene
+        self._task_check = None
+        self._cache = build_options.get("cache")
         self._orientation_only = self.model.manifold.name == "S3"
         self._scale = self.loop.snmode.position_scale
         self._ik_context = self.loop.plant.CreateDefaultContext()
@@ -299,8 +318,11 @@ class RolloutRunner:
         ``perturb_pose = (M, DEG)``: the TCP shifted by a uniform offset in ``[-M, M]^3`` m
         and turned about a uniform random axis (world frame) by a uniform angle in ``[-DEG,
         DEG]`` degrees, solved by IK; then each joint moved by a uniform ``[-perturb_joints,
-        perturb_joints]`` rad. Clipped into the IK integrator's joint limits. ``seed`` seeds
-        `numpy.random.default_rng`. ValueError for bad values or an unreachable start."""
+        perturb_joints]`` rad. Clipped into the IK integrator's joint limits. In the shelving
+        scene a start whose hand or book is inside the table or the shelf is then lifted
+        straight up until clear (`_lift_clear`): a real arm cannot start inside the table.
+        ``seed`` seeds `numpy.random.default_rng`. ValueError for bad values or an unreachable
+        start."""
         panda = self.panda
         rng = np.random.default_rng(seed)
         pj = float(perturb_joints)
@@ -343,7 +365,38 @@ class RolloutRunner:
         if pj > 0:
             q = q + rng.uniform(-pj, pj, size=q.shape)
         margin = self.loop.limits.joint_margin
-        return np.clip(q, panda.q_lower + margin, panda.q_upper - margin)
+        q = np.clip(q, panda.q_lower + margin, panda.q_upper - margin)
+        if self.scene == "shelving":
+            q = self._lift_clear(q)
+        return q
+
+    def _lift_clear(self, q: np.ndarray) -> np.ndarray:
+        """In the shelving scene: ``q`` if its hand and book are clear of the table and the
+        shelf (`diagrams.task.ShelvingCheck`, within its tolerance), else the start with the
+        TCP lifted straight up until they are (IK from ``q``, orientation and x, y kept).
+        ValueError when `START_LIFTS` lifts do not clear it."""
+        from diagrams.task import PENETRATION_TOLERANCE
+
+        check = self.task_check()
+        for _ in range(START_LIFTS):
+            depth, pair = check.penetration(q)
+            if depth <= PENETRATION_TOLERANCE:
+                return q
+            X = self.fk(q)
+            X = RigidTransform(X.rotation(), X.translation() + [0.0, 0.0, depth + START_CLEARANCE])
+            try:
+                q = self.ik(X, q)
+            except IKError as e:
+                raise ValueError(
+                    f"the start has {pair} {1e3 * depth:.0f} mm inside, and lifting it clear "
+                    f"is out of reach: {e}"
+                ) from None
+        depth, pair = check.penetration(q)
+        if depth <= PENETRATION_TOLERANCE:
+            return q
+        raise ValueError(
+            f"the start has {pair} {1e3 * depth:.0f} mm inside after {START_LIFTS} lifts"
+        )
 
     # --- running ----------------------------------------------------------------------------------
     def run(
@@ -390,7 +443,19 @@ class RolloutRunner:
         finally:
             sim.clear_monitor()
         wall = time.perf_counter() - start
-        return self._measure(context, q_start, goal, duration, wall, monitor)
+        result = self._measure(context, q_start, goal, duration, wall, monitor)
+        if self.scene == "shelving":
+            task = self.task_check().check(result.q, result.times)
+            result = dataclasses.replace(result, task=task)
+        return result
+
+    def task_check(self):
+        """The shelving scene's `diagrams.task.ShelvingCheck` (built on first use)."""
+        if self._task_check is None:
+            from diagrams.task import ShelvingCheck
+
+            self._task_check = ShelvingCheck(cache=self._cache)
+        return self._task_check
 
     def _measure(self, context, q_start, goal, duration, wall, monitor) -> RolloutResult:
         loop, panda, model = self.loop, self.panda, self.model

@@ -54,8 +54,11 @@ from the nominal start (``start_offset_m``, ``start_offset_deg``), for a rollout
 converge ``model_path_out_of_reach_s`` (`model_path_out_of_reach`: the first time at which the
 model's own path from that start leaves the arm's reach, else None), ``message`` and
 ``task_wall_s`` (the task's wall time in its process: IK and measurement included, and for a
-process's first task the building of its runner). Spawned workers silence Drake's warnings
-(the IK integrator logs each "stuck" episode; the rows count its failures).
+process's first task the building of its runner). In the shelving scene the rows also have the
+task's outcome (`diagrams.task.TaskOutcome.summary`, keys ``shelving_*``), and `summarize`
+counts it over the converged rollouts whose start is clear of the table and shelf. Spawned
+workers silence Drake's warnings (the IK integrator logs each "stuck" episode; the rows count
+its failures).
 `write_csv` writes them (one line per rollout, `CSV_COLUMNS`, atomically), `plot_sweep` draws
 the final errors (mm against deg, with the 2 mm / 1 deg box), the convergence times and the
 start positions coloured by outcome, `summarize` and `format_summary` make the table
@@ -142,6 +145,13 @@ CSV_COLUMNS = (
     "wall_time_s",
     "real_time_factor",
     "task_wall_s",
+    "shelving_success",
+    "shelving_start_clear",
+    "shelving_max_penetration_mm",
+    "shelving_penetration_pair",
+    "shelving_upright_deg",
+    "shelving_board_gap_mm",
+    "shelving_reason",
     "message",
 )
 
@@ -554,6 +564,24 @@ def summarize(rows: Sequence[dict]) -> dict:
                 (r.get("min_joint_margin_rad") or 0.0) < 0 for r in rs if r["status"] != UNREACHABLE
             ),
             "statuses": {s: sum(r["status"] == s for r in rs) for s in sorted(_statuses(rs))},
+            # the shelving scene's task (`diagrams.task`), over converged rollouts whose start
+            # is clear of the table and shelf; None in other scenes
+            "shelving": None
+            if not any("shelving_success" in r for r in reach)
+            else {
+                "clear_converged": sum(
+                    bool(r["converged"]) and bool(r.get("shelving_start_clear")) for r in reach
+                ),
+                "succeeded": sum(
+                    bool(r["converged"])
+                    and bool(r.get("shelving_start_clear"))
+                    and bool(r.get("shelving_success"))
+                    for r in reach
+                ),
+                "start_in_scene": sum(
+                    "shelving_start_clear" in r and not r["shelving_start_clear"] for r in reach
+                ),
+            },
             "path_out_of_reach": [
                 (r["kind"], r["index"], r["model_path_out_of_reach_s"])
                 for r in reach
@@ -611,6 +639,17 @@ def format_summary(summary: dict, header: str = "") -> str:
             f"largest deviation from the model's own path: {a['max_path_deviation_mm']:.3g} mm, "
             f"{a['max_path_deviation_deg']:.3g} deg"
         )
+    if a.get("shelving") is not None:
+        t = a["shelving"]
+        notes.append(
+            f"shelving task (book upright on the board, no penetration): {t['succeeded']} of "
+            f"{t['clear_converged']} converged rollouts from a clear start"
+            + (
+                f"; {t['start_in_scene']} start(s) inside the table or shelf"
+                if t["start_in_scene"]
+                else ""
+            )
+        )
     if a["unreachable"]:
         notes.append(f"{a['unreachable']} unreachable start(s), left out (outside the workspace)")
     if a["errors"]:
@@ -667,6 +706,17 @@ def csv_row(row: dict) -> dict:
         "wall_time_s": row.get("wall_time_s"),
         "real_time_factor": row.get("real_time_factor"),
         "task_wall_s": row.get("task_wall_s"),
+        "shelving_success": row.get("shelving_success"),
+        "shelving_start_clear": row.get("shelving_start_clear"),
+        "shelving_max_penetration_mm": None
+        if row.get("shelving_max_penetration_m") is None
+        else 1e3 * row["shelving_max_penetration_m"],
+        "shelving_penetration_pair": row.get("shelving_penetration_pair"),
+        "shelving_upright_deg": row.get("shelving_upright_deg"),
+        "shelving_board_gap_mm": None
+        if row.get("shelving_board_gap_m") is None
+        else 1e3 * row["shelving_board_gap_m"],
+        "shelving_reason": row.get("shelving_reason"),
         "message": row.get("message", ""),
     }
     for name, v in zip(("x_m", "y_m", "z_m", "qw", "qx", "qy", "qz"), start, strict=True):

@@ -23,6 +23,7 @@ COLUMNS = (
     "max V increase",
     "min joint margin (rad)",
     "converged",
+    "task",
 )
 
 
@@ -69,10 +70,18 @@ def test_demo_runs_the_rollouts_prints_the_table_and_writes_the_files(tmp_path, 
     header = next(line for line in lines if line.startswith("rollout"))
     assert all(c in header for c in COLUMNS)
     nominal = next(line for line in lines if line.startswith("nominal "))
-    assert nominal.split()[-1] == "yes"
+    # converged, and the shelving task done: the book upright on the board, no penetration
+    assert nominal.split()[-2:] == ["yes", "ok"]
     first = next(line for line in lines if line.startswith("1 "))
-    assert "joints ±0.3 rad" in first and first.split()[-1] == "yes"
+    assert "joints ±0.3 rad" in first and " yes " in first
     assert "converged (<= 2 mm, <= 1 deg): 2 of 2 reachable rollouts (100%); total time" in text
+    # rollout 1's drawn start (seed 1) had the book 48 mm inside the table: lifted clear, it
+    # shelves the book too
+    assert first.split()[-1] == "ok"
+    assert (
+        "task (book upright on the shelf board, hand and book never 1 mm into the table or "
+        "shelf): 2 of 2 converged rollouts from a clear start\n"
+    ) in text
     assert re.search(r"\n  \d+ of 40 starts off the cut locus converged \(", text)
     rows = read_csv(out / "rollouts.csv")
     assert [r["rollout"] for r in rows] == ["nominal", "1"]
@@ -82,6 +91,10 @@ def test_demo_runs_the_rollouts_prints_the_table_and_writes_the_files(tmp_path, 
         assert float(r["final_orientation_error_deg"]) <= 1.0
         assert 0 < float(r["convergence_time_s"]) < 20.0
         assert float(r["min_joint_margin_rad"]) > 0
+    assert rows[0]["shelving_success"] == "1" and rows[0]["shelving_reason"] == ""
+    assert float(rows[0]["shelving_max_penetration_mm"]) <= 1.0
+    assert float(rows[0]["shelving_upright_deg"]) < 1.0
+    assert rows[1]["shelving_start_clear"] == "1" and rows[1]["shelving_success"] == "1"
     for name in ("rollouts.png", "sweep.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     assert not (out / "recording.html").exists()

@@ -263,6 +263,38 @@ def test_the_command_exits_2_on_bad_input(models, tmp_path, capsys, monkeypatch,
     assert not (tmp_path / "out").exists()
 
 
+def test_a_shelving_sweep_reports_the_task_per_rollout(tmp_path, panda_cache_root):
+    """In the shelving scene each row carries the task's outcome and the summary counts it
+    over the converged rollouts from a clear start (the embedded model; 2 joint starts)."""
+    model = Path(sweep.__file__).parents[1] / "snmode_drake" / "models" / "shelving.npz"
+    rows = robot_sweep(
+        model,
+        n_joint=2,
+        n_pose=0,
+        seed=0,
+        workers=1,
+        cache=panda_cache_root,
+        joint_range=0.05,
+        duration=12.0,
+        scene="shelving",
+    )
+    for r in rows:
+        assert isinstance(r["shelving_success"], bool) and r["shelving_start_clear"]
+        assert r["shelving_success"] == (r["shelving_reason"] == "")
+        assert r["shelving_max_penetration_m"] >= 0
+    s = summarize(rows)["all"]["shelving"]
+    assert s["clear_converged"] == sum(r["converged"] for r in rows)
+    assert s["succeeded"] == sum(r["converged"] and r["shelving_success"] for r in rows)
+    text = sweep.format_summary(summarize(rows))
+    assert f"shelving task (book upright on the board, no penetration): {s['succeeded']} of" in text
+    write_csv(rows, tmp_path / "s.csv")
+    with open(tmp_path / "s.csv", newline="", encoding="utf-8") as f:
+        lines = list(csv.DictReader(f))
+    assert [line["shelving_success"] for line in lines] == [
+        str(r["shelving_success"]) for r in rows
+    ]
+
+
 # --- the real sweep -----------------------------------------------------------------------------
 @pytest.mark.slow
 def test_the_shelving_model_converges_from_100_perturbed_starts():
