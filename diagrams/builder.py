@@ -84,7 +84,7 @@ from pydrake.systems.primitives import (
 )
 
 from diagrams.panda import PandaModel, add_panda
-from diagrams.reference import LIMITED, JointReference, ReferenceLimits
+from diagrams.reference import LIMITED, JointReference, ReferenceLimits, StuckMonitor
 from snmode_drake.runtime import Model, load_model
 from systems.snmode_system import (
     SUPPORTED_MANIFOLDS,
@@ -263,6 +263,8 @@ class ClosedLoop:
     - ``plant`` (discrete), ``scene_graph`` (None when the loop has no geometry:
       `build_closed_loop`), ``panda`` (`PandaModel`), ``model`` (the runtime
       `Model`), ``snmode`` (`SNMODESystem`), ``reference`` (`diagrams.reference.JointReference`),
+      ``monitor`` (`diagrams.reference.StuckMonitor`: stops a run whose reference is stuck,
+      once `diagrams.rollout.RolloutRunner` resets it to do so),
       ``controller`` (`computed_torque_controller`, or None for ``"pd"``) and its arm-only
       ``controller_plant``;
     - ``tcp_pose`` (`FramePose`: the measured TCP pose, also what the sNMODE sees when a
@@ -284,6 +286,7 @@ class ClosedLoop:
     model: Model
     snmode: SNMODESystem
     reference: JointReference
+    monitor: StuckMonitor
     controller: Diagram | None
     controller_plant: MultibodyPlant | None
     tcp_pose: FramePose
@@ -582,9 +585,16 @@ def build_closed_loop(
         motion.get_has_desired_pose_output_port(), desired.GetInputPort("has_desired_pose")
     )
 
+    monitor = builder.AddSystem(StuckMonitor(n, control_period))
+    monitor.set_name("monitor")
+    builder.Connect(desired.GetOutputPort("status"), monitor.GetInputPort("reference_status"))
+    builder.Connect(plant.get_state_output_port(mi), monitor.GetInputPort("robot_state"))
+
     idc = controller_plant = None
     if use_pd:
-        builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(mi))
+        builder.Connect(
+            desired.GetOutputPort("desired_state"), plant.get_desired_state_input_port(mi)
+        )
         zero = builder.AddSystem(ConstantVectorSource(np.zeros(n)))
         builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(mi))
     else:
@@ -592,7 +602,7 @@ def build_closed_loop(
         idc = builder.AddSystem(computed_torque_controller(controller_plant, kp, kd))
         idc.set_name("controller")
         builder.Connect(plant.get_state_output_port(mi), idc.GetInputPort("estimated_state"))
-        builder.Connect(desired.get_output_port(), idc.GetInputPort("desired_state"))
+        builder.Connect(desired.GetOutputPort("desired_state"), idc.GetInputPort("desired_state"))
         builder.Connect(idc.GetOutputPort("control"), plant.get_actuation_input_port(mi))
 
     pulse = None
@@ -636,6 +646,7 @@ def build_closed_loop(
         model=model,
         snmode=motion,
         reference=desired,
+        monitor=monitor,
         controller=idc,
         controller_plant=controller_plant,
         tcp_pose=tcp,

@@ -7,8 +7,10 @@ At every control tick ``t_k`` (and at initialisation) the system reads the measu
 and the sNMODE's commanded spatial velocity ``V_WE_desired`` (evaluated at the measured pose)
 and updates its state:
 
-- ``v_k``: the joint velocity of Drake's `DoDifferentialInverseKinematics` at the reference
-  ``q_ref`` (not the measurement): ``J(q_ref) v = s V_WE_desired`` with the largest scale
+- ``v_k``: the joint velocity of Drake's `DoDifferentialInverseKinematics` QP at the
+  reference ``q_ref`` (not the measurement; where no limit binds, the QP's solution in closed
+  form, ``J^+ V`` plus the null-space pull: `JointReference._unconstrained`, the QP only
+  where a limit binds): ``J(q_ref) v = s V_WE_desired`` with the largest scale
   ``0 <= s <= 1`` the limits allow (the direction is kept; ``s < 1`` when a limit binds),
   subject to the joint position limits (``q_ref + dt v`` within the URDF limits less
   ``joint_margin``), the velocity limits (``velocity_fraction`` of the URDF's, and no faster
@@ -57,6 +59,7 @@ State groups, in this order: ``q_ref`` (n), ``v`` (n), ``shift`` (n), ``status``
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,7 +69,7 @@ from pydrake.multibody.inverse_kinematics import (
     DoDifferentialInverseKinematics,
 )
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import EventStatus, LeafSystem
 
 #: the Panda's published joint acceleration limits (rad/s^2), joints 1..7 (Franka Emika's
 #: "Robot and interface specifications"; position and velocity limits are the URDF's)
@@ -151,7 +154,11 @@ class JointReference(LeafSystem):
         limits: `ReferenceLimits`.
 
     Ports: input ``robot_state`` (2n, ``[q; v]`` measured), ``V_WE_desired`` (6, ``[w_W;
-    v_W]``), ``has_desired_pose`` (1; unconnected means 1); output ``desired_state`` (2n).
+    v_W]``), ``has_desired_pose`` (1; unconnected means 1); output ``desired_state`` (2n) and
+    ``status`` (2: the last status as a number, and 1 while holding, else 0).
+
+    Counters since construction (plain attributes, for benchmarks): ``ticks`` (velocity
+    updates) and ``closed_form_ticks`` (those that needed no QP).
     """
 
     def __init__(
@@ -189,6 +196,7 @@ class JointReference(LeafSystem):
         self._v_max = limits.velocity_fraction * panda.v_max
         self._a_max = np.asarray(limits.acceleration, dtype=np.float64)
         self._blend = 1.0 - math.exp(-self._dt / limits.observer_time)
+        self.ticks = self.closed_form_ticks = 0
         self._params = DifferentialInverseKinematicsParameters(n, n)
         p = self._params
         p.set_time_step(self._dt)
@@ -219,6 +227,16 @@ class JointReference(LeafSystem):
                 self.discrete_state_ticket(self._q_ref),
                 self.discrete_state_ticket(self._v),
                 self.discrete_state_ticket(self._shift),
+            },
+        )
+
+        self.DeclareVectorOutputPort(
+            "status",
+            2,
+            self._calc_status,
+            prerequisites_of_calc={
+                self.discrete_state_ticket(self._status),
+                self.discrete_state_ticket(self._holding),
             },
         )
 
@@ -312,6 +330,7 @@ class JointReference(LeafSystem):
     def _velocity(self, q_ref, v_prev, V) -> tuple[np.ndarray, int]:
         """The joint velocity for the commanded spatial velocity ``V`` at ``q_ref``."""
         plant, ctx, p = self._plant, self._ctx, self._params
+        self.ticks += 1
         plant.SetPositions(ctx, q_ref)
         J = plant.CalcJacobianSpatialVelocity(
             ctx, JacobianWrtVariable.kV, self._frame, np.zeros(3), self._world, self._world
@@ -325,14 +344,21 @@ class JointReference(LeafSystem):
         v_lo, v_hi = -np.minimum(self._v_max, down), np.minimum(self._v_max, up)
         p.set_joint_velocity_limits((v_lo, v_hi))
         r = (q_ref - self._mid) / self._half
-        p.set_joint_centering_gain(np.diag(self.limits.centering_gain * r * r))
-        result = DoDifferentialInverseKinematics(q_ref, v_prev, V, J, p)
-        status = int(result.status)
+        K = self.limits.centering_gain * r * r
         step = self._a_max * self._dt
         dt = self._dt
-        lo = np.maximum.reduce([v_lo, v_prev - step, (self._lo - q_ref) / dt])
-        hi = np.minimum.reduce([v_hi, v_prev + step, (self._hi - q_ref) / dt])
+        p_lo, p_hi = (self._lo - q_ref) / dt, (self._hi - q_ref) / dt
+        lo = np.maximum.reduce([v_lo, v_prev - step, p_lo])
+        hi = np.minimum.reduce([v_hi, v_prev + step, p_hi])
+        # where braking and the position limit cannot both hold, the position limit wins
         lo = np.minimum(lo, hi)
+        lo, hi = np.clip(lo, p_lo, p_hi), np.clip(hi, p_lo, p_hi)
+        v = self._unconstrained(J, V, K * (self._mid - q_ref), lo, hi)
+        if v is not None:
+            return v, SOLUTION_FOUND
+        p.set_joint_centering_gain(np.diag(K))
+        result = DoDifferentialInverseKinematics(q_ref, v_prev, V, J, p)
+        status = int(result.status)
         if status == SOLUTION_FOUND and result.joint_velocities is not None:
             v = np.asarray(result.joint_velocities, dtype=np.float64).reshape(-1)
         elif np.any(V != 0):
@@ -353,8 +379,88 @@ class JointReference(LeafSystem):
         # position limit cannot both hold, the position limit wins)
         return np.clip(v, lo, hi), status
 
+    def _unconstrained(self, J, V, pull, lo, hi) -> np.ndarray | None:
+        """Drake's QP's solution where no limit binds, in closed form: ``v = J^+ V + N pull``
+        (``J^+ = J^T (J J^T)^-1`` the pseudo-inverse, ``N = I - J^+ J`` the null-space
+        projector), which gives ``J v = V`` (scale 1) and minimises the QP's null-space cost
+        ``|N (v - pull)|^2``: the ``v`` the QP returns whenever it lies inside every limit
+        (then no constraint is active). None when it does not, or V exceeds the TCP speed
+        limits: the QP decides then. Near a singularity ``v`` grows without bound and leaves
+        the velocity limits, so the QP takes those ticks too."""
+        lim = self.limits
+        w, u = V[:3], V[3:]
+        if np.any(np.abs(u) > lim.ee_speed) or float(w @ w) > lim.ee_angular_speed**2:
+            return None
+        try:
+            y = np.linalg.solve(J @ J.T, np.stack((V, J @ pull), axis=1))
+        except np.linalg.LinAlgError:
+            return None
+        v = J.T @ (y[:, 0] - y[:, 1]) + pull
+        if np.all(v >= lo) and np.all(v <= hi):
+            self.closed_form_ticks += 1
+            return v
+        return None
+
+    def _calc_status(self, context, output):
+        output.SetFromVector(
+            [
+                context.get_discrete_state(self._status).get_value()[0],
+                context.get_discrete_state(self._holding).get_value()[0],
+            ]
+        )
+
     def _calc(self, context, output):
         q_ref = context.get_discrete_state(self._q_ref).get_value()
         v = context.get_discrete_state(self._v).get_value()
         shift = context.get_discrete_state(self._shift).get_value()
         output.SetFromVector(np.concatenate((q_ref + shift, v)))
+
+
+class StuckMonitor(LeafSystem):
+    """Watches a `JointReference` at every control tick (a periodic publish event, after the
+    tick's update) and ends the simulation when the arm cannot go on: a non-finite measured
+    position (``status = "diverged"``) or, with ``stop`` set, a reference whose status is
+    stuck or no solution on at least half of the last ``window`` ticks (``"stuck"``; ticks
+    spent holding, the sNMODE without a desired pose, do not count). ``failures`` counts the
+    failed ticks. The simulator stops through the event's ``ReachedTermination``.
+
+    Its record (``status``, ``failures``, the window) lives in the object, not in a context
+    (publish events cannot change state): `reset` it before each simulation, as
+    `diagrams.rollout.RolloutRunner.run` does. Built with ``stop`` off, so a diagram whose
+    user never resets it is never stopped for being stuck.
+
+    Ports: input ``reference_status`` (2, `JointReference`'s ``status``), ``robot_state``
+    (2n, ``[q; v]`` measured).
+    """
+
+    def __init__(self, n: int, control_period: float):
+        super().__init__()
+        self._n = n
+        self._status_in = self.DeclareVectorInputPort("reference_status", 2)
+        self._state_in = self.DeclareVectorInputPort("robot_state", 2 * n)
+        self.DeclarePeriodicPublishEvent(float(control_period), 0.0, self._check)
+        self.reset(1, False)
+
+    def reset(self, window: int, stop: bool) -> None:
+        """Clear the record; ``window`` ticks (>= 1) and whether being stuck stops the run."""
+        self._history: deque[bool] = deque(maxlen=max(1, int(window)))
+        self._stop = bool(stop)
+        self.failures = 0
+        self.status: str | None = None
+
+    def _check(self, context):
+        q = self._state_in.Eval(context)[: self._n]
+        if not math.isfinite(float(q.sum())):
+            self.status = "diverged"
+            return EventStatus.ReachedTermination(self, "non-finite plant state")
+        status, holding = self._status_in.Eval(context)
+        if holding > 0:
+            return EventStatus.DidNothing()
+        failed = int(round(status)) not in (SOLUTION_FOUND, LIMITED)
+        self.failures += failed
+        h = self._history
+        h.append(failed)
+        if self._stop and len(h) == h.maxlen and 2 * sum(h) >= len(h):
+            self.status = "stuck"
+            return EventStatus.ReachedTermination(self, "differential IK stuck")
+        return EventStatus.DidNothing()

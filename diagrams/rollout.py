@@ -13,15 +13,16 @@ and calls ``Initialize()`` (DESIGN.md §8: bit-identical to a fresh simulator).
 Before anything is simulated the runner checks its inputs: the model file (missing, unreadable,
 or on a manifold the arm cannot follow: ValueError), the goal pose (solved by inverse
 kinematics within the joint limits: unreachable -> ValueError), the start (finite, reachable).
-During the run a monitor looks at the IK integrator at every control tick: if it reports "stuck"
-or "no solution" on at least half of the last `STUCK_WINDOW` seconds' ticks, the rollout stops
-early with ``status = "stuck"``; a non-finite plant state stops it with ``"diverged"``. Drake
-errors inside the run come out as RuntimeError naming the time. Non-finite measurements reach
-the sNMODE only through `build_closed_loop`'s ``measurement_fault``: the `SNMODESystem` then
-holds the last accepted desired pose (zero velocity) and counts them
-(`RolloutResult.rejected_measurements`); before any accepted measurement there is no desired
-pose, and the loop holds the joints where they are (`ClosedLoop.holding`; those ticks do not
-count for the stuck monitor).
+During the run the loop's `diagrams.reference.StuckMonitor` looks at the IK integrator at every
+control tick (a publish event in the diagram, not a per-step simulator monitor): if it reports
+"stuck" or "no solution" on at least half of the last `STUCK_WINDOW` seconds' ticks, the
+rollout stops early with ``status = "stuck"``; a non-finite plant state stops it with
+``"diverged"``. Drake errors inside the run come out as RuntimeError naming the time.
+Non-finite measurements reach the sNMODE only through `build_closed_loop`'s
+``measurement_fault``: the `SNMODESystem` then holds the last accepted desired pose (zero
+velocity) and counts them (`RolloutResult.rejected_measurements`); before any accepted
+measurement there is no desired pose, and the loop holds the joints where they are
+(`ClosedLoop.holding`; those ticks do not count for the stuck monitor).
 
 Errors along the run are measured from the logged TCP pose (every control period): position
 error in metres to the goal position (for an S3 model, to the position held), orientation error
@@ -36,7 +37,6 @@ import dataclasses
 import math
 import os
 import time
-from collections import deque
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -44,11 +44,9 @@ import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis, Quaternion
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import EventStatus
 
 from diagrams.builder import ClosedLoop, as_model, build_closed_loop
 from diagrams.ik import IKError, solve_pose_ik
-from diagrams.reference import LIMITED, SOLUTION_FOUND
 from snmode_drake.quaternion import quat_mul, sign_continuous
 from snmode_drake.runtime import Model
 
@@ -430,8 +428,8 @@ class RolloutRunner:
         context = sim.get_mutable_context()
         context.SetTimeStateAndParametersFrom(self._default_context)
         loop.set_initial_positions(context, q_start)
-        monitor = _Monitor(loop, STUCK_WINDOW, self.stop_when_stuck)
-        sim.set_monitor(monitor)
+        monitor = loop.monitor
+        monitor.reset(max(1, int(round(STUCK_WINDOW / loop.control_period))), self.stop_when_stuck)
         start = time.perf_counter()
         try:
             sim.Initialize()
@@ -440,8 +438,6 @@ class RolloutRunner:
             raise RuntimeError(
                 f"rollout failed inside Drake at t = {context.get_time():.4f} s: {e}"
             ) from e
-        finally:
-            sim.clear_monitor()
         wall = time.perf_counter() - start
         result = self._measure(context, q_start, goal, duration, wall, monitor)
         if self.scene == "shelving":
@@ -575,51 +571,6 @@ def model_path(model: Model, x0: np.ndarray, times: np.ndarray) -> np.ndarray:
             still = float(np.max(np.abs(u))) < 1e-12
         out[k] = x
     return out
-
-
-_NOTHING = EventStatus.DidNothing()
-
-
-class _Monitor:
-    """Simulator monitor: at every control tick, the IK integrator's status (stuck detection)
-    and the finiteness of the arm's positions. Ticks at which the loop holds the joints (the
-    sNMODE has no desired pose yet, `ClosedLoop.holding`) do not count: the IK integrator's
-    command is not followed then. Called after every simulator step (1 kHz): the steps between
-    ticks return at once."""
-
-    def __init__(self, loop: ClosedLoop, window: float, stop_when_stuck: bool):
-        self._loop = loop
-        self._dt = loop.control_period
-        self._next = 0.0
-        size = max(1, int(round(window / self._dt)))
-        self._history: deque[bool] = deque(maxlen=size)
-        self._stop = stop_when_stuck
-        self._ik = loop.reference
-        self._plant = loop.plant
-        self._mi = loop.panda.model_instance
-        self.failures = 0
-        self.status: str | None = None
-
-    def __call__(self, root_context):
-        t = root_context.get_time()
-        if t + 1e-9 < self._next:
-            return _NOTHING
-        self._next = t + self._dt
-        q = self._plant.GetPositions(self._plant.GetMyContextFromRoot(root_context), self._mi)
-        if not math.isfinite(float(q.sum())):
-            self.status = "diverged"
-            return EventStatus.ReachedTermination(self._loop.diagram, "non-finite plant state")
-        if self._loop.holding(root_context):
-            return _NOTHING
-        status = self._ik.status(self._ik.GetMyContextFromRoot(root_context))
-        failed = status not in (SOLUTION_FOUND, LIMITED)
-        self.failures += failed
-        h = self._history
-        h.append(failed)
-        if self._stop and len(h) == h.maxlen and 2 * sum(h) >= len(h):
-            self.status = "stuck"
-            return EventStatus.ReachedTermination(self._loop.diagram, "differential IK stuck")
-        return _NOTHING
 
 
 def simulate_rollout(

@@ -74,11 +74,11 @@ def test_the_reference_is_kept_and_the_error_integrated(arm):
     np.testing.assert_allclose(system.reference(ctx), q_ref, atol=1e-9)
     ki = system.limits.integral_gain
     ticks = round(0.5 / DT)  # the error is integrated at ticks 1 .. 25
-    out = system.get_output_port().Eval(ctx)
+    out = system.GetOutputPort("desired_state").Eval(ctx)
     np.testing.assert_allclose(out[:7], q_ref + ki * ticks * DT * 0.05, rtol=1e-6)
     np.testing.assert_allclose(out[7:], 0.0, atol=1e-9)
     sim.AdvanceTo(20.0)  # a lasting error: the shift stops at its limit
-    out = system.get_output_port().Eval(ctx)
+    out = system.GetOutputPort("desired_state").Eval(ctx)
     np.testing.assert_allclose(out[:7] - q_ref, INTEGRAL_LIMIT, rtol=1e-9)
 
 
@@ -92,7 +92,7 @@ def track(system, ctx, q0, a_dist, seconds, substeps=20):
     sim.Initialize()
     h = DT / substeps
     for k in range(1, round(seconds / DT) + 1):
-        d = system.get_output_port().Eval(ctx)
+        d = system.GetOutputPort("desired_state").Eval(ctx)
         for _ in range(substeps):  # semi-implicit Euler, fine enough for the test
             v = v + h * (KP * (d[:7] - q) + KD * (d[7:] - v) + a_dist)
             q = q + h * v
@@ -110,13 +110,15 @@ def test_the_observer_takes_up_a_constant_load_and_nothing_else(arm):
     q0 = panda.q_ready.copy()
     system, ctx = make(arm, ReferenceLimits(centering_gain=0.0))
     q = track(system, ctx, q0, np.zeros(7), 1.0)
-    np.testing.assert_allclose(system.get_output_port().Eval(ctx)[:7], q0, atol=1e-9)
+    np.testing.assert_allclose(system.GetOutputPort("desired_state").Eval(ctx)[:7], q0, atol=1e-9)
     np.testing.assert_allclose(q, q0, atol=1e-9)
     a = np.array([0.0, -0.5, 0.0, 0.3, 0.0, 0.0, 0.0])
     system, ctx = make(arm, ReferenceLimits(centering_gain=0.0))
     q = track(system, ctx, q0, a, 3.0)
     np.testing.assert_allclose(q, q0, atol=1e-5)  # no sag left (a / kp = 5e-3 rad without)
-    np.testing.assert_allclose(system.get_output_port().Eval(ctx)[:7] - q0, -a / KP, atol=1e-5)
+    np.testing.assert_allclose(
+        system.GetOutputPort("desired_state").Eval(ctx)[:7] - q0, -a / KP, atol=1e-5
+    )
     bare, bctx = make(arm, ReferenceLimits(centering_gain=0.0, compensation="none"))
     np.testing.assert_allclose(track(bare, bctx, q0, a, 3.0) - q0, a / KP, atol=1e-5)
 
@@ -151,7 +153,7 @@ def test_the_commanded_velocity_is_followed_in_its_direction(arm):
     sim.Initialize()
     sim.AdvanceTo(DT)  # the first update: from rest, within the acceleration limits
     sim.AdvanceTo(5 * DT)
-    v = system.get_output_port().Eval(ctx)[7:]
+    v = system.GetOutputPort("desired_state").Eval(ctx)[7:]
     q_ref = system.reference(ctx)
     Jv = jacobian(arm, q_ref - DT * v) @ v  # the step was made with the Jacobian before it
     scale = Jv @ V / (V @ V)
@@ -186,7 +188,7 @@ def test_the_reference_never_passes_its_limits_and_keeps_the_direction(arm):
             V = 1.5 * jacobian(arm, q_ref) @ e7
         feed(system, ctx, q_ref, V)  # the arm tracks perfectly
         sim.AdvanceTo(k * DT)
-        v = system.get_output_port().Eval(ctx)[7:]
+        v = system.GetOutputPort("desired_state").Eval(ctx)[7:]
         refs.append(system.reference(ctx))
         assert np.all(np.abs(v) <= limits.velocity_fraction * panda.v_max + 1e-9)
         # where braking and the position limit conflict the position limit wins, by 1 % at most
@@ -219,11 +221,13 @@ def test_without_a_desired_pose_it_holds(arm):
     feed(system, ctx, q + 0.02, np.full(6, 0.1), valid=0.0)  # drift and a command: ignored
     sim.AdvanceTo(0.3)
     assert system.holding(ctx)
-    np.testing.assert_array_equal(system.get_output_port().Eval(ctx), np.r_[q, np.zeros(7)])
+    np.testing.assert_array_equal(
+        system.GetOutputPort("desired_state").Eval(ctx), np.r_[q, np.zeros(7)]
+    )
     feed(system, ctx, q, np.full(6, 0.1), valid=1.0)
     sim.AdvanceTo(0.3 + DT)
     assert not system.holding(ctx)
-    assert np.any(system.get_output_port().Eval(ctx)[7:] != 0)
+    assert np.any(system.GetOutputPort("desired_state").Eval(ctx)[7:] != 0)
 
 
 @pytest.mark.parametrize(
@@ -239,3 +243,43 @@ def test_without_a_desired_pose_it_holds(arm):
 def test_bad_limits_are_refused(arm, kwargs, match):
     with pytest.raises(ValueError, match=match):
         make(arm, ReferenceLimits(**kwargs))
+
+
+def test_the_closed_form_is_drakes_qp_where_no_limit_binds(arm):
+    """Away from every limit the tick's velocity comes in closed form (pseudo-inverse plus the
+    null-space pull); it equals Drake's `DoDifferentialInverseKinematics` with the same
+    centering cost at 300 random states, and a command a limit binds goes to the QP."""
+    from diagrams.reference import DoDifferentialInverseKinematics
+
+    plant, panda = arm
+    system, _ = make(arm)
+    p = system._params
+    wide = np.full(7, 10.0)
+    p.set_joint_velocity_limits((-wide, wide))
+    p.set_joint_position_limits((-wide, wide))
+    p.set_joint_acceleration_limits((-1e6 * wide, 1e6 * wide))
+    rng = np.random.default_rng(0)
+    compared = 0
+    for _ in range(300):
+        q = 0.6 * rng.uniform(system._lo, system._hi) + 0.4 * system._mid
+        V = rng.normal(size=6) * [0.3, 0.3, 0.3, 0.1, 0.1, 0.1]
+        J = jacobian(arm, q)
+        r = (q - system._mid) / system._half
+        K = system.limits.centering_gain * r * r
+        v = system._unconstrained(J, V, K * (system._mid - q), -wide, wide)
+        p.set_joint_centering_gain(np.diag(K))
+        ref = DoDifferentialInverseKinematics(q, np.zeros(7), V, J, p)
+        if int(ref.status) != SOLUTION_FOUND:
+            continue
+        expected = np.asarray(ref.joint_velocities).ravel()
+        np.testing.assert_allclose(v, expected, atol=1e-6 * max(1.0, np.abs(expected).max()))
+        compared += 1
+    assert compared >= 290
+    # a velocity box the unconstrained answer leaves: the QP's turn
+    q = system._mid
+    J = jacobian(arm, q)
+    V = np.array([0.0, 0.0, 0.5, 0.2, 0.0, 0.0])
+    assert system._unconstrained(J, V, np.zeros(7), -0.01 * wide, 0.01 * wide) is None
+    # a TCP speed over its limit: the QP's turn too
+    fast = np.array([0.0, 0.0, 0.0, 2 * system.limits.ee_speed, 0.0, 0.0])
+    assert system._unconstrained(J, fast, np.zeros(7), -wide, wide) is None
