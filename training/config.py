@@ -3,7 +3,7 @@
 A config has the model's architecture (`snmode_drake.nmode.SNMODEConfig`), the solver, and one
 block per stage::
 
-    model:   {hidden: 64, depth: 2, features: 16, alpha: 0.1, eps: 0.001, ...}
+    model:   {hidden: 64, depth: 2, features: 16, alpha: 0.1, eps: 0.001, ...}  # S^3: hidden 128
     solver: exp          # ts | exp | dc
     method: midpoint     # euler | midpoint | rk4: stage 4, the evaluation, the model's record
     shooting_method: euler  # the shooting stages' (1b, 3) and stage 2's solutions of g
@@ -252,7 +252,10 @@ class TrainConfig:
 #   S^3, R^3 x S^3 and products: Exp (the paper's choice for them).
 #   SPD(2): TS (the paper's choice; cheaper manifold operations).
 MANIFOLD_DEFAULTS: dict[str, dict[str, Any]] = {
-    "sphere": {"solver": "exp"},
+    # a base network of width 128 (64 elsewhere) fit every rlasa-s3 and legible shape better
+    # (rlasa-s3:Multi_Models_4 0.0112 -> 0.0078, rlasa2-s3:GShape:legible 0.051 -> 0.035) and
+    # cost rlasa-spd:Sshape 0.031 -> 0.040 (issue 25's note of stop 28)
+    "sphere": {"solver": "exp", "model": {"hidden": 128}},
     # weight 30 cost SPD(2) accuracy where it helped S^3: rlasa2-spd:Sshape 0.17 -> 0.42,
     # rlasa2-spd:Leaf_1:ambient 0.012 -> 0.030 (results/, issue 25's note of stop 25)
     # the stride from the demos (stride 0) cost SPD(2) more than it gave: rlasa2-spd:Leaf_1

@@ -221,6 +221,7 @@ rlasa2-s3-GShape-legible-exp:
   dataset: rlasa2-s3:GShape:legible
   manifold: S3
   sets:
+  - model.hidden=64
   - method=euler
   - lyapunov_projection=1.0
   - lyapunov_keep_best=false
@@ -254,6 +255,7 @@ rlasa2-s3-Multi_Models_4-legible-ts:
   dataset: rlasa2-s3:Multi_Models_4:legible
   manifold: S3
   sets:
+  - model.hidden=64
   - solver=ts
   - method=euler
   - lyapunov_projection=1.0
@@ -289,6 +291,7 @@ rlasa2-s3-WShape-legible-exp:
   dataset: rlasa2-s3:WShape:legible
   manifold: S3
   sets:
+  - model.hidden=64
   - method=euler
   - lyapunov_projection=1.0
   - lyapunov_keep_best=false
