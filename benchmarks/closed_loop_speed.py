@@ -269,6 +269,11 @@ def main() -> None:
                 f"{m['rtf_cpu']:8.1f} {m['steps']:5d}  {m['converged']}/{args.reps} "
                 f"(build {build:.1f} s)"
             )
+        ref = default_runner.loop.reference
+        print(
+            f"  default: {ref.closed_form_ticks} of {ref.ticks} reference ticks in closed form "
+            "(no limit bound), the rest by Drake's QP"
+        )
         c = constant_reference(args.reps)
         print(
             f"{'the plant and controller holding a constant reference':55s} {c['wall']:7.3f} "

@@ -317,8 +317,8 @@ class RolloutRunner:
         and turned about a uniform random axis (world frame) by a uniform angle in ``[-DEG,
         DEG]`` degrees, solved by IK; then each joint moved by a uniform ``[-perturb_joints,
         perturb_joints]`` rad. Clipped into the IK integrator's joint limits. In the shelving
-        scene a start whose hand or book is inside the table or the shelf is then lifted
-        straight up until clear (`_lift_clear`): a real arm cannot start inside the table.
+        scene a start whose hand or book is inside the table is then lifted straight up until
+        clear (`_lift_clear`): a real arm cannot start inside the table.
         ``seed`` seeds `numpy.random.default_rng`. ValueError for bad values or an unreachable
         start."""
         panda = self.panda
@@ -369,32 +369,25 @@ class RolloutRunner:
         return q
 
     def _lift_clear(self, q: np.ndarray) -> np.ndarray:
-        """In the shelving scene: ``q`` if its hand and book are clear of the table and the
-        shelf (`diagrams.task.ShelvingCheck`, within its tolerance), else the start with the
-        TCP lifted straight up until they are (IK from ``q``, orientation and x, y kept).
-        ValueError when `START_LIFTS` lifts do not clear it."""
+        """In the shelving scene: ``q`` with the TCP lifted straight up (IK from ``q``,
+        orientation and x, y kept) until the hand and book are clear of the table
+        (`diagrams.task.ShelvingCheck`, within its tolerance), at most `START_LIFTS` times.
+        A start inside the shelf, or one no lift clears, stays as it is: the rollout's task
+        outcome names it (``start_clear`` false)."""
         from diagrams.task import PENETRATION_TOLERANCE
 
         check = self.task_check()
         for _ in range(START_LIFTS):
             depth, pair = check.penetration(q)
-            if depth <= PENETRATION_TOLERANCE:
+            if depth <= PENETRATION_TOLERANCE or not pair.endswith("/table"):
                 return q
             X = self.fk(q)
             X = RigidTransform(X.rotation(), X.translation() + [0.0, 0.0, depth + START_CLEARANCE])
             try:
                 q = self.ik(X, q)
-            except IKError as e:
-                raise ValueError(
-                    f"the start has {pair} {1e3 * depth:.0f} mm inside, and lifting it clear "
-                    f"is out of reach: {e}"
-                ) from None
-        depth, pair = check.penetration(q)
-        if depth <= PENETRATION_TOLERANCE:
-            return q
-        raise ValueError(
-            f"the start has {pair} {1e3 * depth:.0f} mm inside after {START_LIFTS} lifts"
-        )
+            except IKError:
+                return q
+        return q
 
     # --- running ----------------------------------------------------------------------------------
     def run(

@@ -224,14 +224,26 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
 
 
 def seeds_section(seeds: list[dict], defaults: list[dict], sdsrm: dict | None = None) -> list[str]:
-    """The default recipe at seeds 1 and 2 (``results/seeds-*.csv``) beside its seed-0 row of
-    the default section: per dataset the continuous flow's RMSE at each seed, their mean and
-    how many seeds are at or below SDS-RM's ``rmse_full``."""
+    """The default recipe at seeds 1 and 2 (``results/seeds-*.csv``) beside its seed-0 row
+    (of ``defaults``, every default row: the latest made before the dataset's first seed
+    row): per dataset the continuous flow's RMSE at each seed, their mean and how many seeds
+    are at or below SDS-RM's ``rmse_full``."""
     if not seeds:
         return []
     sdsrm = sdsrm_rows() if sdsrm is None else sdsrm
     by: dict[str, dict[int, float]] = {}
-    for r in defaults + seeds:
+    # seed 0: per dataset the latest default row made before its first other seed (the recipe
+    # the seeds ran with: a later default, e.g. a changed architecture, is not their recipe)
+    first = {}
+    for r in seeds:
+        first[r["dataset"]] = min(first.get(r["dataset"], r["date"]), r["date"])
+    zero: dict[str, dict] = {}
+    for r in defaults:
+        d = r["dataset"]
+        if r["seed"] == "0" and d in first and r["date"] <= first[d]:
+            if d not in zero or r["date"] >= zero[d]["date"]:
+                zero[d] = r
+    for r in list(zero.values()) + seeds:
         if r.get("rmse_flow"):
             by.setdefault(r["dataset"], {})[int(r["seed"])] = float(r["rmse_flow"])
     shown = list(dict.fromkeys(r["dataset"] for r in seeds))
@@ -239,9 +251,11 @@ def seeds_section(seeds: list[dict], defaults: list[dict], sdsrm: dict | None = 
     out = [
         "## The default recipe across seeds (issue 25)",
         "",
-        "The default section's recipe (one config, one trial per row) trained again at other "
-        "seeds; seed 0 is the default section's row. `flow` RMSE as there; `at or below` "
-        "counts the seeds whose flow is at or below SDS-RM's `full`.",
+        "The default recipe of the seeds' commit (one config, one trial per row) trained "
+        "again at other seeds; seed 0 is that recipe's default row (the latest made before "
+        "the seeds: where the default changed since, the default section's row is a later "
+        "recipe's). `flow` RMSE as there; `at or below` counts the seeds whose flow is at or "
+        "below SDS-RM's `full`.",
         "",
         "| dataset | SDS-RM full | "
         + " | ".join(f"seed {k}" for k in all_seeds)
@@ -679,7 +693,7 @@ def main() -> int:
     ]
     defaults = latest([r for r in _rows("default") if ":scale=" not in r["dataset"]])
     lines += default_section(defaults)
-    lines += seeds_section(_rows("seeds"), [r for r in defaults if r["seed"] == "0"])
+    lines += seeds_section(_rows("seeds"), _rows("default"))
     lines += coverage_section(*load_curve())
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))

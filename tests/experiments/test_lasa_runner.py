@@ -371,6 +371,25 @@ def test_the_default_section_compares_the_flows_with_sdsrm():
     assert "_Missing" in "\n".join(report.default_section([], sdsrm))
 
 
+def test_the_seeds_section_pairs_the_seeds_with_the_default_of_their_time():
+    """Seed 0 of the seeds table is the default row made before the seeds (their recipe), not
+    a later default made with another recipe."""
+    from experiments import report
+
+    base = {"solver": "exp", "commit": "abc", "machine": "vm", "command": "python x"}
+    row = dict(base, dataset="rlasa-s3:GShape")
+    old = dict(row, seed="0", rmse_flow="0.03", date="2026-12-01T00:00:00+00:00")
+    new = dict(row, seed="0", rmse_flow="0.01", date="2026-12-20T00:00:00+00:00")
+    seeds = [
+        dict(row, seed="1", rmse_flow="0.02", date="2026-12-10T00:00:00+00:00"),
+        dict(row, seed="2", rmse_flow="0.04", date="2026-12-10T01:00:00+00:00"),
+    ]
+    sdsrm = {("rlasa-s3:GShape", "script"): {"rmse_full": "0.025"}}
+    text = "\n".join(report.seeds_section(seeds, [old, new], sdsrm))
+    assert "| rlasa-s3:GShape | 0.025 | 0.03 | 0.02 | 0.04 | 0.03 | 1/3 |" in text
+    assert report.seeds_section([], [old], sdsrm) == []
+
+
 def test_the_coverage_curve_takes_the_latest_row_per_cell_and_counts_the_claim(tmp_path):
     """Cells by tangent scale (``:legible`` 0.001, the literal set 0.01, ``:scale=X``), the
     latest row of a job superseding an older one, the claim counted against SDS-RM's
