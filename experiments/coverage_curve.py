@@ -120,6 +120,17 @@ def coverage_section(ours: dict, sdsrm: dict) -> list[str]:
         f"Commands: {'; '.join(f'`{c}`' for c in commands)}. Commits: {', '.join(commits)}.",
         "",
     ]
+    by_commit = {}
+    for (_, scale), r in ours.items():
+        by_commit.setdefault(r.get("commit", ""), set()).add(f"{scale:g}")
+    if len(by_commit) > 1:
+        out[-1:-1] = [
+            "Cells of different commits are the default recipe of their commit, which may "
+            "differ (`git log training/config.py`): "
+            + "; ".join(f"{c or '?'}: scales {', '.join(sorted(v))}" for c, v in by_commit.items())
+            + ".",
+            "",
+        ]
     return out
 
 
