@@ -68,7 +68,7 @@ def _run_demo(args: argparse.Namespace) -> int:
             return bad_input(f"snmode demo: --out {out}: give a folder")
         out.mkdir(parents=True, exist_ok=True)
         train_args = argparse.Namespace(
-            dataset="shelving+trimmed",  # as the embedded model (its provenance)
+            dataset="shelving",
             solver=None,
             method=None,
             config=str(SHELVING_CONFIG),  # the embedded model's config

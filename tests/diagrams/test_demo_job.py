@@ -43,8 +43,8 @@ def test_embedded_model_is_the_trained_shelving_model():
     path = demo.embedded_model_path()
     model = load_model(path)
     assert path.name == "shelving.npz" and model.manifold.name == "R3xS3"
-    assert model.provenance["dataset"] == "shelving+trimmed"
-    assert model.provenance["command"].startswith("snmode train --dataset shelving+trimmed")
+    assert model.provenance["dataset"] == "shelving"
+    assert model.provenance["command"].startswith("snmode train --dataset shelving")
     assert "--config training/configs/shelving.yaml" in model.provenance["command"]
     line = demo.provenance_line(model, path, embedded=True)
     assert "(embedded)" in line and "trained by `snmode train --dataset shelving" in line
