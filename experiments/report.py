@@ -211,6 +211,14 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
             f"{s20['rmse_full'] if s20 else '—'} | {'—' if paper is None else paper} | "
             f"{beats} | {float(r['time_s']):.0f} | {r['commit']} |"
         )
+    commits = sorted({r["commit"].removesuffix("+dirty") for r in rows if r.get("commit")})
+    if len(commits) > 1:
+        out += [
+            "",
+            "Each row is the default of its commit (the commit column); where the default "
+            "changed between those commits (`git log training/config.py` says when) rows of "
+            "different commits are different recipes.",
+        ]
     out += [
         "",
         f"At or below every target: {wins} of {total}. Training time per model: median "
