@@ -58,7 +58,9 @@ import numpy as np
 from tqdm import tqdm
 
 from diagrams.rollout import CONVERGED_ANGLE_DEG, CONVERGED_POSITION, RolloutResult, RolloutRunner
+from diagrams.task import CSV_FIELDS as TASK_CSV_FIELDS
 from diagrams.task import PENETRATION_TOLERANCE
+from diagrams.task import csv_cells as task_csv_cells
 
 DEFAULT_OUT = "snmode-demo"
 #: seconds simulated per rollout (the slowest perturbed start of the default set converges at
@@ -281,13 +283,7 @@ def write_csv(rows: list[DemoRow], path) -> None:
         "min_joint_margin_rad",
         "converged",
         "wall_time_s",
-        "shelving_success",
-        "shelving_start_clear",
-        "shelving_max_penetration_mm",
-        "shelving_penetration_pair",
-        "shelving_upright_deg",
-        "shelving_board_gap_mm",
-        "shelving_reason",
+        *TASK_CSV_FIELDS,
     )
     with open(path, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
@@ -297,20 +293,8 @@ def write_csv(rows: list[DemoRow], path) -> None:
             if r is None:
                 w.writerow([p.name, p.text, p.seed, "unreachable"] + [""] * (len(fields) - 4))
                 continue
-            t = r.task
-            task = (
-                [""] * 7
-                if t is None
-                else [
-                    int(t.success),
-                    int(t.start_clear),
-                    f"{1e3 * t.max_penetration:.6g}",
-                    t.penetration_pair,
-                    f"{t.upright_deg:.6g}",
-                    f"{1e3 * t.board_gap:.6g}",
-                    t.reason,
-                ]
-            )
+            cells = {} if r.task is None else task_csv_cells(r.task.summary())
+            task = [_csv_cell(cells.get(k)) for k in TASK_CSV_FIELDS]
             w.writerow(
                 [
                     p.name,
@@ -329,6 +313,14 @@ def write_csv(rows: list[DemoRow], path) -> None:
                 ]
                 + task
             )
+
+
+def _csv_cell(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return str(int(v))
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
 def plot_rollouts(rows: list[DemoRow], path, title: str = "") -> None:

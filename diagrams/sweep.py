@@ -89,6 +89,8 @@ from diagrams.rollout import (
     RolloutRunner,
     angle_to,
 )
+from diagrams.task import CSV_FIELDS as TASK_CSV_FIELDS
+from diagrams.task import csv_cells as task_csv_cells
 from snmode_drake.fileio import write_atomic, write_csv_atomic
 
 KINDS = ("joint", "pose")
@@ -145,13 +147,7 @@ CSV_COLUMNS = (
     "wall_time_s",
     "real_time_factor",
     "task_wall_s",
-    "shelving_success",
-    "shelving_start_clear",
-    "shelving_max_penetration_mm",
-    "shelving_penetration_pair",
-    "shelving_upright_deg",
-    "shelving_board_gap_mm",
-    "shelving_reason",
+    *TASK_CSV_FIELDS,
     "message",
 )
 
@@ -706,17 +702,7 @@ def csv_row(row: dict) -> dict:
         "wall_time_s": row.get("wall_time_s"),
         "real_time_factor": row.get("real_time_factor"),
         "task_wall_s": row.get("task_wall_s"),
-        "shelving_success": row.get("shelving_success"),
-        "shelving_start_clear": row.get("shelving_start_clear"),
-        "shelving_max_penetration_mm": None
-        if row.get("shelving_max_penetration_m") is None
-        else 1e3 * row["shelving_max_penetration_m"],
-        "shelving_penetration_pair": row.get("shelving_penetration_pair"),
-        "shelving_upright_deg": row.get("shelving_upright_deg"),
-        "shelving_board_gap_mm": None
-        if row.get("shelving_board_gap_m") is None
-        else 1e3 * row["shelving_board_gap_m"],
-        "shelving_reason": row.get("shelving_reason"),
+        **task_csv_cells(row),
         "message": row.get("message", ""),
     }
     for name, v in zip(("x_m", "y_m", "z_m", "qw", "qx", "qy", "qz"), start, strict=True):

@@ -51,6 +51,37 @@ BOARD_TOLERANCE = 5e-3
 CHECKED_BODIES = ("panda_hand", "panda_leftfinger", "panda_rightfinger", "book")
 
 
+#: the task's columns of the demo's and the robot sweep's CSV files (`csv_cells`)
+CSV_FIELDS = (
+    "shelving_success",
+    "shelving_start_clear",
+    "shelving_max_penetration_mm",
+    "shelving_penetration_pair",
+    "shelving_upright_deg",
+    "shelving_board_gap_mm",
+    "shelving_reason",
+)
+
+
+def csv_cells(summary: dict) -> dict:
+    """`CSV_FIELDS` from a `TaskOutcome.summary` (or a row holding one), lengths in mm; a
+    missing entry (a row of another scene) is None."""
+
+    def mm(key):
+        v = summary.get(key)
+        return None if v is None else 1e3 * v
+
+    return {
+        "shelving_success": summary.get("shelving_success"),
+        "shelving_start_clear": summary.get("shelving_start_clear"),
+        "shelving_max_penetration_mm": mm("shelving_max_penetration_m"),
+        "shelving_penetration_pair": summary.get("shelving_penetration_pair"),
+        "shelving_upright_deg": summary.get("shelving_upright_deg"),
+        "shelving_board_gap_mm": mm("shelving_board_gap_m"),
+        "shelving_reason": summary.get("shelving_reason"),
+    }
+
+
 @dataclass(frozen=True)
 class TaskOutcome:
     """The shelving task's outcome of one rollout (`ShelvingCheck.check`).
