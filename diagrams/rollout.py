@@ -63,7 +63,7 @@ IK_POS_TOL = 1e-4
 IK_ANGLE_TOL = 1e-3
 #: extra seeds (besides the start and the ready pose) for the goal's reachability check
 GOAL_IK_SEEDS = 4
-#: shelving scene: a start inside the table or shelf is lifted by its depth plus this (m), at
+#: shelving scene: a start inside the table is lifted by its depth plus this (m), at
 #: most this many times (`RolloutRunner.start`)
 START_CLEARANCE = 2e-3
 START_LIFTS = 3

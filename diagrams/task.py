@@ -23,8 +23,7 @@ nothing penetrated along the way:
   y within the compartment's inner extent;
 - no penetration at any sample, the start included.
 
-Torch-free; builds one diagram per `ShelvingCheck` (about a second), then about 0.5 ms per
-sample.
+Torch-free; one diagram per `ShelvingCheck`, built once and reused for every rollout.
 """
 
 from __future__ import annotations
