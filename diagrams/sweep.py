@@ -1,14 +1,14 @@
 """Stability sweep, level (b): the whole robot in Drake from many perturbed starts, in parallel.
 
-``snmode sweep MODEL --level robot`` (`run_sweep_robot`; level (a), the field alone, is
-`snmode_drake.sweep`) runs the closed loop of `diagrams.rollout` from ``n_joint`` perturbed
-initial joint configurations and ``n_pose`` perturbed end-effector poses and measures what the
-stability guarantee promises on the real arm: every start inside the reachable workspace
-converges to within 2 mm and 1 deg of the goal (`CONVERGED_POSITION`, `CONVERGED_ANGLE_DEG`),
-never crossing a joint limit.
+``snmode sweep MODEL --level robot`` (`diagrams.sweep_command.run_sweep_robot`; level (a), the
+field alone, is `snmode_drake.sweep`) runs the closed loop of `diagrams.rollout` from
+``n_joint`` perturbed initial joint configurations and ``n_pose`` perturbed end-effector poses
+and measures what the stability guarantee promises on the real arm: every start inside the
+reachable workspace converges to within 2 mm and 1 deg of the goal (`CONVERGED_POSITION`,
+`CONVERGED_ANGLE_DEG`), never crossing a joint limit.
 
     rows = robot_sweep("shelving.npz", n_joint=50, n_pose=50, workers=2)
-    write_csv(rows, "out/sweep_robot.csv"); plot_sweep(rows, "out/sweep_robot.png")
+    write_csv(rows, "out/sweep_robot.csv")   # the picture: diagrams.sweep_plot.plot_sweep
 
 Starts. The nominal start is the model's (`RolloutRunner.default_start`: inverse kinematics of
 its first demonstration pose, else the ready pose). A ``"joint"`` start moves every joint of it
@@ -59,17 +59,14 @@ task's outcome (`diagrams.task.TaskOutcome.summary`, keys ``shelving_*``), and `
 counts it over the converged rollouts whose start is clear of the table and shelf. Spawned
 workers silence Drake's warnings (the IK integrator logs each "stuck" episode; the rows count
 its failures).
-`write_csv` writes them (one line per rollout, `CSV_COLUMNS`, atomically), `plot_sweep` draws
-the final errors (mm against deg, with the 2 mm / 1 deg box), the convergence times and the
-start positions coloured by outcome, `summarize` and `format_summary` make the table
-`run_sweep_robot` prints.
-"""
+`write_csv` writes them (one line per rollout, `CSV_COLUMNS`, atomically),
+`diagrams.sweep_plot.plot_sweep` draws the final errors (mm against deg, with the 2 mm / 1 deg
+box), the convergence times and the start positions coloured by outcome, `summarize` and
+`format_summary` make the table `run_sweep_robot` prints."""
 
 from __future__ import annotations
 
 import contextlib
-import io
-import json
 import math
 import multiprocessing
 import os
@@ -84,14 +81,12 @@ from pathlib import Path
 import numpy as np
 
 from diagrams.rollout import (
-    CONVERGED_ANGLE_DEG,
-    CONVERGED_POSITION,
     RolloutRunner,
     angle_to,
 )
 from diagrams.task import CSV_FIELDS as TASK_CSV_FIELDS
 from diagrams.task import csv_cells as task_csv_cells
-from snmode_drake.fileio import write_atomic, write_csv_atomic
+from snmode_drake.fileio import write_csv_atomic
 
 KINDS = ("joint", "pose")
 #: seconds simulated per rollout by default (the embedded shelving model converged within 11 s
@@ -724,217 +719,3 @@ def write_csv(rows: Sequence[dict], path) -> Path:
     """Write one line per rollout (`csv_row`) to ``path``, atomically (a temporary file in the
     same folder, then renamed)."""
     return write_csv_atomic(path, (csv_row(r) for r in rows), CSV_COLUMNS, lineterminator="\n")
-
-
-#: outcome -> (colour, marker) of the start-position views
-_OUTCOMES = {
-    "converged": ("tab:green", "o"),
-    "not converged": ("tab:red", "o"),
-    "stuck": ("tab:orange", "s"),
-    "diverged": ("tab:purple", "D"),
-    ERROR: ("black", "*"),
-    UNREACHABLE: ("0.6", "x"),
-}
-
-
-def plot_sweep(rows: Sequence[dict], path, *, goal=None, nominal=None, title: str = "") -> Path:
-    """Draw the sweep to ``path`` (PNG, written atomically): the final errors of the reachable
-    rollouts (position in mm against orientation in deg, log scales, the 2 mm / 1 deg box
-    shaded; zeros drawn at the axis floor), the histogram of convergence times by kind, and the
-    TCP start positions seen from above (x-y) and from the side (x-z), coloured by outcome,
-    with the goal (``goal``, ``[p, q]``) and the nominal start (``nominal``, ``[p, q]``)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    reach = [r for r in rows if is_reachable(r)]
-    fig, axes = plt.subplots(2, 2, figsize=(12, 9.5), constrained_layout=True)
-    ax = axes[0, 0]
-    floor_mm, floor_deg = 1e-4, 1e-4
-    box_mm, box_deg = 1e3 * CONVERGED_POSITION, CONVERGED_ANGLE_DEG
-    ax.fill_between([floor_mm, box_mm], floor_deg, box_deg, color="tab:green", alpha=0.12)
-    ax.axvline(box_mm, color="tab:green", ls=":", lw=1)
-    ax.axhline(box_deg, color="tab:green", ls=":", lw=1)
-    for kind, marker in zip(KINDS, ("o", "^"), strict=True):
-        rs = [r for r in reach if r["kind"] == kind]
-        if not rs:
-            continue
-        mm = np.maximum([1e3 * r["final_position_error_m"] for r in rs], floor_mm)
-        dg = np.maximum([r["final_orientation_error_deg"] for r in rs], floor_deg)
-        colours = ["tab:green" if meets_target(r) else "tab:red" for r in rs]
-        ax.scatter(mm, dg, c=colours, marker=marker, s=28, alpha=0.8, label=f"{kind} starts")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("final position error (mm)")
-    ax.set_ylabel("final orientation error (deg)")
-    ax.set_title(f"final errors ({len(reach)} reachable rollouts; box: 2 mm, 1 deg)")
-    if reach:
-        ax.legend(loc="upper left", fontsize=8)
-
-    ax = axes[0, 1]
-    times = {k: [r["convergence_time_s"] for r in reach if r["kind"] == k] for k in KINDS}
-    times = {k: [t for t in v if t is not None] for k, v in times.items()}
-    data = [v for v in times.values() if v]
-    if data:
-        ax.hist(data, bins=20, stacked=True, label=[k for k, v in times.items() if v])
-        ax.legend(fontsize=8)
-    ax.set_xlabel("convergence time (s)")
-    ax.set_ylabel("rollouts")
-    n_conv = sum(len(v) for v in times.values())
-    ax.set_title(f"convergence time ({n_conv} rollouts; errors stay within 2 mm, 1 deg)")
-
-    views = ((0, 1, "x-y (from above)"), (0, 2, "x-z (side)"))
-    for ax, (i, j, name) in zip(axes[1], views, strict=True):
-        for outcome, (colour, marker) in _OUTCOMES.items():
-            ps = [r["start_pose"] for r in rows if r["status"] == outcome and r.get("start_pose")]
-            if ps:
-                ps = np.asarray(ps)
-                label = f"{outcome} ({len(ps)})"
-                ax.scatter(ps[:, i], ps[:, j], c=colour, marker=marker, s=24, label=label)
-        if nominal is not None:
-            ax.scatter(nominal[i], nominal[j], c="tab:blue", marker="P", s=120, label="nominal")
-        if goal is not None:
-            ax.scatter(goal[i], goal[j], c="gold", edgecolors="k", marker="*", s=220, label="goal")
-        ax.set_xlabel("xyz"[i] + " (m)")
-        ax.set_ylabel("xyz"[j] + " (m)")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title(f"TCP start positions, {name}")
-        ax.legend(fontsize=7, loc="best")
-    if title:
-        fig.suptitle(title)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    plt.close(fig)
-    return write_atomic(path, buf.getvalue())
-
-
-# --- the command --------------------------------------------------------------------------------
-def run_sweep_robot(args) -> int:
-    """``snmode sweep MODEL --level robot [--joint-starts N] [--pose-starts N] [--workers N]
-    [--duration S] [--seed N] [--out-dir DIR] [--joint-range RAD] [--pose-range M DEG]
-    [--scene empty|shelving] [--ik-centering GAIN] [--json]``: run `robot_sweep`, write
-    ``sweep_robot.csv``, ``sweep_robot.png`` and ``sweep_robot.json`` (the summary) into
-    ``--out-dir`` (created; default ``sweep-robot``), print the summary table (or the summary
-    as JSON). Exit status 0 when every reachable rollout converged within the joint limits, 1
-    otherwise (or when a rollout failed to run), 2 on bad input."""
-
-    def fail(msg: str) -> int:
-        print(f"snmode sweep: {msg}", file=sys.stderr)
-        return 2
-
-    n_joint = getattr(args, "joint_starts", None)
-    n_pose = getattr(args, "pose_starts", None)
-    n_joint = 50 if n_joint is None else n_joint
-    n_pose = 50 if n_pose is None else n_pose
-    duration = getattr(args, "duration", None)
-    duration = DEFAULT_DURATION if duration is None else duration
-    joint_range = getattr(args, "joint_range", None)
-    joint_range = DEFAULT_JOINT_RANGE if joint_range is None else joint_range
-    pose_range = getattr(args, "pose_range", None)
-    pose_range = DEFAULT_POSE_RANGE if pose_range is None else tuple(pose_range)
-    seed = getattr(args, "seed", None)
-    seed = 0 if seed is None else seed
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        return fail(f"--seed must be an integer >= 0, got {seed!r}")
-    workers = getattr(args, "workers", None)
-    scene = getattr(args, "scene", None) or "empty"
-    options = {"scene": scene}
-    from diagrams.builder import check_payload
-
-    payload = getattr(args, "payload", None) or 0.0
-    try:
-        check_payload(payload)
-    except ValueError as e:
-        return fail(f"--{e}")
-    if payload:
-        options["payload"] = float(payload)
-    centering = getattr(args, "ik_centering", None)
-    if centering is not None:
-        if not (math.isfinite(centering) and centering >= 0):
-            return fail(f"--ik-centering must be a finite number >= 0, got {centering!r}")
-        from diagrams.reference import ReferenceLimits
-
-        options["limits"] = ReferenceLimits(centering_gain=float(centering))
-    as_json = bool(getattr(args, "json", False))
-    out_dir = Path(getattr(args, "out_dir", None) or "sweep-robot")
-    if out_dir.exists() and not out_dir.is_dir():
-        return fail(f"--out-dir {out_dir}: is a file")
-    earlier = [n for n in (CSV_NAME, PLOT_NAME, SUMMARY_NAME) if (out_dir / n).exists()]
-    if earlier and not getattr(args, "force", False):
-        return fail(
-            f"--out-dir {out_dir}: holds an earlier sweep's {', '.join(earlier)}; --force to "
-            "replace them, or another folder"
-        )
-    if not Path(args.model).is_file():
-        return fail(f"model file not found: {args.model}")
-    t0 = time.perf_counter()
-    try:
-        rows = robot_sweep(
-            args.model,
-            n_joint=n_joint,
-            n_pose=n_pose,
-            joint_range=joint_range,
-            pose_range=pose_range,
-            duration=duration,
-            seed=seed,
-            workers=workers,
-            progress=not as_json and sys.stderr.isatty(),
-            **options,
-        )
-    except ValueError as e:
-        return fail(str(e))
-    except RuntimeError as e:
-        print(f"snmode sweep: {e}", file=sys.stderr)
-        return 1
-    wall = time.perf_counter() - t0
-    summary = summarize(rows)
-    runner = get_runner(args.model, (("scene", scene),))
-    q_nominal = runner.default_start()
-    nominal = _pose_vector(runner.fk(q_nominal))
-    goal = None if runner.goal_q is None else _pose_vector(runner.fk(runner.goal_q))
-    n_workers = workers or min(os.cpu_count() or 1, len(rows))
-    header = (
-        f"robot sweep of {args.model}: {n_joint} joint starts (+-{joint_range:g} rad) and "
-        f"{n_pose} pose starts (+-{pose_range[0]:g} m, +-{pose_range[1]:g} deg), "
-        f"{duration:g} s each, seed {seed}, {n_workers} worker(s): {wall:.1f} s"
-    )
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        csv_path = write_csv(rows, out_dir / CSV_NAME)
-        plot_path = plot_sweep(
-            rows, out_dir / PLOT_NAME, goal=goal, nominal=nominal, title=Path(args.model).name
-        )
-        report = {
-            "model": str(args.model),
-            "joint_starts": n_joint,
-            "pose_starts": n_pose,
-            "joint_range_rad": joint_range,
-            "pose_range": list(pose_range),
-            "duration_s": duration,
-            "seed": seed,
-            "ik_centering_gain": centering,
-            "payload_kg": payload,
-            "workers": n_workers,
-            "wall_time_s": wall,
-            "summary": summary,
-            "csv": str(csv_path),
-            "plot": str(plot_path),
-        }
-        text = json.dumps(report, indent=1, default=_json_default)
-        write_atomic(out_dir / SUMMARY_NAME, text)
-    except OSError as e:
-        return fail(f"--out-dir {out_dir}: {e}")
-    if as_json:
-        print(text)
-    else:
-        print(format_summary(summary, header))
-        print(f"wrote {csv_path}, {plot_path}, {out_dir / SUMMARY_NAME}")
-    return 0 if summary["passed"] else 1
-
-
-def _json_default(v):
-    if isinstance(v, np.generic):
-        return v.item()
-    raise TypeError(f"not JSON-serialisable: {type(v).__name__}")
