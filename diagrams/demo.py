@@ -381,7 +381,8 @@ def provenance_line(model, path, embedded: bool) -> str:
 
 
 def _sweep(model, path, *, starts: int, seed: int, progress: bool):
-    from snmode_drake.sweep import field_sweep, plot_basin
+    from snmode_drake.sweep import field_sweep
+    from snmode_drake.sweep_report import plot_basin
 
     report = field_sweep(
         model, starts=starts, seed=seed, max_steps=SWEEP_MAX_STEPS, progress=progress

@@ -1211,7 +1211,8 @@ def cmd_profile(args) -> int:
 def cmd_stability(args) -> int:
     from snmode_drake.runtime import load_model
     from snmode_drake.scripting import git_commit, machine
-    from snmode_drake.sweep import field_sweep, plot_basin
+    from snmode_drake.sweep import field_sweep
+    from snmode_drake.sweep_report import plot_basin
     from snmode_drake.verify import verify
 
     for name in ("starts", "max_steps", "points"):

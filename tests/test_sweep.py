@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from snmode_drake.cli.sweep import run_sweep_field
 from snmode_drake.nmode import SNMODE, SNMODEConfig
 from snmode_drake.runtime import load_model
 from snmode_drake.solvers import odeint
@@ -17,9 +18,8 @@ from snmode_drake.sweep import (
     STATUS,
     TOL,
     field_sweep,
-    plot_basin,
-    run_sweep_field,
 )
+from snmode_drake.sweep_report import plot_basin
 
 GOALS = {
     "S3": [0.5, 0.5, -0.5, 0.5],

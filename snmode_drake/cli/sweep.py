@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import sys
 
 from snmode_drake.cli.common import FORCE_HELP, add_payload
 
@@ -27,8 +30,6 @@ def _run_sweep(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    from snmode_drake.sweep import run_sweep_field
-
     return run_sweep_field(args)
 
 
@@ -156,3 +157,79 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
     )
     r.add_argument("--out-dir", default=None, help="folder for the CSV and plots")
     p.set_defaults(handler=_run_sweep)
+
+
+def run_sweep_field(args) -> int:
+    """``snmode sweep MODEL --level field``: exit status 0 when every start off the cut locus
+    converged, 1 otherwise, 2 on bad input (unreadable model file, bad numbers, a --plot
+    folder that does not exist). Options absent from ``args`` or None take the defaults of
+    `field_sweep` (``--starts`` 10,000, ``--seed`` 0), so one parser can serve every level."""
+    from snmode_drake.modelfile import ModelFileError
+    from snmode_drake.runtime import load_model
+    from snmode_drake.sweep import MAX_STARTS, field_sweep
+    from snmode_drake.sweep_report import format_report, plot_basin
+
+    def fail(msg: str) -> int:
+        print(f"snmode sweep: {msg}", file=sys.stderr)
+        return 2
+
+    starts = getattr(args, "starts", None)
+    starts = 10_000 if starts is None else starts
+    seed = getattr(args, "seed", None)
+    seed = 0 if seed is None else seed
+    for name, v in (("starts", starts), ("max_steps", getattr(args, "max_steps", None))):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+            return fail(f"--{name.replace('_', '-')} must be an integer >= 1, got {v!r}")
+    if starts > MAX_STARTS:
+        return fail(
+            f"--starts must be at most {MAX_STARTS:,} (each start's solution is held), got {starts}"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        return fail(f"--seed must be an integer >= 0, got {seed!r}")
+    for name in ("duration", "dt", "tol", "box", "spd_radius"):
+        v = getattr(args, name, None)
+        if v is not None and not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            return fail(f"--{name.replace('_', '-')} must be a finite number > 0, got {v!r}")
+    plot = getattr(args, "plot", None)
+    if plot:
+        from snmode_drake.fileio import check_output
+
+        try:
+            check_output(plot, "--plot", force=bool(getattr(args, "force", False)))
+        except ValueError as e:
+            return fail(str(e))
+    try:
+        model = load_model(args.model, allow_unstable=True)
+    except (FileNotFoundError, IsADirectoryError, ModelFileError) as e:
+        return fail(str(e))
+    options = {
+        k: getattr(args, k)
+        for k in ("duration", "dt", "tol", "box", "spd_radius", "solver", "method", "max_steps")
+        if getattr(args, k, None) is not None
+    }
+    try:
+        report = field_sweep(
+            model,
+            starts=starts,
+            seed=seed,
+            # the bar is on stderr: with --json (stdout) it shows where a person watches
+            progress=not getattr(args, "json", False) or sys.stderr.isatty(),
+            **options,
+        )
+    except ValueError as e:
+        return fail(str(e))
+    if plot:
+        try:
+            plot_basin(report, plot)
+        except (ValueError, OSError) as e:
+            return fail(f"--plot: {e}")
+    if getattr(args, "json", False):
+        d = report.to_dict()
+        if plot:
+            d["plot"] = str(plot)
+        print(json.dumps(d, indent=1, allow_nan=False))
+    else:
+        print(format_report(report))
+        if plot:
+            print(f"wrote {plot}")
+    return 0 if report.passed else 1
