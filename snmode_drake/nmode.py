@@ -51,6 +51,13 @@ class SNMODEConfig:
         rehu_d: width of the smoothed ReLU's quadratic zone.
         manek_kolter: use the unconstrained base field ``g(x) = proj_x(h(x))`` of Manek & Kolter
             (2019), whose equilibrium is not fixed — kept for the comparison experiment only.
+        centered: replace the ICNN's linear term ``w`` by ``w - grad C(F(x_e))`` (recomputed with
+            the constants): ``C`` stays input-convex, its gradient at ``F(x_e)`` is 0, so
+            ``C(F(x)) - C(F(x_e)) >= 0`` everywhere (a Bregman divergence of ``C``) and the
+            learned part of ``V`` vanishes nowhere but where ``C`` is flat. False: the paper's
+            ``V``, zero wherever ``C(F(x)) < C(F(x_e))`` (near ``x_e`` on one side of the level
+            set at least). A model file holds the replaced ``w`` (idempotent), so the runtime
+            needs no flag.
     """
 
     hidden: int = 64
@@ -63,6 +70,7 @@ class SNMODEConfig:
     eps: float = 1e-3
     rehu_d: float = 0.1
     manek_kolter: bool = False
+    centered: bool = False
 
     def __post_init__(self):
         for name in ("hidden", "depth", "features", "feature_hidden", "icnn_hidden", "icnn_depth"):
@@ -81,6 +89,9 @@ class SNMODEConfig:
                 raise ValueError(
                     f"SNMODEConfig.{name}: must be a finite number {rel} {lo}, got {v!r}"
                 )
+        for name in ("manek_kolter", "centered"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"SNMODEConfig.{name}: must be true or false")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -174,9 +185,13 @@ class _ICNN(nn.Module):
         return [_softplus(U) for U in self.U_raw], _softplus(self.u_raw)
 
     def forward(self, y, weights=None):
-        """``(C(y), dC/dy)``; ``weights`` = `positive_weights()` when already computed."""
-        Us, u = weights if weights is not None else self.positive_weights()
+        """``(C(y), dC/dy)``; ``weights`` = `positive_weights()` when already computed, or
+        ``(Us, u, w)`` with a linear term ``w`` in place of `linear`'s."""
+        weights = weights if weights is not None else self.positive_weights()
+        Us, u = weights[:2]
         W, b, w = self.linear()
+        if len(weights) > 2:
+            w = weights[2]
         Wy = Fn.linear(y, W, b)
         k = self.width
         pre = [Wy[..., :k]]
@@ -342,10 +357,14 @@ class SNMODE(nn.Module):
         """
         xe = self.manifold.to_flat(self.x_e)
         Us, u = self.C.positive_weights()
-        c_e, _ = self.C(torch.cat([self.H(xe), xe], dim=-1), (Us, u))
+        z_e = torch.cat([self.H(xe), xe], dim=-1)
+        c_e, dc_e = self.C(z_e, (Us, u))
         k = self.config.features
         A2, c2 = self.H.layers[1].weight, self.H.layers[1].bias
         W, b, w = self.C.linear()
+        if self.config.centered:  # C(y) - grad C(F(x_e)) . y: the same C up to a linear term
+            w = w - dc_e
+            c_e = c_e - z_e @ dc_e
         WH, Wx, wH, wx = W[:, :k], W[:, k:], w[:k], w[k:]
         (hW, hb), (HW, Hb) = self.h.first(), self.H.first()
         consts = {
@@ -354,6 +373,7 @@ class SNMODE(nn.Module):
             "C_e": c_e,
             "U": Us,
             "u": u,
+            "w": w,
             "W": torch.cat([torch.cat([WH @ A2, Wx], 1), torch.cat([wH @ A2, wx])[None]], 0),
             "b": torch.cat([b + WH @ c2, (wH @ c2)[None]]),
         }
@@ -377,7 +397,7 @@ class SNMODE(nn.Module):
         consts = consts or self.constants()
         xf = self._flat(x)
         hF, acts = self.H(xf, keep=True)
-        c, dc = self.C(torch.cat([hF, xf], dim=-1), (consts["U"], consts["u"]))
+        c, dc = self.C(torch.cat([hF, xf], dim=-1), (consts["U"], consts["u"], consts["w"]))
         k = self.config.features
         egrad = self.H.vjp(acts, dc[..., :k]) + dc[..., k:]
         s, ds = rehu(c - consts["C_e"], self.config.rehu_d)
@@ -393,7 +413,8 @@ class SNMODE(nn.Module):
         learned part of ``V`` vanishes (``V = eps d^2``) and passes no gradient to ``H``, ``C``."""
         consts = consts or self.constants()
         xf = self._flat(x)
-        c, _ = self.C(torch.cat([self.H(xf), xf], dim=-1), (consts["U"], consts["u"]))
+        weights = (consts["U"], consts["u"], consts["w"])
+        c, _ = self.C(torch.cat([self.H(xf), xf], dim=-1), weights)
         return c - consts["C_e"]
 
     def V(self, x):
@@ -526,9 +547,13 @@ class SNMODE(nn.Module):
 
         from snmode_drake.modelfile import write_model_file
 
-        # the model file holds ordinary weights: a standardisation is folded in
-        state = (self.folded() if self.standardized else self).state_dict()
+        # the model file holds ordinary weights: a standardisation is folded in, and a centred
+        # C's replaced linear term
+        plain = self.folded() if self.standardized else self
+        state = plain.state_dict()
         arrays = {k: v.detach().cpu().numpy().astype(np.float64) for k, v in state.items()}
+        if self.config.centered:
+            arrays["C.w"] = plain.constants()["w"].detach().cpu().numpy().astype(np.float64)
         if demos is not None:
             demos = np.asarray(demos, dtype=np.float64)
             self.manifold.check_point(demos, "demos")
@@ -556,9 +581,9 @@ class SNMODE(nn.Module):
         if content.variant == "manek_kolter" and not allow_unstable:
             raise ModelFileError(f"{path}: holds the Manek-Kolter variant")
         Model(content, path=str(path))  # the same architecture checks as the runtime
-        config = SNMODEConfig(
-            **{k: content.meta["config"][k] for k in SNMODEConfig.__dataclass_fields__}
-        )
+        # files written before `centered` existed hold the paper's V
+        cfg = {"centered": False, **content.meta["config"]}
+        config = SNMODEConfig(**{k: cfg[k] for k in SNMODEConfig.__dataclass_fields__})
         model = cls(content.meta["manifold"], content.arrays["x_e"], config, dtype=dtype)
         state = {
             k: torch.as_tensor(v, dtype=dtype)

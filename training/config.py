@@ -167,7 +167,8 @@ class TrainConfig:
             default 30, on SPD(2) 1 (`MANIFOLD_DEFAULTS`).
         lyapunov_alive: weight in stage 2 of ``mean ReLU(-(C(F(x)) - C(F(x_e))))`` at those
             points: where the ICNN term is below its value at x_e, the ReHU in V is 0 with zero
-            gradient, V is ``eps d^2`` alone and stage 2 cannot shape it (0: off).
+            gradient, V is ``eps d^2`` alone and stage 2 cannot shape it (0: off; always 0 for a
+            centred ICNN, ``model.centered``, whose term is never below).
         lyapunov_keep_best: (default true) stage 2 evaluates the assembled ``f`` every
             ``eval_every`` steps and at its end, and ends with the V whose ``f`` reproduces the
             demos best: its loss is V's fit, not the reproduction, and the projection's cost
@@ -255,7 +256,10 @@ MANIFOLD_DEFAULTS: dict[str, dict[str, Any]] = {
     # a base network of width 128 (64 elsewhere) fit every rlasa-s3 and legible shape better
     # (rlasa-s3:Multi_Models_4 0.0112 -> 0.0078, rlasa2-s3:GShape:legible 0.051 -> 0.035) and
     # cost rlasa-spd:Sshape 0.031 -> 0.040 (issue 25's note of stop 28)
-    "sphere": {"solver": "exp", "model": {"hidden": 128}},
+    # a centred ICNN (SNMODEConfig.centered): every rlasa-s3 and legible model's field sweep
+    # converged from 200 of 200 starts with no forced step (the paper's V: rlasa-s3:WShape 56),
+    # flow RMSE (issue 25's note of stop 29)
+    "sphere": {"solver": "exp", "model": {"hidden": 128, "centered": True}},
     # weight 30 cost SPD(2) accuracy where it helped S^3: rlasa2-spd:Sshape 0.17 -> 0.42,
     # rlasa2-spd:Leaf_1:ambient 0.012 -> 0.030 (results/, issue 25's note of stop 25)
     # the stride from the demos (stride 0) cost SPD(2) more than it gave: rlasa2-spd:Leaf_1

@@ -49,9 +49,19 @@ def spec_config(config: str, manifold):
         raise ConfigError(f"{config}: {e}") from None
 
 
+#: entries added after specs were recorded, with the value every older config had implicitly:
+#: left out of the digest at that value, so adding an entry changes no recorded digest
+ADDED_LATER = {("model", "centered"): False}
+
+
 def config_digest(cfg) -> str:
-    """sha256 of the config's entries (sorted JSON): what a spec's ``config_sha256`` records."""
-    text = json.dumps(cfg.to_dict(), sort_keys=True)
+    """sha256 of the config's entries (sorted JSON, `ADDED_LATER` entries at their old value
+    left out): what a spec's ``config_sha256`` records."""
+    d = cfg.to_dict()
+    for (section, key), old in ADDED_LATER.items():
+        if d.get(section, {}).get(key, old) == old:
+            d[section].pop(key, None)
+    text = json.dumps(d, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
 

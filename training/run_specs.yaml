@@ -222,6 +222,7 @@ rlasa2-s3-GShape-legible-exp:
   manifold: S3
   sets:
   - model.hidden=64
+  - model.centered=false
   - method=euler
   - lyapunov_projection=1.0
   - lyapunov_keep_best=false
@@ -256,6 +257,7 @@ rlasa2-s3-Multi_Models_4-legible-ts:
   manifold: S3
   sets:
   - model.hidden=64
+  - model.centered=false
   - solver=ts
   - method=euler
   - lyapunov_projection=1.0
@@ -292,6 +294,7 @@ rlasa2-s3-WShape-legible-exp:
   manifold: S3
   sets:
   - model.hidden=64
+  - model.centered=false
   - method=euler
   - lyapunov_projection=1.0
   - lyapunov_keep_best=false
@@ -2063,3 +2066,13 @@ rlasa2-spd-Zshape-ambient-ts:
     machine; record in results/tune/rlasa2-spd-Zshape-ambient-ts.tune.json. RMSE 0.0327 in the study (the
     default config: 0.0373). Row: python experiments/lasa.py comparison --families rlasa2-spd:ambient
     --only Zshape --solvers ts --config spec:rlasa2-spd-Zshape-ambient-ts --out results/tuned-spd.csv'
+s3-paper-v:
+  dataset: rlasa-s3, rlasa2-s3:legible (every shape)
+  manifold: S3
+  sets:
+  - model.centered=false
+  config_sha256: 092ac83befe5ff9b98c79b1014ac7802d726efa017533186ed6dce311b850e5f
+  note: 'The S3 default with the paper''s V (an ICNN not centred at x_e), the default before
+    stop 29: the side-by-side baseline of the centred default on the same machine. Row: python
+    experiments/lasa.py comparison --families rlasa-s3,rlasa2-s3:legible --solvers exp --config
+    spec:s3-paper-v --out results/paper-v-s3.csv'

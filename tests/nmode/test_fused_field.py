@@ -16,6 +16,7 @@ CONFIGS = {
     "default": SNMODEConfig(),
     "shallow": SNMODEConfig(depth=1, icnn_depth=1, features=4),
     "deep-mk": SNMODEConfig(depth=3, icnn_depth=3, manek_kolter=True, rehu_d=0.01),
+    "centered": SNMODEConfig(centered=True),
 }
 
 
@@ -24,10 +25,17 @@ def points(m, xe, n=300):
     return torch.tensor(np.concatenate(list(g.values())))
 
 
-@pytest.mark.parametrize(
-    "spec", ["S3", "R3", "S2xR2", "R3xS3", "(R3xS3)^3", "SPD2", "SPD3", "R2xSPD2"]
-)
-@pytest.mark.parametrize("name", list(CONFIGS))
+SPECS = ["S3", "R3", "S2xR2", "R3xS3", "(R3xS3)^3", "SPD2", "SPD3", "R2xSPD2"]
+# the centred ICNN changes only the linear term's weights: one manifold of each kind
+CASES = [
+    (spec, name)
+    for name in CONFIGS
+    for spec in SPECS
+    if name != "centered" or spec in ("S3", "R3xS3", "SPD2")
+]
+
+
+@pytest.mark.parametrize(("spec", "name"), CASES)
 def test_fused_matches_reference_values_and_gradients(spec, name):
     m = get_manifold(spec)
     model = SNMODE(m, m.random_point(rng=0, scale=0.5), CONFIGS[name], seed=1)

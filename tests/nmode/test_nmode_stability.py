@@ -245,3 +245,30 @@ def test_bad_model_input_raises():
         model.f(torch.zeros(10, 3, dtype=torch.float64))
     with pytest.raises(ValueError, match="field: must be 'f' or 'g'"):
         model.field("h")
+
+
+@pytest.mark.parametrize("spec", ["S3", "SPD2", "R3xS3"])
+def test_centered_lyapunov_has_no_zone_without_its_learned_part(spec, tmp_path):
+    """``centered``: ``C(F(x)) - C(F(x_e)) >= 0`` everywhere, also after training (the paper's
+    ``V`` is ``eps d^2`` alone where it is negative); the model file holds the replaced linear
+    term, so the runtime and a reloaded torch model give the same ``f`` and ``V``."""
+    from snmode_drake.runtime import load_model
+
+    m = get_manifold(spec)
+    plain = SNMODE(m, xe_for(m), seed=1)
+    x = sample_points(plain)
+    assert (plain.convex_gap(x) < 0).any()
+    mod = fit_random_targets(SNMODE(m, xe_for(m), SNMODEConfig(centered=True), seed=1), steps=60)
+    gap = mod.convex_gap(x).detach()
+    assert gap.min() >= -1e-12
+    xe = m.to_flat(mod.x_e)
+    consts = mod.constants()
+    _, grad_e = mod.C(torch.cat([mod.H(xe), xe]), (consts["U"], consts["u"], consts["w"]))
+    assert grad_e.abs().max() < 1e-12
+    path = tmp_path / "centered.npz"
+    mod.save(path)
+    rt, again = load_model(path), SNMODE.load(path)
+    f = mod.f(x).detach().numpy()
+    assert np.abs(rt.f(x.numpy()) - f).max() < 1e-10
+    assert np.abs(again.f(x).detach().numpy() - f).max() < 1e-10
+    assert np.abs(rt.V(x.numpy()) - mod.V(x).detach().numpy()).max() < 1e-10
