@@ -100,13 +100,8 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import re
 import shlex
-import subprocess
 import sys
-import tempfile
-import time
-from collections import defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,12 +109,25 @@ if str(ROOT) not in sys.path:  # run as a script, the repository is not on the p
     sys.path.insert(0, str(ROOT))
 
 from experiments.lasa import (  # noqa: E402
-    config_tag,
     floor_row,
     parse_growths,
     read_rows,
     repo_relative,
     write_rows,
+)
+from experiments.manytasks_fit import (  # noqa: E402
+    FitError,
+    check_rows,
+    fit_summary,
+    plot_fit,
+    print_fit,
+    single_summary,
+)
+from experiments.manytasks_job import JobFailed, run_isolated  # noqa: E402
+from experiments.manytasks_profile import (  # noqa: E402
+    BUCKET_DESCRIPTIONS,
+    print_profile,
+    profile_stage,
 )
 from snmode_drake.scripting import sigterm_as_interrupt  # noqa: E402
 from training.run_specs import config_name, config_path  # noqa: E402
@@ -164,7 +172,6 @@ METRICS = [
 ]
 SINGLE_FIELDS = ["task", "dataset", "seed", *METRICS]
 MULTI_FIELDS = ["k", "dimension", "dataset", "tasks", "seed", *METRICS]
-BUCKETS = ("networks", "lyapunov", "manifold", "solver", "other")
 
 
 class UsageError(ValueError):
@@ -182,33 +189,6 @@ def _write_text(path: Path, text: str) -> None:
 
 def _now() -> str:
     return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
-
-
-# --- memory ------------------------------------------------------------------------------------
-def _proc_status_mib(field: str) -> float | None:
-    try:
-        with open("/proc/self/status") as fh:
-            for line in fh:
-                if line.startswith(field + ":"):
-                    return int(line.split()[1]) / 1024.0  # kB
-    except OSError:
-        return None
-    return None
-
-
-def peak_rss() -> tuple[float, str]:
-    """``(MiB, source)``: this process's peak resident size (``VmHWM``; else ``ru_maxrss``)."""
-    hwm = _proc_status_mib("VmHWM")
-    if hwm is not None:
-        return hwm, "VmHWM"
-    import resource
-
-    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return kib / (1024.0 if sys.platform != "darwin" else 1024.0**2), "ru_maxrss"
-
-
-def current_rss() -> float | None:
-    return _proc_status_mib("VmRSS")
 
 
 # --- datasets ----------------------------------------------------------------------------------
@@ -287,170 +267,6 @@ def parse_seeds(text: str) -> list[int]:
     if any(s < 0 for s in seeds):
         raise UsageError(f"--seeds: seeds must be non-negative, got {text!r}")
     return seeds
-
-
-# --- one job -----------------------------------------------------------------------------------
-def error_parts(model, ds, cfg) -> dict[str, float]:
-    """Position and orientation parts of the reproduction error: the model's solutions from each
-    demo's first point (its training solver and method) against the demos on the trainer's
-    strided grid (the grid of `Trainer.evaluate`); see the module docstring."""
-    import numpy as np
-    import torch
-
-    from snmode_drake.manifolds import Euclidean, Sphere
-    from snmode_drake.metrics import strided_indices
-
-    m = ds.manifold
-    comps = getattr(m, "components", (m,))
-    slices = getattr(m, "slices", (slice(0, m.ambient_size),))
-    idx = strided_indices(ds.n_samples, cfg.stride)
-    dtype = model.x_e.dtype
-    demos = torch.as_tensor(np.array(ds.demos[:, idx]), dtype=dtype)
-    t = torch.as_tensor(ds.times[idx] - ds.times[0], dtype=dtype)
-    with torch.no_grad():
-        sol = model.solve(demos[:, 0], t, solver=cfg.solver, method=cfg.method).movedim(0, 1)
-    pos2 = torch.zeros(demos.shape[:2], dtype=dtype)
-    ori2 = torch.zeros(demos.shape[:2], dtype=dtype)
-    for c, s in zip(comps, slices, strict=True):
-        d2 = c.sqdist(sol[..., s], demos[..., s])
-        if isinstance(c, Euclidean):
-            pos2 = pos2 + d2
-        elif isinstance(c, Sphere):
-            ori2 = ori2 + d2
-        else:
-            raise ValueError(f"{ds.name}: no position/orientation split for component {c.name}")
-    unit = float(ds.meta.get("to_paper_units", 100.0))
-    p2, o2 = float(pos2.mean()), float(ori2.mean())
-    return {
-        "rmse_recomputed": (p2 + o2) ** 0.5,
-        "rmse_paper_units": (unit**2 * p2 + o2) ** 0.5,
-        "rmse_position_m": p2**0.5,
-        "rmse_position_cm": unit * p2**0.5,
-        "rmse_orientation_rad": o2**0.5,
-    }
-
-
-def train_job(
-    dataset: str,
-    seed: int,
-    *,
-    root=None,
-    config=None,
-    max_time: float | None = None,
-    progress: bool = False,
-    models: str | Path | None = None,
-    command: str = "",
-    isolated: bool = False,
-) -> dict:
-    """Train ``dataset`` (a `snmode_drake.evaluate.load_dataset` name) with ``seed`` in this
-    process and return the row's metrics and provenance (`METRICS`). ``config``: a
-    `TrainConfig`, a YAML path, or None for the defaults of the dataset's manifold. The memory
-    figures are this process's: per job only in a fresh process (`run_isolated`, which passes
-    ``isolated=True``)."""
-    import numpy as np
-
-    from snmode_drake.evaluate import load_dataset
-    from training.commands import git_commit, machine, save_result
-    from training.config import TrainConfig, default_config, for_dataset, resolve_config
-    from training.trainer import Trainer
-
-    ds = load_dataset(dataset, str(root) if root is not None else None)
-    if isinstance(config, TrainConfig):
-        cfg, cfg_name = config, "given"
-    elif config:
-        cfg, cfg_name = resolve_config(config, ds.manifold), config_name(config)
-    else:
-        cfg, cfg_name = default_config(ds.manifold), "default"
-    cfg = for_dataset(cfg, ds)  # stride 0: from the demos
-    trainer = Trainer(ds, cfg, seed=seed, max_time=max_time, progress=progress)
-    git_commit()  # a job's own process: the tree as its training starts
-    rss0 = current_rss()
-    result = trainer.run()
-    if result.interrupted:
-        raise KeyboardInterrupt
-    parts = error_parts(result.model, ds, cfg)
-    models = Path(models) if models else RESULTS / "models"
-    models.mkdir(parents=True, exist_ok=True)
-    path = models / f"manytasks-{dataset.replace(':', '-')}-s{seed}{config_tag(config)}.npz"
-    prov = argparse.Namespace(seed=seed, max_time=max_time)
-    save_result(path, prov, ds, cfg, result, command)
-    peak, source = peak_rss()
-    return {
-        "rmse": f"{result.rmse:.6g}",
-        "rmse_paper_units": f"{parts['rmse_paper_units']:.6g}",
-        "rmse_position_m": f"{parts['rmse_position_m']:.6g}",
-        "rmse_position_cm": f"{parts['rmse_position_cm']:.6g}",
-        "rmse_orientation_rad": f"{parts['rmse_orientation_rad']:.6g}",
-        "rmse_per_demo": json.dumps([round(v, 6) for v in result.rmse_per_demo]),
-        "time_s": f"{result.elapsed:.2f}",
-        "stage_times_s": json.dumps({k: round(v, 2) for k, v in result.stage_times.items()}),
-        "peak_rss_mib": f"{peak:.1f}",
-        "rss_before_training_mib": "" if rss0 is None else f"{rss0:.1f}",
-        "peak_rss_source": f"{'child' if isolated else 'in-process'} {source}",
-        "nonfinite_steps": result.nonfinite_steps,
-        "diverged": result.diverged or "",
-        "time_cut": json.dumps(result.time_cut) if result.time_cut else "",
-        "solver": cfg.solver,
-        "method": cfg.method,
-        "stride": cfg.stride,
-        "config": cfg_name,
-        "max_time": "" if max_time is None else max_time,
-        "model": repo_relative(path),
-        "commit": git_commit() or "",
-        "machine": machine(),
-        "date": _now(),
-        "command": command,
-        "_check": float(np.abs(parts["rmse_recomputed"] - result.rmse)),
-    }
-
-
-class JobFailed(RuntimeError):
-    pass
-
-
-_CHILD = (
-    "import sys; sys.path.insert(0, sys.argv[1]); "
-    "from experiments.manytasks import _child_main; raise SystemExit(_child_main(*sys.argv[2:]))"
-)
-
-
-def run_isolated(spec: dict) -> dict:
-    """`train_job` with ``spec``'s keyword arguments in a fresh Python process (per-job peak
-    memory); KeyboardInterrupt if the job was interrupted, JobFailed if it failed."""
-    with tempfile.TemporaryDirectory(prefix="manytasks-") as tmp:
-        spec_path, out_path = Path(tmp) / "spec.json", Path(tmp) / "row.json"
-        from snmode_drake.scripting import git_commit
-
-        spec_path.write_text(json.dumps({"job": spec, "commit": git_commit()}))
-        proc = subprocess.run(
-            [sys.executable, "-c", _CHILD, str(ROOT), str(spec_path), str(out_path)], cwd=ROOT
-        )
-        if proc.returncode == 130:
-            raise KeyboardInterrupt
-        out = json.loads(out_path.read_text()) if out_path.is_file() else {}
-        if proc.returncode != 0 or "row" not in out:
-            raise JobFailed(out.get("error") or f"the job's process exited with {proc.returncode}")
-        return out["row"]
-
-
-def _child_main(spec_path: str, out_path: str) -> int:
-    from snmode_drake.scripting import pin_commit
-
-    spec = json.loads(Path(spec_path).read_text())
-    pin_commit(spec["commit"])  # the tree as the runner started, not as it is now
-    try:
-        with sigterm_as_interrupt():
-            row = train_job(**spec["job"], isolated=True)
-    except KeyboardInterrupt:
-        return 130
-    except Exception as e:  # reported by the parent
-        import traceback
-
-        traceback.print_exc()
-        Path(out_path).write_text(json.dumps({"error": f"{type(e).__name__}: {e}"}))
-        return 1
-    Path(out_path).write_text(json.dumps({"row": row}))
-    return 0
 
 
 # --- single / multi ----------------------------------------------------------------------------
@@ -572,140 +388,16 @@ def cmd_multi(args) -> int:
 
 
 # --- fit ---------------------------------------------------------------------------------------
-def linear_fit(x, y) -> dict:
-    """Least-squares line ``y = slope x + intercept`` (`numpy.polyfit`) and its R^2."""
-    import numpy as np
-
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    if len(np.unique(x)) < 2:
-        raise UsageError("fit: needs rows of at least two different k (dimensions)")
-    slope, intercept = np.polyfit(x, y, 1)
-    res = y - (slope * x + intercept)
-    ss_tot = float(np.sum((y - y.mean()) ** 2))
-    r2 = 1.0 - float(np.sum(res**2)) / ss_tot if ss_tot > 0 else float("nan")
-    return {"slope": float(slope), "intercept": float(intercept), "r2": r2, "n": int(len(x))}
-
-
-def _f(v) -> float | None:
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return None
-
-
-def fit_summary(rows: list[dict]) -> dict:
-    """The fit of training time against dimension over all rows, and the rows per k (means
-    over seeds) beside the paper's numbers."""
-    import numpy as np
-
-    if not rows:
-        raise UsageError("fit: no rows")
-    dims = [int(r["dimension"]) for r in rows]
-    times = [float(r["time_s"]) for r in rows]
-    fit = linear_fit(dims, times)
-    per_k = []
-    for k in sorted({int(r["k"]) for r in rows}):
-        rs = [r for r in rows if int(r["k"]) == k]
-
-        def mean(col, rs=rs):
-            vals = [v for v in (_f(r.get(col)) for r in rs) if v is not None]
-            return float(np.mean(vals)) if vals else None
-
-        per_k.append(
-            {
-                "k": k,
-                "dimension": 6 * k,
-                "dataset": rs[0].get("dataset", ""),
-                "seeds": sorted(int(r["seed"]) for r in rs),
-                "time_s": mean("time_s"),
-                "time_fit_s": fit["slope"] * 6 * k + fit["intercept"],
-                "rmse": mean("rmse"),
-                "rmse_paper_units": mean("rmse_paper_units"),
-                "rmse_position_cm": mean("rmse_position_cm"),
-                "rmse_orientation_rad": mean("rmse_orientation_rad"),
-                "peak_rss_mib": mean("peak_rss_mib"),
-                "rss_before_training_mib": mean("rss_before_training_mib"),
-                "paper_loss": PAPER_LOSS.get(k),
-                "paper_time_s": PAPER_TIME_S.get(k),
-            }
-        )
-    paper_fit = linear_fit([6 * k for k in PAPER_TIME_S], list(PAPER_TIME_S.values()))
-    return {
-        "fit": {"x": "dimension (6k)", "y": "time_s", **fit},
-        "paper": {
-            "loss": {str(k): v for k, v in PAPER_LOSS.items()},
-            "time_s": {str(k): v for k, v in PAPER_TIME_S.items()},
-            "fit": paper_fit,
-            "note": "the paper's loss is a root mean squared distance without units; it is "
-            "compared with rmse (positions in m, angles in rad); rmse_paper_units has the "
-            "positions in cm, as in the source files",
-        },
-        "per_k": per_k,
-    }
-
-
-def plot_fit(summary: dict, rows: list[dict], out: Path, command: str) -> Path:
-    import numpy as np
-    from matplotlib.figure import Figure
-
-    from snmode_drake.datasets.plot import save_figure
-
-    per_k = summary["per_k"]
-    fit = summary["fit"]
-    fig = Figure(figsize=(13.5, 4.4), dpi=120)
-    ax1, ax2, ax3 = (fig.add_subplot(1, 3, i) for i in (1, 2, 3))
-    dims = np.array([int(r["dimension"]) for r in rows])
-    ax1.plot(dims, [float(r["time_s"]) for r in rows], "o", color="tab:blue", label="this run")
-    xs = np.linspace(min(dims.min(), 12), max(dims.max(), 54), 50)
-    ax1.plot(
-        xs,
-        fit["slope"] * xs + fit["intercept"],
-        "-",
-        color="tab:blue",
-        label=f"fit {fit['slope']:.3g} s/dim + {fit['intercept']:.3g} s, R² {fit['r2']:.3f}",
-    )
-    pk = sorted(PAPER_TIME_S)
-    ax1.plot([6 * k for k in pk], [PAPER_TIME_S[k] for k in pk], "s--", color="tab:red",
-             label="paper (24-core CPU)")  # fmt: skip
-    ax1.set_xlabel("dimension 6k")
-    ax1.set_ylabel("training time (s)")
-    ax1.set_title("training time against dimension", fontsize=9)
-    ax1.legend(fontsize=7)
-    ks = [p["k"] for p in per_k]
-    ax2.plot(ks, [p["rmse_paper_units"] for p in per_k], "o-", label="RMSE, positions in cm")
-    ax2.plot(ks, [p["rmse"] for p in per_k], "^:", label="RMSE, positions in m")
-    paper_k = sorted(PAPER_LOSS)
-    ax2.plot(paper_k, [PAPER_LOSS[k] for k in paper_k], "s--", color="tab:red",
-             label="paper's loss")  # fmt: skip
-    ax2.set_xlabel("k (manipulators)")
-    ax2.set_ylabel("RMSE (log scale)")
-    ax2.set_yscale("log")  # cm and m differ by 100
-    ax2.set_title("reproduction RMSE against k", fontsize=9)
-    ax2.legend(fontsize=7)
-    peak = [p["peak_rss_mib"] for p in per_k]
-    ax3.plot(ks, peak, "o-", label="peak RSS of the job's process")
-    base = [p["rss_before_training_mib"] for p in per_k]
-    if all(b is not None for b in base):
-        ax3.plot(ks, base, "^:", label="RSS before training")
-    ax3.set_xlabel("k (manipulators)")
-    ax3.set_ylabel("memory (MiB)")
-    ax3.set_title("peak memory against k", fontsize=9)
-    ax3.legend(fontsize=7)
-    fig.suptitle(command, fontsize=9)
-    fig.tight_layout()
-    return save_figure(fig, out)
-
-
 def cmd_fit(args) -> int:
     src = Path(args.csv) if args.csv else RESULTS / "manytasks-multi.csv"
     if not src.is_file():
         raise UsageError(f"fit: {src} not found (run `python {SCRIPT} multi` first)")
     rows = read_rows(src)
-    for r in rows:
-        for col in ("k", "dimension", "time_s", "seed"):
-            if _f(r.get(col)) is None:
-                raise UsageError(f"fit: {src}: a row has no number in column {col!r}: {r}")
-    summary = fit_summary(rows)
+    try:
+        check_rows(rows, src)
+        summary = fit_summary(rows, PAPER_LOSS, PAPER_TIME_S)
+    except FitError as e:
+        raise UsageError(str(e)) from None
     from snmode_drake.scripting import git_commit, machine
 
     summary = {
@@ -718,421 +410,17 @@ def cmd_fit(args) -> int:
     }
     single = RESULTS / "manytasks-single.csv" if args.csv is None else None
     if single is not None and single.is_file():
-        summary["single"] = [
-            {
-                "task": r.get("task"),
-                "seed": r.get("seed"),
-                **{
-                    c: _f(r.get(c))
-                    for c in (
-                        "rmse",
-                        "rmse_paper_units",
-                        "rmse_position_cm",
-                        "rmse_orientation_rad",
-                        "time_s",
-                        "peak_rss_mib",
-                    )
-                },
-            }
-            for r in read_rows(single)
-        ]
+        summary["single"] = single_summary(read_rows(single))
     out_json = Path(args.json) if args.json else RESULTS / "manytasks.json"
     out_png = Path(args.png) if args.png else out_json.with_suffix(".png")
     _write_text(out_json, json.dumps(summary, indent=2) + "\n")
     plot_fit(summary, rows, out_png, args.command)
-    f = summary["fit"]
-    print(
-        f"time = {f['slope']:.4g} s/dim x dimension + {f['intercept']:.4g} s "
-        f"(R^2 {f['r2']:.4f}, {f['n']} rows); the paper's: "
-        f"{summary['paper']['fit']['slope']:.4g} s/dim + {summary['paper']['fit']['intercept']:.4g}"
-        f" s (R^2 {summary['paper']['fit']['r2']:.4f})"
-    )
-    print(
-        f"{'k':>2} {'dim':>4} {'time s':>9} {'fit s':>9} {'paper s':>8} {'RMSE':>7} {'paper':>6}"
-        f" {'RMSE cm':>8} {'MiB':>7}"
-    )
-
-    def cell(v, fmt):
-        return "" if v is None else format(v, fmt)
-
-    for p in summary["per_k"]:
-        print(
-            f"{p['k']:>2} {p['dimension']:>4} {p['time_s']:>9.1f} {p['time_fit_s']:>9.1f} "
-            f"{cell(p['paper_time_s'], '.0f'):>8} {cell(p['rmse'], '.4g'):>7} "
-            f"{cell(p['paper_loss'], '.2f'):>6} {cell(p['rmse_paper_units'], '.4g'):>8} "
-            f"{cell(p['peak_rss_mib'], '.0f'):>7}"
-        )
+    print_fit(summary)
     print(f"wrote {repo_relative(out_json)}, {repo_relative(out_png)}")
     return 0
 
 
 # --- profile -----------------------------------------------------------------------------------
-_FIELD_MANIFOLD = {
-    "_proj",
-    "_proj_vjp",
-    "_log_sqdist",
-    "_log_sqdist_vjp",
-    "_off_cut_locus",
-    # _Generic's methods (manifolds without a fast path)
-    "proj",
-    "rgrad",
-    "log_sqdist",
-    "inner",
-    "__init__",
-}
-_NMODE_LYAPUNOV = {"lyapunov", "vjp", "rehu", "f", "f_reference", "V", "grad_V", "lie_derivative"}
-_NMODE_NETWORKS = {"forward", "positive_weights", "constants", "g", "convex_gap", "_softplus"}
-FUSED = {"stable_field_forward": "fused:forward", "stable_field_backward": "fused:backward"}
-
-
-def classify(filename: str, name: str) -> str | None:
-    """The bucket of a function (see the module docstring), ``fused:forward`` /
-    ``fused:backward`` for the fused field's two functions, or None for a function whose time
-    belongs to its caller (numpy, torch operators, builtins, `snmode_drake.backend`)."""
-    p = filename.replace("\\", "/")
-    if p.startswith(("~", "<")):
-        return None
-    rel = None
-    if "/site-packages/" not in p and "/dist-packages/" not in p:
-        try:
-            rel = Path(p).resolve().relative_to(ROOT).as_posix()
-        except (ValueError, OSError):
-            rel = None
-    if rel is not None:
-        if rel.startswith("snmode_drake/manifolds/"):
-            return "manifold"
-        if rel == "snmode_drake/solvers.py":
-            return "solver"
-        if rel == "snmode_drake/backend.py":
-            return None
-        if rel == "snmode_drake/field.py":
-            if name in FUSED:
-                return FUSED[name]
-            if name in _FIELD_MANIFOLD:
-                return "manifold"
-            return "networks" if name == "unpack" else None
-        if rel == "snmode_drake/fused.py":
-            return "networks"  # packing and unpacking the networks' weights around the field
-        if rel == "snmode_drake/nmode.py":
-            if name in _NMODE_LYAPUNOV:
-                return "lyapunov"
-            if name in _NMODE_NETWORKS:
-                return "networks"
-            return None
-        return "other"
-    if "/torch/" in p:
-        if "/torch/nn/modules/" in p:
-            return "networks"
-        if any(s in p for s in ("/torch/optim/", "/torch/nn/utils/", "/torch/autograd/__init__")):
-            return "other"
-        if "/torch/autograd/graph.py" in p:
-            return "other"
-        if p.endswith("/torch/_tensor.py") and name == "backward":
-            return "other"
-        return None
-    if "/numpy/" in p:
-        return None
-    return "other"
-
-
-# Source sections of the fused field's functions: (regex of the line that starts a section,
-# the section's bucket), in order; lines before the first marker are "other" (unpacking).
-SECTION_MARKERS = {
-    "stable_field_forward": [
-        (r"^\s*X = xp\.concat\(\[x, x_e", "networks"),  # first layers of h and H, h, C(F(x))
-        (r"^\s*sig = ", "lyapunov"),  # grad C, ReHU, V, grad V, the stability projection
-        (r"^\s*cache = dict\(", "other"),
-    ],
-    "stable_field_backward": [
-        (r"^\s*# projection", "lyapunov"),  # back through f = g - k G, grad V and grad C
-        (r"^\s*# forward ICNN chain", "networks"),  # back through C(F(x)), H, h
-    ],
-}
-
-
-def field_sections() -> dict[str, dict[int, str]] | None:
-    """``{function: {line number: bucket}}`` for the fused field's two functions, from
-    `SECTION_MARKERS`; None if a marker is not found exactly once (field.py changed)."""
-    import inspect
-
-    from snmode_drake import field
-
-    out = {}
-    for name, markers in SECTION_MARKERS.items():
-        lines, start = inspect.getsourcelines(getattr(field, name))
-        found = [[i for i, ln in enumerate(lines) if re.match(rx, ln)] for rx, _ in markers]
-        if any(len(f) != 1 for f in found) or [f[0] for f in found] != sorted(f[0] for f in found):
-            return None
-        table, bucket, nxt = {}, "other", 0
-        for i in range(len(lines)):
-            if nxt < len(markers) and i == found[nxt][0]:
-                bucket = markers[nxt][1]
-                nxt += 1
-            table[start + i] = bucket
-        out[name] = table
-    return out
-
-
-class StackSampler:
-    """Samples the calling thread's stack from a second thread every ``interval`` seconds and
-    counts ``(bucket, where)`` of the innermost frame with a bucket (`classify`); frames of the
-    fused field's functions count by their source section (`field_sections`)."""
-
-    def __init__(self, interval: float = 1e-3):
-        import threading
-
-        self.interval = interval
-        self.counts: dict[tuple[str, str], int] = defaultdict(int)
-        self._sections = field_sections()
-        self._cache: dict = {}
-        self._threading = threading
-        self._thread = None
-
-    def label(self, frame) -> tuple[str, str]:
-        f = frame
-        while f is not None:
-            code = f.f_code
-            b = self._cache.get(code, "?")
-            if b == "?":
-                b = self._cache[code] = classify(code.co_filename, code.co_name)
-            if b is not None:
-                if b.startswith("fused:"):
-                    sec = (self._sections or {}).get(code.co_name, {}).get(f.f_lineno)
-                    return (sec or b, f"field.{code.co_name}")
-                return (b, f"{Path(code.co_filename).name}:{code.co_qualname}")
-            f = f.f_back
-        return ("other", "unclassified")
-
-    def start(self) -> None:
-        self._tid = self._threading.get_ident()
-        self._stop = self._threading.Event()
-        self._switch = sys.getswitchinterval()
-        sys.setswitchinterval(min(self._switch, self.interval / 5))
-        self._thread = self._threading.Thread(target=self._loop, daemon=True)
-        self._thread.start()
-
-    def _loop(self) -> None:
-        while not self._stop.wait(self.interval):
-            frame = sys._current_frames().get(self._tid)
-            if frame is not None:
-                self.counts[self.label(frame)] += 1
-            del frame
-
-    def stop(self) -> None:
-        if self._thread is not None:
-            self._stop.set()
-            self._thread.join()
-            self._thread = None
-            sys.setswitchinterval(self._switch)
-
-
-def allocate_cprofile(stats: dict) -> tuple[dict[str, float], list[dict]]:
-    """Seconds per bucket (and the ``fused:*`` placeholders) from `pstats.Stats.stats`: a
-    function with a bucket keeps its self time; the self time of one without goes to its callers
-    in proportion to its time under each (self time for the first step, inclusive time above),
-    recursively; a caller-less or cyclic remainder is ``other``. Also the top functions."""
-    memo: dict = {}
-
-    def dist(func, w: int, seen: frozenset) -> dict[str, float]:
-        if (func, w) in memo:
-            return memo[(func, w)]
-        b = classify(func[0], func[2])
-        if b is not None:
-            return {b: 1.0}
-        callers = stats.get(func, (0, 0, 0, 0, {}))[4]
-        total = sum(c[w] for c in callers.values())
-        if not callers or total <= 0 or func in seen:
-            return {"other": 1.0}
-        out: dict[str, float] = defaultdict(float)
-        for caller, c in callers.items():
-            for k, v in dist(caller, 3, seen | {func}).items():
-                out[k] += v * c[w] / total
-        memo[(func, w)] = dict(out)
-        return memo[(func, w)]
-
-    alloc: dict[str, float] = defaultdict(float)
-    top = []
-    for func, (_cc, nc, tt, ct, _callers) in stats.items():
-        if tt <= 0:
-            continue
-        d = dist(func, 2, frozenset())
-        for k, v in d.items():
-            alloc[k] += tt * v
-        top.append(
-            {
-                "function": f"{_short(func[0])}:{func[1]}({func[2]})",
-                "bucket": max(d, key=d.get),
-                "calls": nc,
-                "self_s": round(tt, 4),
-                "cumulative_s": round(ct, 4),
-            }
-        )
-    top.sort(key=lambda r: -r["self_s"])
-    return dict(alloc), top[:20]
-
-
-def _short(filename: str) -> str:
-    p = filename.replace("\\", "/")
-    for marker in ("/site-packages/", str(ROOT).replace("\\", "/") + "/"):
-        if marker in p:
-            return p.split(marker, 1)[1]
-    return p
-
-
-def _stage_config(cfg, stage: str, steps: int):
-    """``cfg`` with only ``stage``: ``steps`` steps, no intermediate evaluation, and for a
-    shooting stage a fixed shot length (the middle of its range)."""
-    import dataclasses
-
-    from training.config import STAGES
-
-    changes = {n: dataclasses.replace(cfg.stage(n), steps=0) for n in STAGES}
-    st = cfg.stage(stage)
-    shot = None
-    kw = {"steps": steps, "eval_every": 10**9}
-    if stage in ("shoot_g", "shoot_f"):
-        shot = int(round((st.shot_min + st.shot_max) / 2))
-        kw.update(shot_min=shot, shot_max=shot)
-    changes[stage] = dataclasses.replace(st, **kw)
-    return cfg.replace(direct=False, **changes), shot
-
-
-def profile_stage(ds, cfg, stage: str, *, steps: int, warmup: int, seed: int, interval: float):
-    """Profile ``steps`` steps of ``stage`` after ``warmup`` steps: wall time unprofiled, buckets
-    by cProfile and by sampling (see the module docstring)."""
-    import cProfile
-    import pstats
-
-    from training.trainer import Trainer
-
-    if warmup < 1 or steps < 1:
-        raise UsageError("profile: --warmup and --steps must be >= 1")
-    scfg, shot = _stage_config(cfg, stage, warmup + steps + 1)
-
-    def run(start, stop) -> float:
-        marks = {}
-
-        def on_step(row):
-            if row["step"] == warmup - 1:
-                marks["t0"] = time.perf_counter()
-                start()
-            elif row["step"] == warmup + steps - 1:
-                stop()
-                marks["t1"] = time.perf_counter()
-
-        try:
-            result = Trainer(ds, scfg, seed=seed, progress=False, on_step=on_step).run()
-        finally:
-            if "t0" in marks and "t1" not in marks:
-                stop()
-        if result.interrupted:
-            raise KeyboardInterrupt
-        if "t1" not in marks:
-            raise RuntimeError(f"profile: stage {stage} stopped early ({result.diverged})")
-        return marks["t1"] - marks["t0"]
-
-    def nothing():
-        return None
-
-    wall = run(nothing, nothing)
-    prof = cProfile.Profile()
-    wall_cp = run(prof.enable, prof.disable)
-    stats = pstats.Stats(prof).stats
-    sampler = StackSampler(interval)
-    wall_sm = run(sampler.start, sampler.stop)
-
-    n = sum(sampler.counts.values())
-    sampled: dict[str, float] = defaultdict(float)
-    where: dict[str, dict[str, float]] = defaultdict(lambda: defaultdict(float))
-    fused_split: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
-    for (b, w), c in sampler.counts.items():
-        sampled[b] += c / max(n, 1)
-        where[b][w] += c / max(n, 1)
-        if w.startswith("field.stable_field_"):
-            fused_split[FUSED[w.removeprefix("field.")]][b] += c
-    alloc, top = allocate_cprofile(stats)
-    buckets: dict[str, float] = defaultdict(float)
-    unsplit = {}
-    for b, sec in alloc.items():
-        if b.startswith("fused:"):
-            parts = fused_split.get(b)
-            total = sum(parts.values()) if parts else 0
-            if total:
-                for pb, c in parts.items():
-                    buckets[pb if pb in BUCKETS else "other"] += sec * c / total
-            else:
-                unsplit[b] = sec
-                buckets["networks+lyapunov (fused, unsplit)"] += sec
-        else:
-            buckets[b] += sec
-    for b in list(sampled):
-        if b.startswith("fused:"):  # lines outside the known sections (field.py changed)
-            sampled["networks+lyapunov (fused, unsplit)"] += sampled.pop(b)
-    total_cp = sum(buckets.values())
-    # the autograd engine's own work (backward of plain torch operations), counted in "other"
-    engine_cp = sum(v[2] for f, v in stats.items() if "run_backward" in f[2])
-    names = list(BUCKETS) + sorted(set(buckets) - set(BUCKETS))
-    return {
-        "stage": stage,
-        "steps": steps,
-        "warmup": warmup,
-        "shot": shot,
-        "wall_s": wall,
-        "wall_s_per_step": wall / steps,
-        "wall_s_cprofile": wall_cp,
-        "wall_s_sampling": wall_sm,
-        "cprofile_total_s": total_cp,
-        "samples": n,
-        "sample_interval_s": interval,
-        "buckets": {
-            b: {
-                "cprofile_s": buckets.get(b, 0.0),
-                "cprofile_share": buckets.get(b, 0.0) / total_cp if total_cp else 0.0,
-                "sampled_share": sampled.get(b, 0.0),
-                "sampled_s_unprofiled": wall * sampled.get(b, 0.0),
-            }
-            for b in names
-        },
-        "autograd_engine": {
-            "cprofile_s": engine_cp,
-            "cprofile_share": engine_cp / total_cp if total_cp else 0.0,
-            "sampled_share": where["other"].get("graph.py:_engine_run_backward", 0.0),
-        },
-        "fused_field_sections_sampled": {
-            k: {b: c / sum(v.values()) for b, c in v.items()} for k, v in fused_split.items()
-        },
-        "fused_unsplit_s": unsplit,
-        "sampled_top": {
-            b: dict(sorted(((w, round(s, 4)) for w, s in ws.items()), key=lambda x: -x[1])[:6])
-            for b, ws in where.items()
-        },
-        "cprofile_top_self": top,
-    }
-
-
-def print_profile(entry: dict) -> None:
-    print(f"{entry['dataset']} ({entry['manifold']}, dimension {entry['dimension']})")
-    for stage, r in entry["stages"].items():
-        shot = f", shot {r['shot']}" if r["shot"] else ""
-        print(
-            f"\nstage {stage}: {r['steps']} steps after {r['warmup']}{shot}: "
-            f"{r['wall_s_per_step']:.4g} s/step unprofiled, {r['wall_s_cprofile'] / r['steps']:.4g}"
-            f" under cProfile, {r['wall_s_sampling'] / r['steps']:.4g} sampled "
-            f"({r['samples']} samples)"
-        )
-        print(
-            f"  {'bucket':<26} {'cProfile s':>10} {'share':>7} {'sampled':>8} "
-            f"{'x unprofiled s':>14}"
-        )
-        rows = list(r["buckets"].items()) + [("  of which autograd engine", r["autograd_engine"])]
-        for b, v in rows:
-            s = v.get("sampled_s_unprofiled")
-            print(
-                f"  {b:<26} {v['cprofile_s']:>10.3f} {100 * v['cprofile_share']:>6.1f}% "
-                f"{100 * v['sampled_share']:>7.1f}% {'' if s is None else f'{s:.3f}':>14}"
-            )
-
-
 def cmd_profile(args) -> int:
     if not 1 <= args.k <= MAX_K:
         raise UsageError(f"--k: k = {args.k} is outside 1..{MAX_K}")
@@ -1175,13 +463,16 @@ def cmd_profile(args) -> int:
     }
     for s in stages:
         print(f"profiling stage {s} on {dataset} ...", flush=True)
+        n = steps.get(s, args.steps_lyapunov)
+        if args.warmup < 1 or n < 1:
+            raise UsageError("profile: --warmup and --steps must be >= 1")
         try:
             with sigterm_as_interrupt():
                 entry["stages"][s] = profile_stage(
                     ds,
                     cfg,
                     s,
-                    steps=steps.get(s, args.steps_lyapunov),
+                    steps=n,
                     warmup=args.warmup,
                     seed=args.seed,
                     interval=args.interval,
@@ -1192,13 +483,7 @@ def cmd_profile(args) -> int:
     entry.update(commit=git_commit() or "", machine=machine(), date=_now(), command=args.command)
     data = json.loads(out.read_text()) if out.is_file() else {}  # re-read: others may write
     data.setdefault("profiles", {})[key] = entry
-    data["buckets"] = {
-        "networks": "the MLPs h, H and the ICNN C (forward and backward) and their weights",
-        "lyapunov": "V, grad V and the stability projection (forward and backward)",
-        "manifold": "snmode_drake/manifolds and the fused field's per-component maps",
-        "solver": "snmode_drake/solvers",
-        "other": "losses, optimiser, gradient clipping, autograd engine, training loop",
-    }
+    data["buckets"] = dict(BUCKET_DESCRIPTIONS)
     _write_text(out, json.dumps(data, indent=2) + "\n")
     print()
     print_profile(entry)
@@ -1206,7 +491,6 @@ def cmd_profile(args) -> int:
     return 0
 
 
-# --- command line ------------------------------------------------------------------------------
 # --- stability: verify and the field sweep --------------------------------------------------
 def cmd_stability(args) -> int:
     from snmode_drake.runtime import load_model
@@ -1325,6 +609,7 @@ def cmd_floor(args) -> int:
     return 0
 
 
+# --- command line ------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog=SCRIPT, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter

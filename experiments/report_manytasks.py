@@ -62,7 +62,7 @@ def manytasks_section() -> list[str]:
     return out + [" ".join(prov), ""]
 
 
-#: the buckets of `experiments.manytasks` profile, in the report's order
+#: the buckets of `experiments.manytasks_profile` (`manytasks.py profile`), in the report's order
 PROFILE_BUCKETS = ("networks", "lyapunov", "manifold", "solver", "other")
 
 
@@ -112,11 +112,15 @@ def profile_section(path: Path | None = None) -> list[str]:
     return out + [""] + prov + [""]
 
 
-def stability_section(path: Path | None = None) -> list[str]:
-    """`snmode verify` and `snmode sweep` (level field) on the multi-manipulator models
-    (``python experiments/manytasks.py stability``, ``results/manytasks-stability.json``)."""
-    command = "python experiments/manytasks.py stability --model MODEL"
-    out = ["### Stability of the k-manipulator models (verify and the field sweep)", ""]
+def stability_section(
+    path: Path | None = None,
+    title: str = "Stability of the k-manipulator models (verify and the field sweep)",
+    command: str = "python experiments/manytasks.py stability --model MODEL",
+) -> list[str]:
+    """`snmode verify` and `snmode sweep` (level field) on trained models, one row each
+    (``python experiments/manytasks.py stability``; by default the multi-manipulator models of
+    ``results/manytasks-stability.json``)."""
+    out = [f"### {title}", ""]
     p = path or RESULTS / "manytasks-stability.json"
     if not p.is_file():
         return out + [f"_Missing: run `{command}`._", ""]
@@ -168,7 +172,8 @@ def config_rows(rows: list[dict], default_json: Path | None = None) -> list[str]
     config's (``default_json``, ``results/manytasks.json``) and the paper's."""
     if not rows:
         return []
-    from experiments.manytasks import PAPER_LOSS, linear_fit
+    from experiments.manytasks import PAPER_LOSS
+    from experiments.manytasks_fit import linear_fit
 
     p = default_json or RESULTS / "manytasks.json"
     default = {r["k"]: r for r in json.loads(p.read_text()).get("per_k", [])} if p.is_file() else {}

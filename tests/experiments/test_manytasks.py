@@ -23,6 +23,13 @@ from shared_data import ROBOTTASKS9, needs_robottasks  # noqa: E402
 from training_data import tiny_config  # noqa: E402
 
 from experiments import manytasks as mt  # noqa: E402
+from experiments.manytasks_job import _child_main, train_job  # noqa: E402
+from experiments.manytasks_profile import (  # noqa: E402
+    BUCKETS,
+    allocate_cprofile,
+    classify,
+    field_sections,
+)
 from snmode_drake import scripting  # noqa: E402
 from training.config import dump_config  # noqa: E402
 
@@ -176,7 +183,7 @@ def test_cprofile_time_goes_to_callers_in_proportion():
         f_sph: (3, 3, 0.5, 1.4, {f_sol: (3, 3, 0.5, 1.4)}),
         f_sol: (1, 1, 0.1, 1.8, {}),
     }
-    alloc, top = mt.allocate_cprofile(stats)
+    alloc, top = allocate_cprofile(stats)
     assert alloc["manifold"] == pytest.approx(0.5 + 0.15 + 1.0 * 0.75)
     assert alloc["solver"] == pytest.approx(0.1 + 0.05 + 1.0 * 0.25)
     assert top[0]["self_s"] == 1.0 and top[0]["bucket"] == "manifold"
@@ -184,14 +191,14 @@ def test_cprofile_time_goes_to_callers_in_proportion():
 
 def test_buckets_and_fused_field_sections():
     torch_dir = Path(__import__("torch").__file__).parent
-    assert mt.classify(str(torch_dir / "nn" / "modules" / "linear.py"), "forward") == "networks"
-    assert mt.classify(str(torch_dir / "optim" / "adam.py"), "adam") == "other"
-    assert mt.classify(str(torch_dir / "functional.py"), "einsum") is None
-    assert mt.classify(str(ROOT / "snmode_drake" / "nmode.py"), "vjp") == "lyapunov"
-    assert mt.classify(str(ROOT / "snmode_drake" / "field.py"), "_proj_vjp") == "manifold"
-    assert mt.classify(str(ROOT / "training" / "trainer.py"), "shooting_loss") == "other"
+    assert classify(str(torch_dir / "nn" / "modules" / "linear.py"), "forward") == "networks"
+    assert classify(str(torch_dir / "optim" / "adam.py"), "adam") == "other"
+    assert classify(str(torch_dir / "functional.py"), "einsum") is None
+    assert classify(str(ROOT / "snmode_drake" / "nmode.py"), "vjp") == "lyapunov"
+    assert classify(str(ROOT / "snmode_drake" / "field.py"), "_proj_vjp") == "manifold"
+    assert classify(str(ROOT / "training" / "trainer.py"), "shooting_loss") == "other"
     # the markers still split snmode_drake/field.py's two fused functions
-    sections = mt.field_sections()
+    sections = field_sections()
     assert sections is not None
     for name in ("stable_field_forward", "stable_field_backward"):
         assert {"networks", "lyapunov"} <= set(sections[name].values())
@@ -200,7 +207,7 @@ def test_buckets_and_fused_field_sections():
 @needs_robottasks
 def test_job_function_writes_a_row_with_the_columns(tmp_path):
     cfg = tiny_config("R3xS3", steps=5).replace(stride=20)
-    row = mt.train_job(
+    row = train_job(
         "robottasks9:openbox", 0, root=ROBOTTASKS9, config=cfg, models=tmp_path, command="test"
     )
     assert set(mt.METRICS) <= set(row)
@@ -329,7 +336,7 @@ def test_sigterm_in_the_job_process_is_an_interrupt(
     spec = {"dataset": "robottasks9:openbox", "seed": 0, "root": str(ROBOTTASKS9)}
     spec |= {"config": str(tiny_yaml), "models": str(tmp_path), "command": "test"}
     (tmp_path / "spec.json").write_text(json.dumps({"job": spec, "commit": "abc"}))
-    assert mt._child_main(str(tmp_path / "spec.json"), str(tmp_path / "row.json")) == 130
+    assert _child_main(str(tmp_path / "spec.json"), str(tmp_path / "row.json")) == 130
     assert not sigterm_guard and not (tmp_path / "row.json").exists()
 
 
@@ -342,7 +349,7 @@ def test_the_job_process_names_the_commit_its_runner_started_at(tmp_path, tiny_y
     spec = {"dataset": "robottasks9:openbox", "seed": 0, "root": str(ROBOTTASKS9)}
     spec |= {"config": str(tiny_yaml), "models": str(tmp_path), "command": "test"}
     (tmp_path / "spec.json").write_text(json.dumps({"job": spec, "commit": "abc123"}))
-    assert mt._child_main(str(tmp_path / "spec.json"), str(tmp_path / "row.json")) == 0
+    assert _child_main(str(tmp_path / "spec.json"), str(tmp_path / "row.json")) == 0
     row = json.loads((tmp_path / "row.json").read_text())["row"]
     assert row["commit"] == "abc123"
     assert load_model(row["model"]).provenance["commit"] == "abc123"
@@ -376,7 +383,7 @@ def test_profile_buckets_and_resume(tmp_path, tiny_yaml, capsys):
     for stage in ("shoot_f", "lyapunov"):
         r = entry["stages"][stage]
         assert r["steps"] == (2 if stage == "shoot_f" else 3)
-        assert set(mt.BUCKETS) <= set(r["buckets"])
+        assert set(BUCKETS) <= set(r["buckets"])
         shares = [v["cprofile_share"] for v in r["buckets"].values()]
         assert sum(shares) == pytest.approx(1.0)
         assert r["buckets"]["networks"]["cprofile_s"] > 0
