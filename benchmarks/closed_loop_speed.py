@@ -130,8 +130,9 @@ def constant_reference(reps: int) -> dict:
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from diagrams.builder import ID_KD, ID_KP, TIME_STEP, computed_torque_controller
+    from diagrams.builder import ID_KD, ID_KP, computed_torque_controller
     from diagrams.panda import add_panda
+    from diagrams.scenario import TIME_STEP
 
     builder = DiagramBuilder()
     plant = builder.AddSystem(MultibodyPlant(TIME_STEP))

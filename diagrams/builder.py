@@ -1,11 +1,19 @@
 """The closed loop: the Panda in a discrete `MultibodyPlant`, driven by an sNMODE through Drake's
 differential inverse kinematics into a joint reference with a position memory.
 
-    loop = build_closed_loop("motion.npz", scene="shelving")
+    loop = build_closed_loop("motion.npz", Scenario(scene="shelving"))
     simulator = Simulator(loop.diagram)
     loop.set_initial_positions(simulator.get_mutable_context(), q0)
     simulator.Initialize()
     simulator.AdvanceTo(5.0)
+
+The settings are a `diagrams.scenario.Scenario` (plain data, loadable from YAML); the model, a
+`Meshcat` and the Panda cache are arguments. `build_closed_loop` is a composition of small
+functions, each adding its part to a `DiagramBuilder` and returning its handles, which serve
+a diagram of one's own too: `add_panda_plant` (the simulated plant with the Panda, payload and
+scene: a `PandaPlant`), `add_tcp_pose`, `add_snmode`, `make_arm_plant` (the known arm alone),
+`add_reference`, `add_stuck_monitor`, `add_controller` (its gains: `controller_gains`),
+`add_disturbance`, `add_loggers` (`Loggers`) and `add_visualizer`.
 
 Signal flow (one control period ``dt``, default `CONTROL_PERIOD`; the plant steps at 1 kHz)::
 
@@ -46,7 +54,8 @@ zero and the reference reports "stuck": `ClosedLoop.diff_ik_status` reads its la
 
 Scenes: ``"empty"`` (the arm alone) and ``"shelving"``: the table, the shelf and the book of
 `snmode_drake.datasets.shelving` (its `ShelvingScene`), the book welded to the tool centre point
-(book frame = TCP frame) and massless. Scene geometry is illustration only unless
+(book frame = TCP frame) with a mass of `BOOK_MASS` that the controllers' model of the arm
+lacks. Scene geometry is illustration only unless
 ``scene_collision=True`` (the demonstrations touch the table at the start and the shelf board at
 the goal).
 """
@@ -63,8 +72,14 @@ import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Box as BoxShape
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.geometry import (
+    Meshcat,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Role,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform
 from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsStatus
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import (
@@ -85,22 +100,11 @@ from pydrake.systems.primitives import (
 
 from diagrams.panda import PandaModel, add_panda
 from diagrams.reference import LIMITED, JointReference, ReferenceLimits, StuckMonitor
+from diagrams.scenario import Scenario, WrenchPulse, check_payload
 from snmode_drake.runtime import Model, load_model
-from systems.snmode_system import (
-    SUPPORTED_MANIFOLDS,
-    AddSNMODESystem,
-    SNMODESystem,
-    rotation_to_quaternion,
-)
+from systems.frame_pose import FramePose
+from systems.snmode_system import SUPPORTED_MANIFOLDS, AddSNMODESystem, SNMODESystem
 
-SCENES = ("empty", "shelving")
-#: the arm's collision geometry (`build_closed_loop`)
-COLLISIONS = ("none", "primitive", "mesh")
-CONTROLLERS = ("inverse_dynamics", "pd")
-#: plant step (s): 1 kHz
-TIME_STEP = 1e-3
-#: control period (s): the sNMODE's Euler step and the IK integrator's step
-CONTROL_PERIOD = 0.02
 #: inverse-dynamics gains, joints 1..7: kp in 1/s^2, kd = 2 sqrt(kp) in 1/s (critically
 #: damped at 20 rad/s, the wrist's faster: computed torque's stiffness is M(q) kp and the
 #: wrist's inertia is small, so at 400 a torque pulse on the hand drove joint 7 past its limit;
@@ -116,26 +120,6 @@ _STATUS = {
     int(DifferentialInverseKinematicsStatus.kNoSolutionFound): "no_solution",
     int(DifferentialInverseKinematicsStatus.kStuck): "stuck",
 }
-
-
-@dataclass(frozen=True)
-class WrenchPulse:
-    """A constant wrench on a body of the arm for ``duration`` seconds from ``start``.
-
-    Attributes:
-        force_W: N, ``(3,)``, in the world frame.
-        torque_W: N m, ``(3,)``, in the world frame, about the application point.
-        start, duration: s.
-        body: name of the arm's body (default the hand).
-        p_BoBq_B: m, application point in the body frame.
-    """
-
-    force_W: tuple[float, float, float]
-    torque_W: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    start: float = 1.0
-    duration: float = 0.1
-    body: str = "panda_hand"
-    p_BoBq_B: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 class SpatialForcePulse(LeafSystem):
@@ -193,68 +177,6 @@ def computed_torque_controller(plant: MultibodyPlant, kp, kd) -> Diagram:
     return diagram
 
 
-class FramePose(LeafSystem):
-    """The pose of a frame from a plant's body poses.
-
-    Ports: input ``body_poses``; output ``X_WE`` (abstract ``RigidTransform``) and ``pose``
-    (vector 7, ``[p (m), q wxyz]``, the quaternion flipped into the hemisphere of
-    ``q_reference``, so a log is sign-continuous). With ``nan_window = (t0, t1)`` the ``X_WE``
-    output is NaN for ``t0 <= t < t1`` (a measurement fault for whoever reads it, for tests of
-    the safe hold; it then also depends on time); ``pose`` always gives the true pose.
-    """
-
-    def __init__(
-        self,
-        body_index,
-        X_BE: RigidTransform,
-        q_reference: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
-        nan_window: tuple[float, float] | None = None,
-    ):
-        super().__init__()
-        self._body = int(body_index)
-        self._X_BE = X_BE
-        self._M_BE = X_BE.GetAsMatrix4()
-        self._q_ref = np.asarray(q_reference, dtype=np.float64)
-        self._q_ref_t = tuple(float(v) for v in self._q_ref)
-        self._nan = None if nan_window is None else (float(nan_window[0]), float(nan_window[1]))
-        self._poses = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()])
-        )
-        deps = {self._poses.ticket()}
-        self.DeclareAbstractOutputPort(
-            "X_WE",
-            lambda: AbstractValue.Make(RigidTransform()),
-            self._calc_X,
-            prerequisites_of_calc=deps if self._nan is None else deps | {self.time_ticket()},
-        )
-        self.DeclareVectorOutputPort("pose", 7, self._calc_pose, prerequisites_of_calc=deps)
-
-    def _faulty(self, context) -> bool:
-        return self._nan is not None and self._nan[0] <= context.get_time() < self._nan[1]
-
-    def _X(self, context) -> RigidTransform:
-        return self._poses.Eval(context)[self._body].multiply(self._X_BE)
-
-    def _calc_X(self, context, output):
-        if self._faulty(context):
-            output.set_value(RigidTransform(RotationMatrix(), np.full(3, np.nan)))
-        else:
-            output.set_value(self._X(context))
-
-    def _calc_pose(self, context, output):
-        M = (self._poses.Eval(context)[self._body].GetAsMatrix4() @ self._M_BE).tolist()
-        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = M
-        q = rotation_to_quaternion((r00, r01, r02, r10, r11, r12, r20, r21, r22))
-        if q is None:  # a non-finite (diverged) plant state
-            output.SetFromVector(np.full(7, np.nan))
-            return
-        qw, qx, qy, qz = q
-        rw, rx, ry, rz = self._q_ref_t
-        if qw * rw + qx * rx + qy * ry + qz * rz < 0:
-            qw, qx, qy, qz = -qw, -qx, -qy, -qz
-        output.SetFromVector(np.array((px, py, pz, qw, qx, qy, qz)))
-
-
 @dataclass(frozen=True, eq=False)
 class ClosedLoop:
     """What `build_closed_loop` built. Systems belong to ``diagram``; loggers log every
@@ -275,7 +197,7 @@ class ClosedLoop:
     - ``disturbance`` (`SpatialForcePulse` or None), ``meshcat`` and ``visualizer`` (or None);
     - ``scene``, ``scene_bodies`` (names of the scene's geometries), ``control_period``,
       ``time_step``, ``log_period``, ``limits`` (`ReferenceLimits`), ``options`` (the main
-      keyword arguments it was built with);
+      settings of the `Scenario` it was built from);
       ``fk_context``: a plant context of its own, for `fk`.
     """
 
@@ -418,121 +340,163 @@ def add_shelving_scene(plant: MultibodyPlant, panda: PandaModel, *, collision: b
 
 def build_closed_loop(
     model: Model | str | os.PathLike,
+    scenario: Scenario | None = None,
     *,
-    scene: str = "empty",
-    controller: str = "inverse_dynamics",
-    control_period: float = CONTROL_PERIOD,
-    time_step: float = TIME_STEP,
-    speed: float = 1.0,
-    position_scale: float = 1.0,
-    gains: tuple[Sequence[float] | float, Sequence[float] | float] | None = None,
-    limits: ReferenceLimits | None = None,
-    collision: str = "none",
-    scene_collision: bool = False,
-    log_period: float | None = None,
-    log_snmode: bool = True,
-    disturbance: WrenchPulse | None = None,
-    measurement_fault: tuple[float, float] | None = None,
     meshcat: Meshcat | None = None,
-    publish_period: float = 1 / 32,
     cache: str | os.PathLike | None = None,
-    payload: float = 0.0,
 ) -> ClosedLoop:
-    """Build the closed loop (module docstring) and return its `ClosedLoop` handles.
+    """Build the closed loop (module docstring) and return its `ClosedLoop` handles: the
+    `add_*` functions below, in this order, in one `DiagramBuilder`.
 
     Args:
         model: a runtime `Model` or a model file (``R3xS3`` or ``S3``; `as_model`).
-        scene: ``"empty"`` or ``"shelving"``.
-        controller: ``"inverse_dynamics"`` (default) or ``"pd"`` (module docstring).
-        control_period: s, the sNMODE's step and the reference's update period.
-        time_step: s, the plant's discrete step (1 ms).
-        speed, position_scale: passed to `SNMODESystem`.
-        gains: ``(kp, kd)``, a number or 7 per joint: 1/s^2 and 1/s for inverse dynamics
-            (default `ID_KP`, `ID_KD`), N m/rad and N m s/rad for ``"pd"`` (`PD_KP`, `PD_KD`).
-        limits: `diagrams.reference.ReferenceLimits` (default ``ReferenceLimits()``).
-        collision: the Panda's collision geometry: ``"none"`` (default: no contact is
-            simulated, the arm's links only move), ``"primitive"`` (spheres and cylinders) or
-            ``"mesh"`` (convex meshes).
-        scene_collision: register the scene's boxes and the book as proximity geometry too.
-            The plant gets a `SceneGraph` only when there is geometry to use: ``meshcat``,
-            the shelving scene, ``scene_collision`` or arm collision; otherwise the loop has
-            none (``scene_graph`` None), which spares the plant its geometry queries.
-        log_period: s, the loggers' period (default ``control_period``).
-        log_snmode: log the sNMODE's ``V`` and goal error in the diagram. The field is not
-            evaluated again for them (the system caches its evaluation per measured pose), but
-            each sample of ``V`` costs one batch evaluation of ``V`` (~0.1 ms);
-            `diagrams.rollout` turns this off and evaluates ``V`` in one batch from the logged
-            TCP poses.
-        disturbance: a `WrenchPulse` applied through the plant's applied-spatial-force port.
-        measurement_fault: ``(t0, t1)``: the sNMODE then reads the TCP pose from
-            `FramePose` and sees NaN during ``[t0, t1)`` (it holds; see `SNMODESystem`).
+        scenario: the loop's settings (`diagrams.scenario.Scenario`; None: its defaults).
         meshcat: add a `MeshcatVisualizer` (illustration role) publishing every
-            ``publish_period`` s.
+            ``scenario.publish_period`` s.
         cache: root of the converted Panda cache (`diagrams.panda.panda_cache`).
-        payload: kg, an unmodelled mass at the hand (`add_payload`; 0: none).
 
-    Raises ValueError for unknown options and models it cannot drive.
+    Raises ValueError for models it cannot drive (bad settings are refused by `Scenario`),
+    TypeError for a ``scenario`` that is not a `Scenario`.
     """
     model = as_model(model)
-    if scene not in SCENES:
-        raise ValueError(f"scene must be one of {', '.join(SCENES)}, got {scene!r}")
-    if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
-    if collision not in COLLISIONS:
-        raise ValueError(f"collision must be one of {', '.join(COLLISIONS)}, got {collision!r}")
-    for name, v in (("control_period", control_period), ("time_step", time_step)):
-        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
-    ratio = control_period / time_step
-    if abs(ratio - round(ratio)) > 1e-9 * ratio:
-        raise ValueError(
-            f"control_period ({control_period:g} s) must be a whole number of plant steps "
-            f"({time_step:g} s)"
+    s = Scenario() if scenario is None else scenario
+    if not isinstance(s, Scenario):
+        raise TypeError(
+            f"build_closed_loop: scenario must be a Scenario (Scenario.from_dict or from_yaml "
+            f"for plain data), got {type(s).__name__}"
         )
-    log_period = control_period if log_period is None else float(log_period)
-    if not (math.isfinite(log_period) and log_period > 0):
-        raise ValueError(f"log_period must be a finite number > 0, got {log_period!r}")
-    if measurement_fault is not None:
-        t0, t1 = (float(t) for t in measurement_fault)
-        if not (math.isfinite(t0) and math.isfinite(t1) and 0 <= t0 < t1):
-            raise ValueError(f"measurement_fault must be (t0, t1) with 0 <= t0 < t1, got {t0, t1}")
-    limits = ReferenceLimits() if limits is None else limits
-    options = {
-        "scene": scene,
-        "controller": controller,
-        "control_period": float(control_period),
-        "time_step": float(time_step),
-        "speed": float(speed),
-        "position_scale": float(position_scale),
-        "collision": collision,
-        "scene_collision": bool(scene_collision),
-        "payload": float(payload),
-    }
-
+    use_pd = s.controller == "pd"
+    kp, kd = controller_gains(s)
     builder = DiagramBuilder()
-    geometry = meshcat is not None or scene != "empty" or scene_collision or collision != "none"
+    robot = add_panda_plant(builder, s, with_scene_graph=meshcat is not None, cache=cache)
+    tcp = add_tcp_pose(builder, robot, model.x_e[-4:], s.measurement_fault)
+    faulty_pose = None if s.measurement_fault is None else tcp.GetOutputPort("X_WE")
+    snmode = add_snmode(builder, model, robot, s, pose_port=faulty_pose)
+    arm = make_arm_plant(cache)
+    reference = add_reference(
+        builder,
+        robot,
+        snmode,
+        arm,
+        control_period=s.control_period,
+        limits=s.limits,
+        tracking_gains=None if use_pd else (kp, kd),
+    )
+    monitor = add_stuck_monitor(builder, robot, reference, s.control_period)
+    desired_state = reference.GetOutputPort("desired_state")
+    controller = add_controller(builder, s.controller, robot, desired_state, arm, (kp, kd))
+    pulse = None if s.disturbance is None else add_disturbance(builder, robot, s.disturbance)
+    log_period = s.control_period if s.log_period is None else s.log_period
+    logs = add_loggers(builder, robot, tcp, snmode, log_period, log_snmode=s.log_snmode)
+    visualizer = None
+    if meshcat is not None:
+        visualizer = add_visualizer(builder, robot.scene_graph, meshcat, s.publish_period)
+
+    diagram = builder.Build()
+    diagram.set_name("snmode_closed_loop")
+    return ClosedLoop(
+        diagram=diagram,
+        plant=robot.plant,
+        scene_graph=robot.scene_graph,
+        panda=robot.panda,
+        model=model,
+        snmode=snmode,
+        reference=reference,
+        monitor=monitor,
+        controller=controller,
+        controller_plant=None if controller is None else arm.plant,
+        tcp_pose=tcp,
+        state_logger=logs.state,
+        pose_logger=logs.pose,
+        V_logger=logs.V,
+        error_logger=logs.error,
+        rejected_logger=logs.rejected,
+        disturbance=pulse,
+        meshcat=meshcat,
+        visualizer=visualizer,
+        scene=s.scene,
+        scene_bodies=robot.scene_bodies,
+        control_period=s.control_period,
+        time_step=s.time_step,
+        log_period=log_period,
+        limits=reference.limits,
+        options={name: getattr(s, name) for name in _OPTIONS},
+        fk_context=robot.plant.CreateDefaultContext(),
+    )
+
+
+# --- the parts of the loop ---------------------------------------------------------------------
+#: the `Scenario` fields `ClosedLoop.options` reports
+_OPTIONS = (
+    "scene",
+    "controller",
+    "control_period",
+    "time_step",
+    "speed",
+    "position_scale",
+    "collision",
+    "scene_collision",
+    "payload",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class PandaPlant:
+    """A plant holding the Panda (`add_panda_plant`, `make_arm_plant`): ``plant`` (finalized),
+    ``scene_graph`` (None when it has no geometry), ``panda`` (`PandaModel`) and
+    ``scene_bodies`` (names of the scene's geometries)."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph | None
+    panda: PandaModel
+    scene_bodies: tuple[str, ...] = ()
+
+    def state_output_port(self):
+        """The arm's ``[q; v]`` (14) output port."""
+        return self.plant.get_state_output_port(self.panda.model_instance)
+
+
+def add_panda_plant(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    *,
+    with_scene_graph: bool = False,
+    cache: str | os.PathLike | None = None,
+) -> PandaPlant:
+    """Add the simulated plant, named ``"plant"``, to ``builder`` and finalize it: a discrete
+    `MultibodyPlant` stepping every ``scenario.time_step`` s holding the Panda with
+    ``scenario.collision`` geometry, ``scenario.payload`` at the hand (`add_payload`) and
+    ``scenario.scene`` (`add_shelving_scene`). For the ``"pd"`` controller the PD gains
+    (``scenario.gains`` or `PD_KP`, `PD_KD`) go in its actuators with a SAP solver and the
+    arm's gravity off (an exact gravity-compensation feed-forward); TAMSI otherwise. Its output
+    ports are unsampled (module docstring: Timing).
+
+    It gets a `SceneGraph` only when there is geometry to use: ``with_scene_graph`` (for a
+    visualizer), the shelving scene, ``scenario.scene_collision`` or arm collision; otherwise
+    none, which spares the plant its geometry queries."""
+    s = scenario
+    use_pd = s.controller == "pd"
+    geometry = with_scene_graph or s.scene != "empty" or s.scene_collision or s.collision != "none"
     if geometry:
-        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, float(time_step))
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, s.time_step)
     else:  # nothing to draw or touch: no SceneGraph, no geometry queries at every step
-        plant, scene_graph = builder.AddSystem(MultibodyPlant(float(time_step))), None
+        plant, scene_graph = builder.AddSystem(MultibodyPlant(s.time_step)), None
     plant.set_name("plant")
-    use_pd = controller == "pd"
-    kp, kd = _gains(gains, use_pd)
     panda = add_panda(
         plant,
         scene_graph,
-        collision="primitive" if collision == "none" else collision,
-        pd_gains=(kp, kd) if use_pd else None,
+        collision="primitive" if s.collision == "none" else s.collision,
+        pd_gains=controller_gains(s) if use_pd else None,
         cache=cache,
     )
     mi = panda.model_instance
-    if collision == "none" and scene_graph is not None:
+    if s.collision == "none" and scene_graph is not None:
         _remove_proximity(plant, scene_graph, mi)
-    if check_payload(payload):
-        add_payload(plant, panda, payload)
+    if s.payload:
+        add_payload(plant, panda, s.payload)
     scene_bodies: tuple[str, ...] = ()
-    if scene == "shelving":
-        scene_bodies = add_shelving_scene(plant, panda, collision=scene_collision)
+    if s.scene == "shelving":
+        scene_bodies = add_shelving_scene(plant, panda, collision=s.scene_collision)
     if use_pd:
         # PD in the plant needs a SAP-based discrete solver; gravity off on the arm = the exact
         # gravity-compensation feed-forward -tau_g(q) at every step.
@@ -545,151 +509,214 @@ def build_closed_loop(
     # so logging V or the goal error cost a second evaluation of the field per tick).
     plant.SetUseSampledOutputPorts(False)
     plant.Finalize()
+    return PandaPlant(plant, scene_graph, panda, scene_bodies)
 
-    q_ref = model.x_e[-4:]
-    ee_body = panda.ee_frame.body()
-    X_BE = panda.ee_frame.GetFixedPoseInBodyFrame()
-    tcp = builder.AddSystem(FramePose(ee_body.index(), X_BE, q_ref, measurement_fault))
+
+def make_arm_plant(cache: str | os.PathLike | None = None) -> PandaPlant:
+    """The known arm alone, in no diagram: a continuous, finalized plant with the Panda
+    (primitive collision geometry, no SceneGraph), neither payload nor scene. The reference's
+    kinematics and the computed torque's dynamics (`add_reference`, `add_controller`)."""
+    plant = MultibodyPlant(0.0)
+    panda = add_panda(plant, collision="primitive", cache=cache)
+    plant.Finalize()
+    return PandaPlant(plant, None, panda)
+
+
+def add_tcp_pose(
+    builder: DiagramBuilder,
+    robot: PandaPlant,
+    q_reference: Sequence[float],
+    nan_window: tuple[float, float] | None = None,
+) -> FramePose:
+    """Add the measured TCP pose, a `FramePose` named ``"tcp_pose"`` of ``robot``'s
+    ``panda.ee_frame`` fed by its body poses, its ``pose`` quaternion on the side of
+    ``q_reference`` (wxyz, the goal's) and NaN in ``X_WE`` during ``nan_window`` (s, the
+    measurement fault). Returns it."""
+    ee_frame = robot.panda.ee_frame
+    X_BE = ee_frame.GetFixedPoseInBodyFrame()
+    tcp = builder.AddSystem(FramePose(ee_frame.body().index(), X_BE, q_reference, nan_window))
     tcp.set_name("tcp_pose")
-    builder.Connect(plant.get_body_poses_output_port(), tcp.get_input_port())
-    snmode_options = dict(control_period=control_period, speed=speed, position_scale=position_scale)
-    if measurement_fault is None:
-        motion = AddSNMODESystem(builder, model, plant, panda.ee_frame, **snmode_options)
-    else:
-        # the sNMODE reads the (faulty) pose from FramePose instead of the body poses
-        motion = builder.AddSystem(SNMODESystem(model, **snmode_options))
-        motion.set_name("snmode")
-        builder.Connect(tcp.GetOutputPort("X_WE"), motion.get_pose_input_port())
+    builder.Connect(robot.plant.get_body_poses_output_port(), tcp.get_input_port())
+    return tcp
 
-    n = len(panda.joints)
-    # the known arm alone: the reference's kinematics and the computed torque's dynamics
-    arm_plant = MultibodyPlant(0.0)
-    arm = add_panda(arm_plant, collision="primitive", cache=cache)
-    arm_plant.Finalize()
-    if use_pd and limits.compensation == "observer":  # it models computed-torque tracking
+
+def add_snmode(
+    builder: DiagramBuilder,
+    model: Model,
+    robot: PandaPlant,
+    scenario: Scenario,
+    *,
+    pose_port=None,
+) -> SNMODESystem:
+    """Add the motion, an `SNMODESystem` named ``"snmode"`` of ``model`` (its
+    ``scenario.control_period``, ``speed`` and ``position_scale``), measuring the TCP from
+    ``robot``'s body poses (`AddSNMODESystem`), or from ``pose_port`` (an abstract
+    ``RigidTransform`` output, e.g. a faulty `FramePose`'s ``X_WE``) when given. Its outputs are
+    left for the reference and the loggers. Returns it."""
+    options = dict(
+        control_period=scenario.control_period,
+        speed=scenario.speed,
+        position_scale=scenario.position_scale,
+    )
+    if pose_port is None:
+        return AddSNMODESystem(builder, model, robot.plant, robot.panda.ee_frame, **options)
+    snmode = builder.AddSystem(SNMODESystem(model, **options))
+    snmode.set_name("snmode")
+    builder.Connect(pose_port, snmode.get_pose_input_port())
+    return snmode
+
+
+def add_reference(
+    builder: DiagramBuilder,
+    robot: PandaPlant,
+    snmode: SNMODESystem,
+    arm: PandaPlant,
+    *,
+    control_period: float,
+    limits: ReferenceLimits,
+    tracking_gains: tuple[np.ndarray, np.ndarray] | None = None,
+) -> JointReference:
+    """Add the joint reference (the differential IK with a position memory), a
+    `diagrams.reference.JointReference` named ``"reference"`` on the kinematics of ``arm``
+    (`make_arm_plant`), updated every ``control_period`` s within ``limits``: it reads
+    ``robot``'s arm state and ``snmode``'s ``V_WE_desired`` and ``has_desired_pose``; its
+    ``desired_state`` is left for the controller. Without ``tracking_gains`` (the computed
+    torque's ``(kp, kd)``, which its disturbance observer models) an ``"observer"``
+    compensation becomes ``"integral"``; ``reference.limits`` holds the limits it uses.
+    Returns it."""
+    if tracking_gains is None and limits.compensation == "observer":
         limits = dataclasses.replace(limits, compensation="integral")
-    desired = builder.AddSystem(
+    reference = builder.AddSystem(
         JointReference(
-            arm_plant,
-            arm.ee_frame,
-            arm,
+            arm.plant,
+            arm.panda.ee_frame,
+            arm.panda,
             control_period,
             limits,
-            tracking_gains=None if use_pd else (kp, kd),
+            tracking_gains=tracking_gains,
         )
     )
-    desired.set_name("reference")
-    builder.Connect(plant.get_state_output_port(mi), desired.GetInputPort("robot_state"))
-    builder.Connect(motion.get_V_WE_desired_output_port(), desired.GetInputPort("V_WE_desired"))
+    reference.set_name("reference")
+    builder.Connect(robot.state_output_port(), reference.GetInputPort("robot_state"))
+    builder.Connect(snmode.get_V_WE_desired_output_port(), reference.GetInputPort("V_WE_desired"))
     builder.Connect(
-        motion.get_has_desired_pose_output_port(), desired.GetInputPort("has_desired_pose")
+        snmode.get_has_desired_pose_output_port(), reference.GetInputPort("has_desired_pose")
     )
+    return reference
 
-    monitor = builder.AddSystem(StuckMonitor(n, control_period))
+
+def add_stuck_monitor(
+    builder: DiagramBuilder, robot: PandaPlant, reference: JointReference, control_period: float
+) -> StuckMonitor:
+    """Add a `diagrams.reference.StuckMonitor` named ``"monitor"`` watching ``reference``'s
+    status and ``robot``'s arm state every ``control_period`` s. Returns it."""
+    monitor = builder.AddSystem(StuckMonitor(len(robot.panda.joints), control_period))
     monitor.set_name("monitor")
-    builder.Connect(desired.GetOutputPort("status"), monitor.GetInputPort("reference_status"))
-    builder.Connect(plant.get_state_output_port(mi), monitor.GetInputPort("robot_state"))
+    builder.Connect(reference.GetOutputPort("status"), monitor.GetInputPort("reference_status"))
+    builder.Connect(robot.state_output_port(), monitor.GetInputPort("robot_state"))
+    return monitor
 
-    idc = controller_plant = None
-    if use_pd:
-        builder.Connect(
-            desired.GetOutputPort("desired_state"), plant.get_desired_state_input_port(mi)
-        )
-        zero = builder.AddSystem(ConstantVectorSource(np.zeros(n)))
+
+def add_controller(
+    builder: DiagramBuilder,
+    controller: str,
+    robot: PandaPlant,
+    desired_state,
+    arm: PandaPlant,
+    gains: tuple[np.ndarray, np.ndarray],
+) -> Diagram | None:
+    """Make ``robot`` track ``desired_state`` (an output port of the arm's ``[q; v]``, 14: the
+    joint reference's). ``"inverse_dynamics"``: add `computed_torque_controller` on ``arm``'s
+    plant (`make_arm_plant`) with ``gains = (kp, kd)``, named ``"controller"``, between the
+    arm state and the actuation, and return it. ``"pd"``: the desired state goes to the
+    plant's own PD (`add_panda_plant`) and the actuation is zero; returns None."""
+    mi = robot.panda.model_instance
+    plant = robot.plant
+    if controller == "pd":
+        builder.Connect(desired_state, plant.get_desired_state_input_port(mi))
+        zero = builder.AddSystem(ConstantVectorSource(np.zeros(len(robot.panda.joints))))
         builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(mi))
-    else:
-        controller_plant = arm_plant
-        idc = builder.AddSystem(computed_torque_controller(controller_plant, kp, kd))
-        idc.set_name("controller")
-        builder.Connect(plant.get_state_output_port(mi), idc.GetInputPort("estimated_state"))
-        builder.Connect(desired.GetOutputPort("desired_state"), idc.GetInputPort("desired_state"))
-        builder.Connect(idc.GetOutputPort("control"), plant.get_actuation_input_port(mi))
+        return None
+    kp, kd = gains
+    idc = builder.AddSystem(computed_torque_controller(arm.plant, kp, kd))
+    idc.set_name("controller")
+    builder.Connect(robot.state_output_port(), idc.GetInputPort("estimated_state"))
+    builder.Connect(desired_state, idc.GetInputPort("desired_state"))
+    builder.Connect(idc.GetOutputPort("control"), plant.get_actuation_input_port(mi))
+    return idc
 
-    pulse = None
-    if disturbance is not None:
-        body = plant.GetBodyByName(disturbance.body, mi)
-        pulse = builder.AddSystem(SpatialForcePulse(disturbance, body.index()))
-        pulse.set_name("disturbance")
-        builder.Connect(pulse.get_output_port(), plant.get_applied_spatial_force_input_port())
 
-    state_log = LogVectorOutput(plant.get_state_output_port(mi), builder, log_period)
-    pose_log = LogVectorOutput(tcp.GetOutputPort("pose"), builder, log_period)
-    V_log = error_log = None
+def add_disturbance(
+    builder: DiagramBuilder, robot: PandaPlant, pulse: WrenchPulse
+) -> SpatialForcePulse:
+    """Add ``pulse`` on its body of the arm as a `SpatialForcePulse` named ``"disturbance"``
+    into ``robot``'s applied-spatial-force port. Returns it."""
+    body = robot.plant.GetBodyByName(pulse.body, robot.panda.model_instance)
+    system = builder.AddSystem(SpatialForcePulse(pulse, body.index()))
+    system.set_name("disturbance")
+    builder.Connect(system.get_output_port(), robot.plant.get_applied_spatial_force_input_port())
+    return system
+
+
+@dataclass(frozen=True, eq=False)
+class Loggers:
+    """What `add_loggers` added (`VectorLogSink`s): ``state`` (the arm's ``[q; v]``, 14),
+    ``pose`` (TCP ``[p, q]``, 7), ``V`` (1) and ``error`` (the goal error, 2), both None
+    without ``log_snmode``, and ``rejected`` (rejected measurements, 1)."""
+
+    state: object
+    pose: object
+    V: object | None
+    error: object | None
+    rejected: object
+
+
+def add_loggers(
+    builder: DiagramBuilder,
+    robot: PandaPlant,
+    tcp: FramePose,
+    snmode: SNMODESystem,
+    period: float,
+    *,
+    log_snmode: bool = True,
+) -> Loggers:
+    """Add the loop's loggers, each sampling every ``period`` s and named as `ClosedLoop`'s
+    fields (``state_logger``, ...): ``robot``'s arm state, ``tcp``'s ``pose``, ``snmode``'s
+    ``V`` and goal error (with ``log_snmode``) and its rejected-measurement count."""
+    state = LogVectorOutput(robot.state_output_port(), builder, period)
+    pose = LogVectorOutput(tcp.GetOutputPort("pose"), builder, period)
+    V = error = None
     if log_snmode:
-        V_log = LogVectorOutput(motion.get_V_output_port(), builder, log_period)
-        error_log = LogVectorOutput(motion.get_goal_error_output_port(), builder, log_period)
-    rejected_log = LogVectorOutput(motion.get_rejected_count_output_port(), builder, log_period)
+        V = LogVectorOutput(snmode.get_V_output_port(), builder, period)
+        error = LogVectorOutput(snmode.get_goal_error_output_port(), builder, period)
+    rejected = LogVectorOutput(snmode.get_rejected_count_output_port(), builder, period)
     for logger, name in (
-        (state_log, "state_logger"),
-        (pose_log, "pose_logger"),
-        (V_log, "V_logger"),
-        (error_log, "error_logger"),
-        (rejected_log, "rejected_logger"),
+        (state, "state_logger"),
+        (pose, "pose_logger"),
+        (V, "V_logger"),
+        (error, "error_logger"),
+        (rejected, "rejected_logger"),
     ):
         if logger is not None:
             logger.set_name(name)
+    return Loggers(state, pose, V, error, rejected)
 
-    visualizer = None
-    if meshcat is not None:
-        params = MeshcatVisualizerParams()
-        params.role = Role.kIllustration
-        params.publish_period = float(publish_period)
-        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
 
-    diagram = builder.Build()
-    diagram.set_name("snmode_closed_loop")
-    return ClosedLoop(
-        diagram=diagram,
-        plant=plant,
-        scene_graph=scene_graph,
-        panda=panda,
-        model=model,
-        snmode=motion,
-        reference=desired,
-        monitor=monitor,
-        controller=idc,
-        controller_plant=controller_plant,
-        tcp_pose=tcp,
-        state_logger=state_log,
-        pose_logger=pose_log,
-        V_logger=V_log,
-        error_logger=error_log,
-        rejected_logger=rejected_log,
-        disturbance=pulse,
-        meshcat=meshcat,
-        visualizer=visualizer,
-        scene=scene,
-        scene_bodies=scene_bodies,
-        control_period=float(control_period),
-        time_step=float(time_step),
-        log_period=log_period,
-        limits=limits,
-        options=options,
-        fk_context=plant.CreateDefaultContext(),
-    )
+def add_visualizer(
+    builder: DiagramBuilder, scene_graph: SceneGraph, meshcat: Meshcat, publish_period: float
+) -> MeshcatVisualizer:
+    """Add a `MeshcatVisualizer` of ``scene_graph``'s illustration geometry in ``meshcat``,
+    publishing every ``publish_period`` s. Returns it."""
+    params = MeshcatVisualizerParams()
+    params.role = Role.kIllustration
+    params.publish_period = float(publish_period)
+    return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
 
 
 #: kg, the shelving scene's book (a hardcover of its size); the controllers' model lacks it
 BOOK_MASS = 0.5
-#: kg, the most `add_payload` takes: the Panda's rated payload
-MAX_PAYLOAD = 3.0
 #: radius (m) of the solid sphere that stands for an unmodelled payload (`add_payload`)
 PAYLOAD_RADIUS = 0.03
-
-
-def check_payload(mass) -> float:
-    """``mass`` as a float if it is a payload the loop takes (0 .. `MAX_PAYLOAD` kg), else
-    ValueError naming it."""
-    if (
-        isinstance(mass, bool)
-        or not isinstance(mass, int | float)
-        or not (math.isfinite(mass) and 0 <= mass <= MAX_PAYLOAD)
-    ):
-        raise ValueError(
-            f"payload must be a mass in 0..{MAX_PAYLOAD:g} kg (the Panda's rated payload), "
-            f"got {mass!r}"
-        )
-    return float(mass)
 
 
 def add_payload(plant: MultibodyPlant, panda: PandaModel, mass: float) -> None:
@@ -716,13 +743,11 @@ def _remove_proximity(plant: MultibodyPlant, scene_graph, model_instance) -> Non
             scene_graph.RemoveRole(source, g, Role.kProximity)
 
 
-def _gains(gains, use_pd: bool) -> tuple[np.ndarray, np.ndarray]:
+def controller_gains(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """The controller's ``(kp, kd)``, 7 each: ``scenario.gains`` (checked there) broadcast per
+    joint, or the defaults of ``scenario.controller`` (`ID_KP`, `ID_KD` or `PD_KP`, `PD_KD`)."""
+    gains = scenario.gains
     if gains is None:
-        gains = (PD_KP, PD_KD) if use_pd else (ID_KP, ID_KD)
-    out = []
-    for name, g in zip(("kp", "kd"), gains, strict=True):
-        a = np.broadcast_to(np.asarray(g, dtype=np.float64), (7,)).copy()
-        if not (np.all(np.isfinite(a)) and np.all(a >= 0)):
-            raise ValueError(f"gains: {name} must be finite and >= 0, got {g!r}")
-        out.append(a)
-    return out[0], out[1]
+        gains = (PD_KP, PD_KD) if scenario.controller == "pd" else (ID_KP, ID_KD)
+    kp, kd = (np.broadcast_to(np.asarray(g, dtype=np.float64), (7,)).copy() for g in gains)
+    return kp, kd

@@ -436,7 +436,7 @@ def run_demo(args: argparse.Namespace) -> int:
         return fail(f"--out {out}: {e}")
     print(provenance_line(model, model_path, embedded), flush=True)
 
-    from diagrams.builder import check_payload
+    from diagrams.scenario import check_payload
 
     payload = getattr(args, "payload", None) or 0.0
     try:

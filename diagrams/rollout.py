@@ -18,7 +18,7 @@ control tick (a publish event in the diagram, not a per-step simulator monitor):
 "stuck" or "no solution" on at least half of the last `STUCK_WINDOW` seconds' ticks, the
 rollout stops early with ``status = "stuck"``; a non-finite plant state stops it with
 ``"diverged"``. Drake errors inside the run come out as RuntimeError naming the time.
-Non-finite measurements reach the sNMODE only through `build_closed_loop`'s
+Non-finite measurements reach the sNMODE only through the `Scenario`'s
 ``measurement_fault``: the `SNMODESystem` then holds the last accepted desired pose (zero
 velocity) and counts them (`RolloutResult.rejected_measurements`); before any accepted
 measurement there is no desired pose, and the loop holds the joints where they are
@@ -47,6 +47,7 @@ from pydrake.systems.analysis import Simulator
 
 from diagrams.builder import ClosedLoop, as_model, build_closed_loop
 from diagrams.ik import IKError, solve_pose_ik
+from diagrams.scenario import Scenario
 from snmode_drake.quaternion import quat_mul, sign_continuous
 from snmode_drake.runtime import Model
 
@@ -193,8 +194,9 @@ class RolloutRunner:
         scene: ``"empty"`` or ``"shelving"``.
         meshcat: a `Meshcat` to visualise in (`ClosedLoop.visualizer`), or None.
         stop_when_stuck: stop a rollout whose IK integrator stays stuck (module docstring).
-        build_options: more keyword arguments of `build_closed_loop` (``control_period``,
-            ``gains``, ``disturbance``, ``measurement_fault``, ...; ``log_snmode`` is off).
+        build_options: ``cache`` (the Panda cache of `build_closed_loop`) and more fields of
+            the loop's `diagrams.scenario.Scenario` (``control_period``, ``gains``,
+            ``disturbance``, ``measurement_fault``, ...; ``log_snmode`` is off by default).
 
     Raises ValueError for a model it cannot load or drive, and for an R3xS3 model whose goal
     the arm cannot reach within its joint limits (checked by IK from several seeds).
@@ -210,16 +212,18 @@ class RolloutRunner:
         **build_options,
     ):
         self.model = as_model(model)
+        cache = build_options.pop("cache", None)
         build_options.setdefault("log_snmode", False)
+        self.scenario = Scenario(scene=scene, **build_options)
         self.loop: ClosedLoop = build_closed_loop(
-            self.model, scene=scene, meshcat=meshcat, **build_options
+            self.model, self.scenario, meshcat=meshcat, cache=cache
         )
         self.simulator = Simulator(self.loop.diagram)
         self._default_context = self.simulator.get_context().Clone()
         self.stop_when_stuck = bool(stop_when_stuck)
         self.scene = scene
         self._task_check = None
-        self._cache = build_options.get("cache")
+        self._cache = cache
         self._orientation_only = self.model.manifold.name == "S3"
         self._scale = self.loop.snmode.position_scale
         self._ik_context = self.loop.plant.CreateDefaultContext()
@@ -580,8 +584,9 @@ def simulate_rollout(
     **build_options,
 ) -> RolloutResult:
     """One rollout of ``model`` (a model file or runtime `Model`) on a fresh `RolloutRunner`
-    (see `RolloutRunner` and `RolloutRunner.run` for the arguments; ``build_options`` go to
-    `build_closed_loop`). For many rollouts make one runner and call its ``run``."""
+    (see `RolloutRunner` and `RolloutRunner.run` for the arguments; ``build_options``: fields
+    of the loop's `Scenario` and ``cache``). For many rollouts make one runner and call its
+    ``run``."""
     runner = RolloutRunner(model, scene=scene, meshcat=meshcat, **build_options)
     return runner.run(
         q0=q0,

@@ -60,7 +60,7 @@ def run_sweep_robot(args) -> int:
     workers = getattr(args, "workers", None)
     scene = getattr(args, "scene", None) or "empty"
     options = {"scene": scene}
-    from diagrams.builder import check_payload
+    from diagrams.scenario import check_payload
 
     payload = getattr(args, "payload", None) or 0.0
     try:

@@ -1,6 +1,7 @@
 """The closed-loop diagram (diagrams/builder.py): it builds with its named handles and the
-shelving scene and its book's mass, an unmodelled payload, and refuses bad options. The joint
-reference itself: tests/diagrams/test_reference.py."""
+shelving scene and its book's mass, an unmodelled payload, and takes its settings as a
+`Scenario` (tests/diagrams/test_scenario.py). The joint reference itself:
+tests/diagrams/test_reference.py."""
 
 from __future__ import annotations
 
@@ -13,13 +14,8 @@ pytest.importorskip("torch")
 from loop_models import make_models  # noqa: E402
 from pydrake.systems.analysis import Simulator  # noqa: E402
 
-from diagrams.builder import (  # noqa: E402
-    BOOK_MASS,
-    CONTROL_PERIOD,
-    build_closed_loop,
-    computed_torque_controller,
-)
-from diagrams.reference import ReferenceLimits  # noqa: E402
+from diagrams.builder import BOOK_MASS, build_closed_loop, computed_torque_controller  # noqa: E402
+from diagrams.scenario import CONTROL_PERIOD, Scenario  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +25,7 @@ def models(tmp_path_factory, panda_cache_root):
 
 # --- the diagram ------------------------------------------------------------------------------
 def test_the_diagram_builds_with_named_handles(models, panda_cache_root):
-    loop = build_closed_loop(models["R3xS3"], scene="shelving", cache=panda_cache_root)
+    loop = build_closed_loop(models["R3xS3"], Scenario(scene="shelving"), cache=panda_cache_root)
     plant = loop.plant
     assert plant.is_finalized() and plant.time_step() == pytest.approx(1e-3)
     assert plant.num_actuated_dofs() == 7 and plant.num_positions() == 7
@@ -65,29 +61,18 @@ def test_the_diagram_builds_with_named_handles(models, panda_cache_root):
     assert loop.V_logger.FindLog(ctx).data().shape == (1, samples)
 
 
-@pytest.mark.parametrize(
-    "kwargs, match",
-    [
-        ({"scene": "moon"}, "scene"),
-        ({"controller": "magic"}, "controller"),
-        ({"control_period": 0.0105}, "whole number"),
-        ({"time_step": -1.0}, "time_step"),
-        ({"measurement_fault": (1.0, 0.5)}, "measurement_fault"),
-        ({"gains": (-1.0, 1.0)}, "kp"),
-        ({"limits": ReferenceLimits(ee_speed=0.0)}, "ee_speed"),
-        ({"limits": ReferenceLimits(acceleration=(1.0,))}, "acceleration"),
-        ({"payload": -1.0}, "payload"),
-        ({"collision": "spheres"}, "collision"),
-    ],
-)
-def test_invalid_options_are_refused(models, kwargs, match):
-    with pytest.raises(ValueError, match=match):
-        build_closed_loop(models["R3xS3"], **kwargs)
+def test_a_scenario_is_required_as_a_scenario(models):
+    """Bad settings are refused by `Scenario` (tests/diagrams/test_scenario.py); the builder
+    takes nothing else, and refuses a model on a manifold the arm cannot follow."""
+    with pytest.raises(TypeError, match="Scenario"):
+        build_closed_loop(models["R3xS3"], {"scene": "shelving"})
+    with pytest.raises(ValueError, match="manifold"):
+        build_closed_loop(models["R3"])
 
 
 def test_an_unmodelled_payload_is_in_the_plant_only(models, panda_cache_root):
     bare = build_closed_loop(models["R3xS3"], cache=panda_cache_root)
-    loaded = build_closed_loop(models["R3xS3"], payload=1.0, cache=panda_cache_root)
+    loaded = build_closed_loop(models["R3xS3"], Scenario(payload=1.0), cache=panda_cache_root)
     mi = loaded.panda.model_instance
 
     def mass(plant):
@@ -113,16 +98,51 @@ def test_geometry_only_where_it_is_used(models, panda_cache_root):
 
     bare = build_closed_loop(models["R3xS3"], cache=panda_cache_root)
     assert bare.scene_graph is None and bare.options["collision"] == "none"
-    arm = build_closed_loop(models["R3xS3"], collision="primitive", cache=panda_cache_root)
+    arm = build_closed_loop(
+        models["R3xS3"], Scenario(collision="primitive"), cache=panda_cache_root
+    )
     assert proximity(arm) > 10
-    shelf = build_closed_loop(models["R3xS3"], scene="shelving", cache=panda_cache_root)
+    shelf = build_closed_loop(models["R3xS3"], Scenario(scene="shelving"), cache=panda_cache_root)
     assert proximity(shelf) == 0
     inspector = shelf.scene_graph.model_inspector()
     assert inspector.NumGeometriesWithRole(Role.kIllustration) > 10
     touching = build_closed_loop(
-        models["R3xS3"], scene="shelving", scene_collision=True, cache=panda_cache_root
+        models["R3xS3"], Scenario(scene="shelving", scene_collision=True), cache=panda_cache_root
     )
     assert proximity(touching) == len(touching.scene_bodies)
+
+
+def test_the_parts_compose_into_a_diagram_of_ones_own(panda_cache_root):
+    """`add_panda_plant` and `add_controller` without the sNMODE: computed torque holding a
+    constant desired state keeps the arm where it starts (the controller's model is the arm's),
+    and the gravity-free PD plant does too."""
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from diagrams.builder import (
+        add_controller,
+        add_panda_plant,
+        controller_gains,
+        make_arm_plant,
+    )
+
+    for controller in ("inverse_dynamics", "pd"):
+        scenario = Scenario(controller=controller)
+        builder = DiagramBuilder()
+        robot = add_panda_plant(builder, scenario, cache=panda_cache_root)
+        assert robot.scene_graph is None and robot.plant.is_finalized()
+        q0 = robot.panda.q_ready
+        hold = builder.AddSystem(ConstantVectorSource(np.concatenate([q0, np.zeros(7)])))
+        arm = make_arm_plant(panda_cache_root)
+        gains = controller_gains(scenario)
+        idc = add_controller(builder, controller, robot, hold.get_output_port(), arm, gains)
+        assert (idc is None) == (controller == "pd")
+        diagram = builder.Build()
+        sim = Simulator(diagram)
+        ctx = robot.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+        robot.plant.SetPositions(ctx, q0)
+        sim.AdvanceTo(0.2)
+        np.testing.assert_allclose(robot.plant.GetPositions(ctx), q0, atol=1e-6)
 
 
 def test_computed_torque_equals_drakes_inverse_dynamics_controller(panda_cache_root):
