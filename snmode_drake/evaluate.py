@@ -1,33 +1,36 @@
-"""``snmode eval MODEL``: the paper's loss of a model file on a dataset, with the numpy runtime.
+"""The paper's loss of a model file on a dataset, with the numpy runtime (``snmode eval``).
 
 The solution started at each demo's first point is computed by the model's own solver, method
 and stride (from its training provenance; overridable) on the demo's time grid, and compared
-with the demo by the manifold distance (`snmode_drake.metrics`). Prints the RMSE over all
-demos and per demo (absolute, and relative to the dataset's mean distance to the goal), and
-the RMSE of the continuous flow (RK4 at every sample, `metrics.flow_reproduction`) and its
-time-free path distance to the demos (`metrics.path_distance`); with
-``--plot FILE`` draws demos (blue) against solutions (orange) in the dataset pictures' views,
-and ``--curve FILE`` the learning curves that ``snmode train`` recorded in the model file.
-Without ``--dataset`` the model's training dataset is reloaded by its recorded name; where
-that fails (a user's file moved or gone, a synthetic demo) the demos the model file holds are
-used, on their training grid, and a line on stderr says so. Exit status 2 on bad input.
+with the demo by the manifold distance (`snmode_drake.metrics`): `evaluate_model_file` (or, in
+steps, `eval_dataset` then `evaluate`) gives the RMSE over all demos and per demo (absolute,
+and relative to the dataset's mean distance to the goal), and the RMSE of the continuous flow
+(RK4 at every sample, `metrics.flow_reproduction`) and its time-free path distance to the demos
+(`metrics.path_distance`). `plot_reproduction` draws demos (blue) against solutions (orange) in
+the dataset pictures' views (`view_coords`), `plot_curves` the learning curves that ``snmode
+train`` recorded in the model file. Without a dataset named, the model's training dataset is
+reloaded by its recorded name; where that fails (a user's file moved or gone, a synthetic demo)
+the demos the model file holds are used, on their training grid (`EvalDataset` says so). The
+command itself (options, printing, exit status) is `snmode_drake.cli.evaluation`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
+import os
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from snmode_drake.metrics import (
-    FLOW_METHOD,
     Reproduction,
     flow_reproduction,
     path_distance,
     reproduction,
 )
+
+if TYPE_CHECKING:
+    from snmode_drake.datasets import Dataset
 
 DEMO_COLOR = "tab:blue"
 SOLUTION_COLOR = "tab:orange"
@@ -49,7 +52,9 @@ FINE_TUNE_LABELS = {
 def evaluate_model(
     model, ds, *, solver=None, method=None, stride=None
 ) -> tuple[Reproduction, dict]:
-    """`Reproduction` of runtime ``model`` on dataset ``ds`` and the settings used."""
+    """`Reproduction` of runtime ``model`` on dataset ``ds`` and the settings used (``solver``,
+    ``method``, ``stride``; None for the model's training settings). ValueError where ``ds`` is
+    on another manifold than the model."""
     prov = model.provenance
     settings = {
         "solver": solver or prov.get("solver", "exp"),
@@ -187,68 +192,103 @@ def plot_curves(
     return save_figure(fig, out)
 
 
-def run_eval(args: argparse.Namespace) -> int:
-    from snmode_drake.modelfile import ModelFileError
-    from snmode_drake.runtime import load_model
+@dataclass(frozen=True)
+class EvalDataset:
+    """The demonstrations an evaluation compares a model with (`eval_dataset`).
 
-    try:
-        from snmode_drake.fileio import check_output
+    ``dataset``: the `Dataset` (`evaluate` checks that it is on the model's manifold).
+    ``from_model_file``: True where they are the demos the model file holds (`file_demos`, on
+    the training grid: `evaluate` then defaults to stride 1). ``load_error``: why the model's
+    recorded training dataset did not load, where it was tried and the model file's demos were
+    used instead; else None."""
 
-        for flag, path in (("--plot", args.plot), ("--curve", getattr(args, "curve", None))):
-            if path:  # before the work, so that a bad file name loses nothing
-                check_output(path, flag, force=getattr(args, "force", False))
-        model = load_model(args.model, allow_unstable=True)
-        name = args.dataset or model.provenance.get("dataset")
-        if not name and model.demos is None:
-            raise ValueError(f"{args.model}: records no dataset; pass --dataset NAME")
-        try:
-            ds = load_dataset(name, args.root, getattr(args, "manifold", None)) if name else None
-        except ValueError as e:
-            if args.dataset is not None or model.demos is None:
-                raise
-            print(f"snmode eval: {e}", file=sys.stderr)
-            ds = None
-        if ds is None:  # a user's file, moved or gone, or a synthetic demo: the file's copy
-            ds = file_demos(model, name)
-            print(
-                f"snmode eval: using the {ds.n_demos} demos the model file holds (the training "
-                "grid's samples); --dataset NAME for others",
-                file=sys.stderr,
-            )
-            if args.stride is None:
-                args.stride = 1  # they are the training grid already
-        curves = model.provenance.get("curves")
-        if getattr(args, "curve", None) and not curves:
-            raise ValueError(
-                f"--curve: {args.model} records no learning curves (a model file from an older "
-                "snmode train, or not trained by it)"
-            )
-        if args.stride is not None and args.stride < 1:
-            raise ValueError(f"--stride: must be a positive integer, got {args.stride}")
-    except (ModelFileError, ValueError, FileNotFoundError, NotImplementedError) as e:
-        print(f"snmode eval: {e}", file=sys.stderr)
-        return 2
+    dataset: Dataset
+    from_model_file: bool = False
+    load_error: str | None = None
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    """What `evaluate` found.
+
+    ``report``: JSON-able, the keys ``model`` (the model file's path), ``dataset``, ``solver``,
+    ``method``, ``stride``, ``samples`` (per demo, on the strided grid), ``rmse``,
+    ``rmse_flow``, ``path_distance_flow`` (mean over demos) and ``..._per_demo``,
+    ``rmse_relative`` (to ``mean_goal_distance``), ``rmse_per_demo`` and
+    ``final_distance_per_demo``. ``reproduction``: the solutions on the strided grid;
+    ``flow``: the continuous flow (`metrics.flow_reproduction`); ``data``: the demonstrations
+    compared with."""
+
+    report: dict
+    reproduction: Reproduction
+    flow: Reproduction
+    data: EvalDataset
+
+
+def eval_dataset(
+    model,
+    *,
+    dataset: str | None = None,
+    root: str | None = None,
+    manifold: str | None = None,
+) -> EvalDataset:
+    """The demonstrations to evaluate runtime ``model`` (`runtime.load_model`) on.
+
+    ``dataset``: a `load_dataset` name or file (with ``root``, ``manifold``); None: the model's
+    recorded training dataset (``provenance["dataset"]``) or, where it records none or that
+    does not load (a user's file moved or gone, a synthetic demo) and the model file holds its
+    demos, those (`file_demos`; ``load_error`` says why). Raises ValueError when there is no
+    dataset (none recorded, none held) or a named one does not load, FileNotFoundError,
+    NotImplementedError."""
+    name = dataset or model.provenance.get("dataset")
+    if not name and model.demos is None:
+        raise ValueError(f"{model.path}: records no dataset; pass --dataset NAME")
+    load_error = None
     try:
-        rep, settings = evaluate_model(
-            model, ds, solver=args.solver, method=args.method, stride=args.stride
-        )
+        ds = load_dataset(name, root, manifold) if name else None
+    except ValueError as e:
+        if dataset is not None or model.demos is None:
+            raise
+        load_error = str(e)
+        ds = None
+    if ds is None:  # a user's file, moved or gone, or a synthetic demo: the file's copy
+        return EvalDataset(file_demos(model, name), from_model_file=True, load_error=load_error)
+    return EvalDataset(ds)
+
+
+def evaluate(
+    model,
+    data: EvalDataset,
+    *,
+    solver: str | None = None,
+    method: str | None = None,
+    stride: int | None = None,
+) -> EvalResult:
+    """The paper's loss of runtime ``model`` on ``data`` (`eval_dataset`), and the continuous
+    flow's. ``solver``, ``method``, ``stride``: None for the model's training settings (stride
+    1 for the demos the model file holds). Raises ValueError for a stride below 1 or a dataset
+    on another manifold, NotImplementedError, and `numpy.linalg.LinAlgError` (naming the model
+    and the manifold) when a solution leaves the manifold: the model diverges, the input is
+    good."""
+    if stride is not None and stride < 1:
+        raise ValueError(f"stride: must be a positive integer, got {stride}")
+    if stride is None and data.from_model_file:
+        stride = 1  # they are the training grid already
+    ds = data.dataset
+    try:
+        rep, settings = evaluate_model(model, ds, solver=solver, method=method, stride=stride)
         flow = flow_reproduction(
             model.f, model.manifold, ds.demos, ds.times, solver=settings["solver"], x_ref=model.x_e
         )
     except np.linalg.LinAlgError as e:  # a ValueError, but the model's fault, not the input's
-        print(
-            f"snmode eval: a solution of {args.model} left {ds.manifold.name} ({e}): the model "
-            "diverges from the demos' starts",
-            file=sys.stderr,
-        )
-        return 1
-    except (ValueError, NotImplementedError) as e:  # e.g. the dataset is on another manifold
-        print(f"snmode eval: {e}", file=sys.stderr)
-        return 2
+        raise np.linalg.LinAlgError(
+            f"a solution of {model.path} left {ds.manifold.name} ({e}): the model diverges "
+            "from the demos' starts"
+        ) from e
     path = path_distance(model.manifold, flow.solutions, flow.demos)
     scale = float(np.mean(ds.goal_distances()))
     report = {
-        "model": args.model,
+        "model": model.path,
         "dataset": ds.name,
         **settings,
         "samples": int(len(rep.times)),
@@ -261,51 +301,28 @@ def run_eval(args: argparse.Namespace) -> int:
         "rmse_per_demo": [float(v) for v in rep.rmse_per_demo],
         "final_distance_per_demo": [float(v) for v in rep.errors[:, -1]],
     }
-    if args.plot:
-        try:
-            plot_reproduction(rep, model.manifold, model.x_e, args.plot, title=f"{ds.name}")
-        except (ValueError, NotImplementedError, OSError) as e:
-            print(f"snmode eval: --plot: {e}", file=sys.stderr)
-            return 2
-        report["plot"] = args.plot
-    if getattr(args, "curve", None):
-        try:
-            init = model.provenance.get("init", {})
-            plot_curves(
-                curves,
-                args.curve,
-                title=f"{args.model} ({ds.name})",
-                start_rmse=init.get("start_rmse"),
-                fine_tune_loss=init.get("loss"),
-            )
-        except (ValueError, OSError) as e:
-            print(f"snmode eval: --curve: {e}", file=sys.stderr)
-            return 2
-        report["curve"] = args.curve
-    if args.json:
-        print(json.dumps(report, indent=2))
-        return 0
-    print(
-        f"{ds.name}: solver {settings['solver']}/{settings['method']}, stride "
-        f"{settings['stride']} ({report['samples']} samples per demo)"
-    )
-    print(
-        f"RMSE {rep.rmse:.4g}  (relative to the mean distance to the goal {scale:.4g}: "
-        f"{report['rmse_relative']:.4g})"
-    )
-    for i, v in enumerate(rep.rmse_per_demo):
-        print(f"  demo {i}: RMSE {v:.4g}, final distance {rep.errors[i, -1]:.4g}")
-    print(
-        f"continuous flow (solver {settings['solver']}/{FLOW_METHOD}, every sample): RMSE "
-        f"{flow.rmse:.4g}, what a controller following the field sees; path distance "
-        f"{report['path_distance_flow']:.4g} (time-free: mean distance to the nearest point "
-        "of the other path, both ways, mean over demos)"
-    )
-    if args.plot:
-        print(f"wrote {args.plot}")
-    if getattr(args, "curve", None):
-        print(f"wrote {args.curve}")
-    return 0
+    return EvalResult(report=report, reproduction=rep, flow=flow, data=data)
+
+
+def evaluate_model_file(
+    model_path: str | os.PathLike,
+    *,
+    dataset: str | None = None,
+    solver: str | None = None,
+    method: str | None = None,
+    stride: int | None = None,
+    root: str | None = None,
+    manifold: str | None = None,
+) -> EvalResult:
+    """`evaluate` the model file ``model_path`` (`runtime.load_model`, Manek-Kolter models
+    included) on `eval_dataset`'s demonstrations: ``snmode eval`` without its pictures. Raises
+    FileNotFoundError, `modelfile.ModelFileError` (a ValueError) for a file that cannot be
+    used, and what `eval_dataset` and `evaluate` raise."""
+    from snmode_drake.runtime import load_model
+
+    model = load_model(model_path, allow_unstable=True)
+    data = eval_dataset(model, dataset=dataset, root=root, manifold=manifold)
+    return evaluate(model, data, solver=solver, method=method, stride=stride)
 
 
 def file_demos(model, name: str | None = None):

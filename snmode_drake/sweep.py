@@ -29,12 +29,14 @@ stage past float range, rounded indefinite) or whose end has a non-finite ``V`` 
 same way; at the smallest step the start ends "non-finite". A start gets `MAX_STEPS` step
 attempts (``max_steps``); one that spends them ends as "step budget", not converged.
 
-Stiffness: with a small ``eps`` the field is stiff in a thin layer at the edge of the zone where
-the ReHU term of ``V`` switches on (``C(F(x)) ~ C(F(x_e))``): there ``V ~ eps d^2``, ``grad V``
-turns over a distance ``~ eps * rehu_d``, and trajectories slide along the layer. An explicit
-step must resolve it; larger fixed steps chatter across it, raise ``V`` and stall. Such starts
-end as "step budget", and no budget cures it: the remedy is at training time, a larger ``eps``
-and ReHU width (measurements: ``benchmarks/README.md``, "The field sweep").
+Stiffness: with the paper's ``V`` and a small ``eps`` the field is stiff in a thin layer at the
+edge of the zone where the ReHU term of ``V`` switches on (``C(F(x)) ~ C(F(x_e))``): there
+``V ~ eps d^2``, ``grad V`` turns over a distance ``~ eps * rehu_d``, and trajectories slide
+along the layer. An explicit step must resolve it; larger fixed steps chatter across it, raise
+``V`` and stall. Such starts end as "step budget", and no budget cures it: the remedy is at
+training time, a centred ICNN (``SNMODEConfig.centered``, the S^3 default: ``C(F(x)) -
+C(F(x_e)) >= 0`` everywhere, so no such zone) or a larger ``eps`` and ReHU width (measurements:
+``benchmarks/README.md``, "The field sweep"; ``results/README.md``).
 
 Stopping and convergence (``tol``, default `TOL` = 1e-3 in the manifold distance: rad on S^3,
 data units on R^n, affine-invariant on SPD, ``sqrt(dp^2 + dtheta^2)`` on products):

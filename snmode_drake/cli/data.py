@@ -3,20 +3,147 @@
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 
 from snmode_drake.cli.common import FORCE_HELP
 
 
 def _run_data(args: argparse.Namespace) -> int:
-    from snmode_drake.datasets.commands import run_data
+    """``snmode data <list|show|plot>``; errors print ``snmode data: <message>`` and give 2."""
+    action = getattr(args, "data_action", None)
+    try:
+        if action == "list":
+            return _list(args)
+        if action == "show":
+            return _show(args)
+        if action == "plot":
+            return _plot(args)
+    except (ValueError, FileNotFoundError, NotImplementedError) as e:
+        print(f"snmode data: {e}", file=sys.stderr)
+        return 2
+    print(
+        "snmode data: choose a subcommand: list, show NAME, plot NAME --out FILE or "
+        "generate shelving --out FILE",
+        file=sys.stderr,
+    )
+    return 2
 
-    return run_data(args)
+
+def _list(args: argparse.Namespace) -> int:
+    from snmode_drake.datasets import FAMILIES, catalog
+
+    rows = catalog(args.root)
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    head = ("name", "manifold", "demos", "samples", "available")
+    table = [
+        (
+            r["name"],
+            r["manifold"],
+            str(r["n_demos"]),
+            str(r["n_samples"]),
+            "yes" if r["available"] else "needs --root",
+        )
+        for r in rows
+    ]
+    widths = [max(len(h), *(len(t[i]) for t in table)) for i, h in enumerate(head)]
+    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
+    print(fmt.format(*head).rstrip())
+    print(fmt.format(*("-" * w for w in widths)).rstrip())
+    for t in table:
+        print(fmt.format(*t).rstrip())
+    from snmode_drake.datasets import SINGLES
+
+    print(
+        f"\n{len(rows)} datasets: {len(FAMILIES)} families ({', '.join(FAMILIES)}) and "
+        f"{len(SINGLES)} single dataset{'s' * (len(SINGLES) != 1)} ({', '.join(SINGLES)})"
+    )
+    import inspect
+
+    from snmode_drake.datasets.rlasa2 import PRESETS_S3, PRESETS_SPD, rlasa2_s3, rlasa2_spd
+
+    for fam, presets, loader in (
+        ("rlasa2-s3", PRESETS_S3, rlasa2_s3),
+        ("rlasa2-spd", PRESETS_SPD, rlasa2_spd),
+    ):
+        default = inspect.signature(loader).parameters["preset"].default
+        other = ", ".join(f"{fam}:<Shape>:{k}" for k in presets if k != default)
+        print(
+            f"{fam} presets (the scale of the tangent): {default} without a suffix; {other}; "
+            f"any scale: {fam}:<Shape>:scale=X"
+        )
+    if any(not r["available"] for r in rows):
+        print(
+            "RoboTasks9 names need the data folder: --root FOLDER or SNMODE_ROBOTTASKS9=FOLDER "
+            "(files from github.com/sayantanauddy/clfd-snode, datasets/robottasks/)"
+        )
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from snmode_drake.datasets import dataset_summary
+
+    summary = dataset_summary(args.name, root=args.root)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    meta = summary.pop("meta")
+    comps = summary.pop("components", None)
+    width = max(len(k) for k in summary)
+    for k, v in summary.items():
+        print(f"{k:<{width}}  {_fmt(v)}")
+    for c in comps or []:
+        print(
+            f"{'  ' + c['component']:<{width}}  max goal distance {_fmt(c['max_goal_distance'])}"
+            f", final {_fmt(c['max_final_goal_distance'])}"
+        )
+    print("meta:")
+    for k, v in meta.items():
+        text = json.dumps(v) if isinstance(v, dict | list) else str(v)
+        print(f"  {k}: {text}")
+    return 0
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "(" + ", ".join(map(str, v)) + ")"
+    return str(v)
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from snmode_drake.datasets import root_option
+    from snmode_drake.datasets.plot import plot_named
+    from snmode_drake.fileio import check_output
+
+    root_option(args.name, args.root)  # a --root that does not apply, before the --out checks
+    # before loading anything: folder, writability, and no existing file without --force
+    check_output(args.out, "--out", force=args.force)
+    plot_named(args.name, args.out, root=args.root, spd=args.spd)
+    print(f"wrote {args.out}")
+    return 0
 
 
 def _run_data_generate(args: argparse.Namespace) -> int:
-    from snmode_drake.datasets.shelving import run_generate
+    """``snmode data generate shelving``: writes ``--out`` and prints a line; errors print
+    ``snmode data: <message>`` and give 2."""
+    from snmode_drake.datasets.shelving import write_shelving
+    from snmode_drake.fileio import check_output
 
-    return run_generate(args)
+    try:
+        out = check_output(args.out, "--out", suffixes=(".npz",), force=args.force)
+        ds = write_shelving(out, seed=args.seed, n_demos=args.n_demos, rate_hz=args.rate_hz)
+    except (ValueError, FileNotFoundError, RuntimeError) as e:
+        print(f"snmode data: {e}", file=sys.stderr)
+        return 2
+    print(
+        f"wrote {out} ({ds.n_demos} demos x {ds.n_samples} samples at {args.rate_hz:g} Hz, "
+        f"seed {args.seed}, {out.stat().st_size / 1024:.0f} KiB)"
+    )
+    return 0
 
 
 def _add_data(subparsers: argparse._SubParsersAction) -> None:

@@ -8,9 +8,98 @@ from snmode_drake.cli.common import DATASET_HELP, FORCE_HELP, ROOT_HELP
 
 
 def _run_eval(args: argparse.Namespace) -> int:
-    from snmode_drake.evaluate import run_eval
+    """``snmode eval``: errors print ``snmode eval: <message>``; 2 for bad input, 1 when a
+    solution leaves the manifold."""
+    import json
+    import sys
 
-    return run_eval(args)
+    import numpy as np
+
+    from snmode_drake.evaluate import eval_dataset, evaluate, plot_curves, plot_reproduction
+    from snmode_drake.fileio import check_output
+    from snmode_drake.metrics import FLOW_METHOD
+    from snmode_drake.modelfile import ModelFileError
+    from snmode_drake.runtime import load_model
+
+    try:
+        for flag, path in (("--plot", args.plot), ("--curve", args.curve)):
+            if path:  # before the work, so that a bad file name loses nothing
+                check_output(path, flag, force=args.force)
+        model = load_model(args.model, allow_unstable=True)
+        data = eval_dataset(model, dataset=args.dataset, root=args.root, manifold=args.manifold)
+        if data.load_error is not None:
+            print(f"snmode eval: {data.load_error}", file=sys.stderr)
+        if data.from_model_file:
+            print(
+                f"snmode eval: using the {data.dataset.n_demos} demos the model file holds (the "
+                "training grid's samples); --dataset NAME for others",
+                file=sys.stderr,
+            )
+        curves = model.provenance.get("curves")
+        if args.curve and not curves:
+            raise ValueError(
+                f"--curve: {args.model} records no learning curves (a model file from an older "
+                "snmode train, or not trained by it)"
+            )
+        if args.stride is not None and args.stride < 1:
+            raise ValueError(f"--stride: must be a positive integer, got {args.stride}")
+    except (ModelFileError, ValueError, FileNotFoundError, NotImplementedError) as e:
+        print(f"snmode eval: {e}", file=sys.stderr)
+        return 2
+    try:
+        result = evaluate(model, data, solver=args.solver, method=args.method, stride=args.stride)
+    except np.linalg.LinAlgError as e:  # a ValueError, but the model's fault, not the input's
+        print(f"snmode eval: {e}", file=sys.stderr)
+        return 1
+    except (ValueError, NotImplementedError) as e:  # e.g. the dataset is on another manifold
+        print(f"snmode eval: {e}", file=sys.stderr)
+        return 2
+    ds, rep, report = data.dataset, result.reproduction, dict(result.report)
+    if args.plot:
+        try:
+            plot_reproduction(rep, model.manifold, model.x_e, args.plot, title=f"{ds.name}")
+        except (ValueError, NotImplementedError, OSError) as e:
+            print(f"snmode eval: --plot: {e}", file=sys.stderr)
+            return 2
+        report["plot"] = args.plot
+    if args.curve:
+        try:
+            init = model.provenance.get("init", {})
+            plot_curves(
+                curves,
+                args.curve,
+                title=f"{args.model} ({ds.name})",
+                start_rmse=init.get("start_rmse"),
+                fine_tune_loss=init.get("loss"),
+            )
+        except (ValueError, OSError) as e:
+            print(f"snmode eval: --curve: {e}", file=sys.stderr)
+            return 2
+        report["curve"] = args.curve
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(
+        f"{ds.name}: solver {report['solver']}/{report['method']}, stride "
+        f"{report['stride']} ({report['samples']} samples per demo)"
+    )
+    print(
+        f"RMSE {rep.rmse:.4g}  (relative to the mean distance to the goal "
+        f"{report['mean_goal_distance']:.4g}: {report['rmse_relative']:.4g})"
+    )
+    for i, v in enumerate(rep.rmse_per_demo):
+        print(f"  demo {i}: RMSE {v:.4g}, final distance {rep.errors[i, -1]:.4g}")
+    print(
+        f"continuous flow (solver {report['solver']}/{FLOW_METHOD}, every sample): RMSE "
+        f"{result.flow.rmse:.4g}, what a controller following the field sees; path distance "
+        f"{report['path_distance_flow']:.4g} (time-free: mean distance to the nearest point "
+        "of the other path, both ways, mean over demos)"
+    )
+    if args.plot:
+        print(f"wrote {args.plot}")
+    if args.curve:
+        print(f"wrote {args.curve}")
+    return 0
 
 
 def _add_eval(subparsers: argparse._SubParsersAction) -> None:

@@ -46,6 +46,7 @@ __all__ = [
     "Dataset",
     "catalog",
     "csv_columns",
+    "dataset_summary",
     "generate_shelving",
     "lasa",
     "load",
@@ -57,6 +58,7 @@ __all__ = [
     "rlasa_s3",
     "rlasa_spd",
     "robottasks9",
+    "root_option",
     "shelving",
     "sign_continuous",
 ]
@@ -235,6 +237,26 @@ def load(name: str, **options) -> Dataset:
     except ValueError:
         raise ValueError(f"multi: k must be an integer in 2..9, got {arg!r}") from None
     return multi(k, **options)
+
+
+def root_option(name: str, root: str | Path | None) -> dict[str, Any]:
+    """The ``root`` option of `load` for dataset ``name``: ``{}`` when ``root`` is None, else
+    ``{"root": root}``. ValueError where ``name``'s family takes no root (every family but
+    robottasks9 and multi); a single dataset (``shelving``) refuses it itself, in `load`."""
+    family = name.split(":", 1)[0].strip().lower()
+    if root is None:
+        return {}
+    if family in FAMILIES and not FAMILIES[family]["needs_root"]:
+        raise ValueError(f"--root applies to robottasks9 and multi, not to {family}")
+    return {"root": root}
+
+
+def dataset_summary(name: str, *, root: str | Path | None = None) -> dict[str, Any]:
+    """`Dataset.summary` (JSON-able) of the dataset called ``name`` (`load`); ``root``: the
+    RoboTasks9 folder (`root_option`). Raises ValueError for an unknown name or a root that
+    does not apply, FileNotFoundError for data that is not there (RoboTasks9 without its
+    folder)."""
+    return load(name, **root_option(name, root)).summary()
 
 
 def _preset(arg: str) -> tuple[tuple[str, ...], dict]:

@@ -1,4 +1,5 @@
-"""Pictures of demonstration datasets: `plot_dataset`, `plot_family`, `save_figure`.
+"""Pictures of demonstration datasets: `plot_dataset`, `plot_family`, `plot_named`,
+`save_figure`.
 
 One view per manifold:
 
@@ -469,6 +470,26 @@ def plot_family(family: str, out: str | Path | None = None, *, root=None, spd: s
     if out is not None:
         save_figure(fig, out)
     return fig
+
+
+def plot_named(
+    name: str, out: str | Path, *, root: str | Path | None = None, spd: str = "mandel"
+) -> Path:
+    """Draw the dataset or family called ``name`` to the picture file ``out`` and return its
+    path: a family name without ``:<arg>`` (``lasa``, ``rlasa-s3``, ``robottasks9``, ...) as
+    `plot_family`'s grid, any other name (`load`) as `plot_dataset`'s picture (`save_figure`).
+    ``root``: the RoboTasks9 folder (`root_option`); ``spd``: the SPD2 view. Raises ValueError
+    for an unknown name, a root that does not apply, a bad ``spd`` or picture format,
+    FileNotFoundError for a missing folder or data, NotImplementedError for a manifold
+    without a view."""
+    from snmode_drake.datasets import FAMILIES, load, root_option
+
+    name = name.strip()
+    options = root_option(name, root)
+    if ":" not in name and name.lower() in FAMILIES:
+        plot_family(name, out, spd=spd, **options)
+        return Path(out)
+    return save_figure(plot_dataset(load(name, **options), spd=spd), out)
 
 
 _AXES_NOTE = {

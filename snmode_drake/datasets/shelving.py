@@ -7,7 +7,7 @@ with human-like variety from a seed, and ``load("shelving")`` returns the embedd
 
     snmode data generate shelving --seed 0 --out snmode_drake/datasets/data/shelving.npz
 
-(the command's handler is `run_generate`; `main_generate` takes the same options as a list).
+(`write_shelving` writes such a file).
 
 Points are end-effector poses ``[px, py, pz, qw, qx, qy, qz]`` in the Panda's base frame
 (``panda_link0``, which is also the scene's world frame): positions in metres, unit quaternions
@@ -57,11 +57,9 @@ pose within its joint limits is checked with Drake inverse kinematics in
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
-import sys
-from collections.abc import Sequence
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -506,63 +504,25 @@ def json_ready(x):
     return x
 
 
-# --- command ----------------------------------------------------------------------------------
-def add_generate_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``snmode data generate shelving`` (also `main_generate`)."""
-    parser.add_argument("--seed", type=int, default=SEED, help="random seed (default: %(default)s)")
-    parser.add_argument(
-        "--n-demos",
-        type=int,
-        default=N_DEMOS,
-        help="number of demonstrations (default: %(default)s)",
-    )
-    parser.add_argument(
-        "--rate-hz", type=float, default=RATE_HZ, help="sample rate in Hz (default: %(default)g)"
-    )
-    parser.add_argument(
-        "--out", required=True, help="file to write (.npz, Dataset.save_npz layout)"
-    )
-    parser.add_argument("--force", action="store_true", help="replace an existing --out")
-
-
-def run_generate(args: argparse.Namespace) -> int:
-    """Handler of ``snmode data generate shelving``: writes ``args.out`` atomically (a
-    temporary file beside it, then a rename) and prints a line; errors print ``snmode data:
-    <message>`` and give 2."""
-    import os
+def write_shelving(
+    out: str | os.PathLike, *, seed: int = SEED, n_demos: int = N_DEMOS, rate_hz: float = RATE_HZ
+) -> Dataset:
+    """Generate demonstrations (`generate_shelving` with ``seed``, ``n_demos``, ``rate_hz``)
+    and write them to ``out`` (`Dataset.save_npz`, no suffix added) atomically: a temporary
+    file beside it, then a rename, so a failed write leaves nothing behind and an existing
+    ``out`` is replaced only by a complete file. Returns the dataset. Raises ValueError for a
+    bad option, RuntimeError where the scene leaves no collision-free draw, OSError
+    (FileNotFoundError for a missing folder) where ``out`` cannot be written."""
     import tempfile
 
+    out = Path(out)
+    ds = generate_shelving(seed=seed, n_demos=n_demos, rate_hz=rate_hz)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+    os.close(fd)
     try:
-        from snmode_drake.fileio import check_output
-
-        out = check_output(
-            args.out, "--out", suffixes=(".npz",), force=getattr(args, "force", False)
-        )
-        ds = generate_shelving(seed=args.seed, n_demos=args.n_demos, rate_hz=args.rate_hz)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-        os.close(fd)
-        try:
-            ds.save_npz(tmp)
-            os.replace(tmp, out)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-    except (ValueError, FileNotFoundError, RuntimeError) as e:
-        print(f"snmode data: {e}", file=sys.stderr)
-        return 2
-    print(
-        f"wrote {out} ({ds.n_demos} demos x {ds.n_samples} samples at {args.rate_hz:g} Hz, "
-        f"seed {args.seed}, {out.stat().st_size / 1024:.0f} KiB)"
-    )
-    return 0
-
-
-def main_generate(argv: Sequence[str] | None = None) -> int:
-    """``snmode data generate shelving`` with its options as a list, e.g. ``["--seed", "0",
-    "--out", "shelving.npz"]``; returns the exit status."""
-    parser = argparse.ArgumentParser(
-        prog="snmode data generate shelving",
-        description="Generate the synthesised shelving demonstrations (R3xS3, Panda base frame).",
-    )
-    add_generate_arguments(parser)
-    return run_generate(parser.parse_args(argv))
+        ds.save_npz(tmp)
+        os.replace(tmp, out)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return ds

@@ -14,6 +14,7 @@ from snmode_drake.datasets import load
 from snmode_drake.datasets.plot import (
     plot_dataset,
     plot_family,
+    plot_named,
     quat_mul,
     s3_goal_tangent,
     save_figure,
@@ -59,6 +60,20 @@ def test_family_grid_lasa(tmp_path):
     _is_png(out)
     fig = plot_family("lasa")
     assert len(fig.axes) == 30
+
+
+def test_plot_named(tmp_path):
+    out = plot_named(" lasa:Angle ", tmp_path / "one.png")
+    assert out == tmp_path / "one.png"
+    _is_png(out)
+    out = plot_named("rlasa-spd", str(tmp_path / "grid.png"), spd="ellipses")  # a family
+    assert out == tmp_path / "grid.png"
+    _is_png(out)
+    with pytest.raises(ValueError, match="--root applies to robottasks9 and multi"):
+        plot_named("lasa:Angle", tmp_path / "x.png", root="x")
+    with pytest.raises(ValueError, match="--spd must be one of"):
+        plot_named("lasa:Angle", tmp_path / "x.png", spd="cubes")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["grid.png", "one.png"]
 
 
 def test_s3_view_is_goal_tangent():

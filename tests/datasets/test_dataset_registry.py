@@ -1,4 +1,5 @@
-"""Dataset names (`load`, `names`, `catalog`) and the ``snmode data`` command."""
+"""Dataset names (`load`, `names`, `catalog`, `dataset_summary`) and the ``snmode data``
+command."""
 
 import json
 
@@ -8,7 +9,15 @@ from shared_data import ROBOTTASKS9 as ROOT
 from shared_data import needs_robottasks
 
 from snmode_drake.cli import main
-from snmode_drake.datasets import FAMILIES, SINGLES, catalog, load, names
+from snmode_drake.datasets import (
+    FAMILIES,
+    SINGLES,
+    catalog,
+    dataset_summary,
+    load,
+    names,
+    root_option,
+)
 from snmode_drake.datasets.robottasks import ENV_VAR
 from snmode_drake.manifolds import get_manifold
 
@@ -111,6 +120,24 @@ def test_cli_data_show_robottasks(capsys):
     assert s["meta"]["position_unit"] == "m" and s["components"][0]["component"] == "R3"
     assert main(["data", "show", "multi:3", "--root", str(ROOT)]) == 0
     assert "(R3xS3)^3" in capsys.readouterr().out
+
+
+def test_dataset_summary():
+    s = dataset_summary("lasa:Angle")
+    assert s["name"] == "lasa:Angle" and s["n_demos"] == 7 and s["manifold"] == "R2"
+    assert s == load("lasa:Angle").summary()
+    with pytest.raises(ValueError, match="--root applies to robottasks9 and multi, not to lasa"):
+        dataset_summary("lasa:Angle", root="x")
+    with pytest.raises(ValueError, match="unknown shape"):
+        dataset_summary("lasa:Nope")
+
+
+def test_root_option():
+    assert root_option("lasa:Angle", None) == {}
+    assert root_option(" robottasks9:pouring", "/data") == {"root": "/data"}
+    assert root_option("shelving", "x") == {"root": "x"}  # load refuses it
+    with pytest.raises(ValueError, match="not to rlasa-s3"):
+        root_option("RLASA-S3:Sshape", "x")
 
 
 @pytest.mark.parametrize(

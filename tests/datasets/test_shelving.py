@@ -20,10 +20,10 @@ from snmode_drake.datasets.shelving import (
     book_collisions,
     boxes_overlap,
     generate_shelving,
-    main_generate,
     matrix_to_quat,
     quat_from_rotvec,
     rotvec_from_quat,
+    write_shelving,
 )
 from snmode_drake.quaternion import quat_mul, quat_to_matrix
 
@@ -275,7 +275,7 @@ def test_registry():
 
 def test_generate_command(tmp_path, capsys, ds):
     out = tmp_path / "s.npz"
-    assert main_generate(["--seed", "0", "--out", str(out)]) == 0
+    assert main(["data", "generate", "shelving", "--seed", "0", "--out", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
     again = type(ds).from_npz(out)
     # the same construction, to rounding: the embedded file was written on another machine,
@@ -283,8 +283,23 @@ def test_generate_command(tmp_path, capsys, ds):
     # last bits of vectorised maths depend on the CPU's instruction set)
     np.testing.assert_allclose(again.demos, ds.demos, rtol=0, atol=1e-12)
     assert [p.name for p in tmp_path.iterdir()] == ["s.npz"]
-    assert main_generate(["--out", str(tmp_path / "missing" / "s.npz")]) == 2
+    assert main(["data", "generate", "shelving", "--out", str(tmp_path / "missing" / "s.npz")]) == 2
     assert capsys.readouterr().err.startswith("snmode data: --out ")
+
+
+def test_write_shelving(tmp_path):
+    out = tmp_path / "s.npz"
+    out.write_bytes(b"old")
+    ds = write_shelving(out, seed=3, n_demos=2, rate_hz=20.0)
+    assert ds.demos.shape == (2, 121, 7) and ds.meta["seed"] == 3
+    again = type(ds).from_npz(out)
+    np.testing.assert_array_equal(again.demos, ds.demos)
+    assert [p.name for p in tmp_path.iterdir()] == ["s.npz"]  # replaced, no temporary file
+    with pytest.raises(ValueError, match="n_demos must be a positive integer"):
+        write_shelving(tmp_path / "t.npz", n_demos=0)
+    with pytest.raises(FileNotFoundError):
+        write_shelving(tmp_path / "missing" / "t.npz", n_demos=1)
+    assert [p.name for p in tmp_path.iterdir()] == ["s.npz"]
 
 
 def test_cli_show_and_plot(tmp_path, capsys):
