@@ -66,6 +66,11 @@ FAMILY_NOTES = {
     "coordinates at S^3's scale read as an ambient tangent at 100 I, the smallest reading of "
     "the text.",
 }
+#: JSON files of `manytasks.py stability` on the LASA models, and what their models are
+LASA_STABILITY = {
+    "lasa-stability-centered": "the default (a centred ICNN), results/default-o.csv's models",
+    "lasa-stability-paper-v": "the paper's V (spec:s3-paper-v), results/paper-v-s3.csv's models",
+}
 PAPER_STRATEGIES = {"three-stage": (135.0, 0.11), "direct": (364.0, 0.14)}
 #: the GMM baseline's measured figures (`../shared/baselines/README.md` says how they were made)
 SDSRM_CSV = ROOT.parent / "shared" / "baselines" / "sdsrm.csv"
@@ -224,6 +229,58 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
         f"At or below every target: {wins} of {total}. Training time per model: median "
         f"{statistics.median(times):.0f} s, slowest {max(times):.0f} s (two runs side by side "
         f"on the machine named; the paper's median {PAPER_MEDIAN_TIME:.0f} s was on 24 cores).",
+        "",
+        _provenance(rows),
+        "",
+    ]
+    return out
+
+
+def paper_v_section(baseline: list[dict], defaults: list[dict], sdsrm: dict | None = None):
+    """The S^3 default (a centred ICNN) against the same recipe with the paper's ``V``
+    (``spec:s3-paper-v``, ``results/paper-v-s3.csv``), trained side by side on one machine:
+    per dataset both flows and SDS-RM's ``rmse_full``; a default row of the baseline's commit
+    (``defaults``: the latest per dataset)."""
+    out = ["## The centred ICNN against the paper's V, side by side (issue 25)", ""]
+    if not baseline:
+        return out + [
+            "_Missing: run `python experiments/lasa.py comparison --families "
+            "rlasa-s3,rlasa2-s3:legible --solvers exp --config spec:s3-paper-v --out "
+            "results/paper-v-s3.csv`._",
+            "",
+        ]
+    sdsrm = sdsrm_rows() if sdsrm is None else sdsrm
+    commits = {r["commit"] for r in baseline}
+    centred = {r["dataset"]: r for r in defaults if r["commit"] in commits}
+    out += [
+        "Seed 0, one trial each; the same defaults but `model.centered` (the ICNN's linear "
+        "term minus its gradient at `F(x_e)`, so `V`'s learned part vanishes nowhere). "
+        "The field sweeps of both sets of models are the two stability tables at the end.",
+        "",
+        "| dataset | paper's V flow | centred flow | SDS-RM full | at or below: paper's V / "
+        "centred |",
+        "|---|---|---|---|---|",
+    ]
+    wins = [0, 0]
+    for r in baseline:
+        c = centred.get(r["dataset"])
+        base = sdsrm.get((r["dataset"], "script"))
+        pv = float(r["rmse_flow"])
+        cv = float(c["rmse_flow"]) if c else None
+        full = float(base["rmse_full"]) if base else None
+        marks = []
+        for i, v in enumerate((pv, cv)):
+            ok = v is not None and full is not None and v <= full
+            wins[i] += ok
+            marks.append("yes" if ok else "no")
+        out.append(
+            f"| {r['dataset']} | {pv:.4g} | {'—' if cv is None else f'{cv:.4g}'} | "
+            f"{'—' if full is None else f'{full:.4g}'} | {' / '.join(marks)} |"
+        )
+    rows = baseline + list(centred.values())
+    out += [
+        "",
+        f"At or below SDS-RM: paper's V {wins[0]} of {len(baseline)}, centred {wins[1]}.",
         "",
         _provenance(rows),
         "",
@@ -701,6 +758,7 @@ def main() -> int:
     ]
     defaults = latest([r for r in _rows("default") if ":scale=" not in r["dataset"]])
     lines += default_section(defaults)
+    lines += paper_v_section(_rows("paper-v"), defaults)
     lines += seeds_section(_rows("seeds"), _rows("default"))
     lines += coverage_section(*load_curve())
     lines += comparison_section(_rows("comparison"))
@@ -724,6 +782,13 @@ def main() -> int:
     lines += best_per_k([r for n in MANYTASKS_ROW_CSVS for r in _rows(n)])
     lines += profile_section()
     lines += stability_section()
+    for name, what in LASA_STABILITY.items():
+        lines += stability_section(
+            RESULTS / f"{name}.json",
+            f"Stability of the S^3 models: {what} (verify and the default field sweep)",
+            f"python experiments/manytasks.py stability --model MODEL --starts 200 "
+            f"--max-steps 2000 --out results/{name}.json",
+        )
     lines += floor_section()
     (RESULTS / "README.md").write_text("\n".join(lines))
     print(f"wrote {RESULTS / 'README.md'}")

@@ -390,6 +390,31 @@ def test_the_seeds_section_pairs_the_seeds_with_the_default_of_their_time():
     assert report.seeds_section([], [old], sdsrm) == []
 
 
+def test_the_paper_v_section_pairs_each_baseline_row_with_the_default_of_its_commit():
+    """Only a default row of the baseline's commit is its pair (a default of another commit
+    is another recipe); both flows are counted against SDS-RM's ``rmse_full``."""
+    from experiments import report
+
+    base = {"solver": "exp", "machine": "vm", "command": "python x", "date": "2026-12-22"}
+    paper = [
+        dict(base, dataset="rlasa-s3:GShape", commit="c1", rmse_flow="0.03"),
+        dict(base, dataset="rlasa-s3:NShape", commit="c1", rmse_flow="0.01"),
+    ]
+    defaults = [
+        dict(base, dataset="rlasa-s3:GShape", commit="c1", rmse_flow="0.02"),
+        dict(base, dataset="rlasa-s3:NShape", commit="c0", rmse_flow="0.005"),
+    ]
+    sdsrm = {
+        ("rlasa-s3:GShape", "script"): {"rmse_full": "0.025"},
+        ("rlasa-s3:NShape", "script"): {"rmse_full": "0.02"},
+    }
+    text = "\n".join(report.paper_v_section(paper, defaults, sdsrm))
+    assert "| rlasa-s3:GShape | 0.03 | 0.02 | 0.025 | no / yes |" in text
+    assert "| rlasa-s3:NShape | 0.01 | — | 0.02 | yes / no |" in text
+    assert "paper's V 1 of 2, centred 1." in text
+    assert "_Missing" in "\n".join(report.paper_v_section([], defaults, sdsrm))
+
+
 def test_the_coverage_curve_takes_the_latest_row_per_cell_and_counts_the_claim(tmp_path):
     """Cells by tangent scale (``:legible`` 0.001, the literal set 0.01, ``:scale=X``), the
     latest row of a job superseding an older one, the claim counted against SDS-RM's
