@@ -46,10 +46,11 @@ def run(args) -> dict:
     from experiments.lasa import repo_relative
     from snmode_drake.evaluate import load_dataset
     from snmode_drake.runtime import load_model
+    from snmode_drake.scripting import git_commit, machine
     from snmode_drake.solvers import odeint
     from snmode_drake.sweep import field_sweep
-    from training.commands import git_commit, machine, save_result
     from training.config import default_config, for_dataset
+    from training.run import save_result
     from training.trainer import Trainer
 
     git_commit()  # the tree as the run starts (see git_commit)
@@ -110,9 +111,7 @@ def run(args) -> dict:
             # training solver's fixed step can stall where the field is stiff
             path = Path(args.models) / f"equilibrium-{variant}-s{seed}.npz"
             path.parent.mkdir(parents=True, exist_ok=True)
-            save_result(
-                path, argparse.Namespace(seed=seed, max_time=args.max_time), ds, cfg, res, command
-            )
+            save_result(path, ds, cfg, res, command, seed=seed, max_time=args.max_time)
             sweep = field_sweep(
                 load_model(path, allow_unstable=True),
                 starts=starts,

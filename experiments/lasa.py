@@ -132,8 +132,9 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
     import numpy as np
 
     from snmode_drake.evaluate import load_dataset
-    from training.commands import git_commit, machine, save_result
+    from snmode_drake.scripting import git_commit, machine
     from training.config import for_dataset, resolve_config
+    from training.run import save_result
     from training.trainer import Trainer
 
     ds = load_dataset(dataset)
@@ -147,8 +148,7 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
     models.mkdir(parents=True, exist_ok=True)
     name = f"{dataset.replace(':', '-')}-{solver}-{strategy}-s{seed}{config_tag(args.config)}.npz"
     command = " ".join(["python", Path(sys.argv[0]).as_posix(), *sys.argv[1:]])
-    prov_args = argparse.Namespace(seed=seed, max_time=args.max_time)
-    save_result(models / name, prov_args, ds, cfg, result, command)
+    save_result(models / name, ds, cfg, result, command, seed=seed, max_time=args.max_time)
     first = result
     steps = getattr(args, "fine_tune", None)
     if steps:
@@ -164,13 +164,17 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
         if result.interrupted:
             raise KeyboardInterrupt
         name = f"{first_file.stem}-ft{steps}.npz"
-        prov_args = argparse.Namespace(
+        save_result(
+            models / name,
+            ds,
+            cfg,
+            result,
+            command,
             seed=seed,
             max_time=args.max_time,
             init=str(first_file),
-            fine_tune_loss=tuner.fine_tune_loss,
+            loss=tuner.fine_tune_loss,
         )
-        save_result(models / name, prov_args, ds, cfg, result, command)
     stage_times = dict(first.stage_times)
     if steps:
         stage_times["fine_tune"] = result.elapsed

@@ -11,7 +11,6 @@ position and orientation parts.
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import json
 import subprocess
@@ -114,8 +113,9 @@ def train_job(
     import numpy as np
 
     from snmode_drake.evaluate import load_dataset
-    from training.commands import git_commit, machine, save_result
+    from snmode_drake.scripting import git_commit, machine
     from training.config import TrainConfig, default_config, for_dataset, resolve_config
+    from training.run import save_result
     from training.trainer import Trainer
 
     ds = load_dataset(dataset, str(root) if root is not None else None)
@@ -136,8 +136,7 @@ def train_job(
     models = Path(models) if models else RESULTS / "models"
     models.mkdir(parents=True, exist_ok=True)
     path = models / f"manytasks-{dataset.replace(':', '-')}-s{seed}{config_tag(config)}.npz"
-    prov = argparse.Namespace(seed=seed, max_time=max_time)
-    save_result(path, prov, ds, cfg, result, command)
+    save_result(path, ds, cfg, result, command, seed=seed, max_time=max_time)
     peak, source = peak_rss()
     return {
         "rmse": f"{result.rmse:.6g}",

@@ -55,8 +55,9 @@ def _run_demo(args: argparse.Namespace) -> int:
     if args.train:
         # trained here: diagrams/ never imports torch (nor training)
         try:
-            from training.commands import run_train
+            from snmode_drake.cli.train import train_and_report
             from training.config import SHELVING_CONFIG
+            from training.run import TrainRequest
         except ImportError as e:  # torch missing
             msg = "pip install 'snmode-drake[torch]'"
             print(f"snmode demo --train: needs the torch extra ({e}); {msg}")
@@ -67,26 +68,17 @@ def _run_demo(args: argparse.Namespace) -> int:
         if out.suffix.lower() == ".npz" or (out.exists() and not out.is_dir()):
             return bad_input(f"snmode demo: --out {out}: give a folder")
         out.mkdir(parents=True, exist_ok=True)
-        train_args = argparse.Namespace(
+        req = TrainRequest(
             dataset="shelving",
-            solver=None,
-            method=None,
+            out=str(out / "shelving.npz"),
             config=str(SHELVING_CONFIG),  # the embedded model's config
             seed=args.seed,
-            max_time=None,
-            direct=False,
-            out=str(out / "shelving.npz"),
             force=args.force,
-            root=None,
-            manifold=None,
-            threads=1,
-            quiet=False,
-            json=False,
         )
-        rc = run_train(train_args)
+        rc = train_and_report(req)
         if rc != 0:
             return rc
-        args.model = train_args.out
+        args.model = req.out
     return run_demo(args)
 
 

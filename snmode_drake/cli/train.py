@@ -3,17 +3,105 @@
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
 
 from snmode_drake.cli.common import DATASET_HELP, ROOT_HELP, add_set
 
 
+def train_request(args: argparse.Namespace):
+    """The `training.run.TrainRequest` of ``snmode train``'s parsed flags."""
+    from training.run import TrainRequest
+
+    return TrainRequest(
+        dataset=args.dataset,
+        out=args.out,
+        solver=args.solver,
+        method=args.method,
+        config=args.config,
+        sets=tuple(args.set or ()),
+        seed=args.seed,
+        max_time=args.max_time,
+        direct=args.direct,
+        init=args.init,
+        fine_tune_loss=args.fine_tune_loss,
+        force=args.force,
+        root=args.root,
+        manifold=args.manifold,
+        threads=args.threads,
+        quiet=args.quiet,
+    )
+
+
 def _run_train(args: argparse.Namespace) -> int:
     try:
-        from training.commands import run_train
+        import training.run  # noqa: F401
     except ImportError as e:  # torch or pyyaml missing
         print(f"snmode train: needs the training extra ({e}); pip install 'snmode-drake[torch]'")
         return 2
-    return run_train(args)
+    command = "snmode " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["train"] else None
+    return train_and_report(train_request(args), as_json=args.json, command=command)
+
+
+def train_and_report(req, *, as_json: bool = False, command: str | None = None) -> int:
+    """Train ``req`` (a `training.run.TrainRequest`) and print its summary: the file, the RMSE
+    (per demo and per stage) and the times, or JSON. Exit status 0, 2 on bad input (nothing
+    trained), 1 when training diverged, 130 when interrupted (the best model so far written)."""
+    from training.config import ConfigError
+    from training.run import describe, prepare, stage_rmse_text, train, trainer_for
+
+    try:
+        job = prepare(req)
+        trainer = trainer_for(job)
+    except (ConfigError, ValueError, FileNotFoundError) as e:
+        print(f"snmode train: {e}", file=sys.stderr)
+        return 2
+    print(describe(job), file=sys.stderr)
+    done = train(job, trainer, command)
+    result, out = done.result, done.out
+    summary = {
+        "model": str(out),
+        "dataset": job.ds.name,
+        "solver": job.cfg.solver,
+        "rmse": result.rmse,
+        "rmse_per_demo": result.rmse_per_demo,
+        "elapsed_s": round(done.elapsed, 2),
+        "stage_times_s": {k: round(v, 2) for k, v in result.stage_times.items()},
+        "stage_rmse": result.stage_rmse,
+        "interrupted": result.interrupted,
+        "diverged": result.diverged,
+        "time_cut": result.time_cut,
+        **({"start_rmse": result.start_rmse} if job.start is not None else {}),
+    }
+    if as_json:
+        print(json.dumps(summary, indent=2))
+    else:
+        stages = ", ".join(f"{k} {v:.1f} s" for k, v in result.stage_times.items())
+        print(f"wrote {out}")
+        per = ", ".join(f"{v:.4g}" for v in result.rmse_per_demo)
+        print(f"RMSE {result.rmse:.4g} (per demo: {per})")
+        print(f"time {summary['elapsed_s']:.1f} s ({stages})")
+        if result.start_rmse is not None:
+            print(f"RMSE of {req.init} before fine-tuning: {result.start_rmse:.4g}")
+        if result.stage_rmse:
+            print(f"RMSE at the end of each stage: {stage_rmse_text(result.stage_rmse)}")
+    if result.time_cut:
+        print(
+            f"snmode train: --max-time {job.max_time:g} s stopped {result.time_cut_text()}",
+            file=sys.stderr,
+        )
+    if result.interrupted:
+        print(
+            f"snmode train: interrupted; the best model so far was saved to {out}"
+            + (f" ({req.out} left as it was)" if done.kept else ""),
+            file=sys.stderr,
+        )
+        return 130
+    if result.diverged:
+        print(f"snmode train: {result.diverged}; the best model so far was saved", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _add_train(subparsers: argparse._SubParsersAction) -> None:
@@ -99,12 +187,42 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run_config(args: argparse.Namespace) -> int:
+    """``snmode config``: the training config that ``snmode train`` would use, as YAML, on
+    stdout or written atomically to ``--out`` (which must not exist unless ``--force``)."""
     try:
-        from training.commands import run_config
+        from training.config import ConfigError, dump_config
+        from training.run import config_command, resolve_for
     except ImportError as e:  # pyyaml missing
         print(f"snmode config: needs the training extra ({e}); pip install 'snmode-drake[torch]'")
         return 2
-    return run_config(args)
+    from snmode_drake.fileio import check_output
+
+    which = dict(
+        dataset=args.dataset,
+        manifold=args.manifold,
+        root=args.root,
+        config=args.config,
+        sets=tuple(args.set or ()),
+    )
+    try:
+        out = None
+        if args.out is not None:
+            out = check_output(args.out, "--out", force=True)
+            if out.exists() and not args.force:
+                raise ValueError(f"--out {out}: exists (--force to overwrite)")
+            if args.config is not None and out.resolve() == Path(args.config).resolve():
+                raise ValueError(f"--out {out}: is the --config file it is read from")
+        cfg = resolve_for(**which)
+    except (ConfigError, ValueError, FileNotFoundError) as e:
+        print(f"snmode config: {e}", file=sys.stderr)
+        return 2
+    header = "\n".join([*(args.header or []), f"made with: {config_command(**which)}"])
+    text = dump_config(cfg, out, header=header)
+    if out is None:
+        sys.stdout.write(text)
+    else:
+        print(f"wrote {out}")
+    return 0
 
 
 def _add_config(subparsers: argparse._SubParsersAction) -> None:

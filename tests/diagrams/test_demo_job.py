@@ -157,22 +157,23 @@ def test_a_folder_of_an_earlier_demo_is_refused_without_force(tmp_path, capsys):
 
 
 def test_train_trains_on_shelving_into_the_folder_then_runs_it(tmp_path, capsys, monkeypatch):
-    """--train hands `snmode train`'s handler a namespace it accepts (checked with its own
-    `prepare`, which loads the dataset and config) and runs the job on the file it writes;
-    the training itself is replaced by a copy of the embedded model."""
+    """--train hands `snmode train` a request it accepts (checked with its own `prepare`, which
+    loads the dataset and config) and runs the job on the file it writes; the training itself
+    is replaced by a copy of the embedded model."""
     pytest.importorskip("torch")
-    import training.commands
+    import snmode_drake.cli.train
+    import training.run
 
     seen = {}
 
-    def fake_run_train(args):
-        ds, cfg = training.commands.prepare(args)
-        seen.update(dataset=ds.name, seed=args.seed, out=args.out, quiet=args.quiet)
-        seen.update(lyapunov=(cfg.lyapunov_projection, cfg.lyapunov_alive))
-        shutil.copy(demo.embedded_model_path(), args.out)
+    def fake_train_and_report(req, **kwargs):
+        job = training.run.prepare(req)
+        seen.update(dataset=job.ds.name, seed=req.seed, out=req.out, quiet=req.quiet)
+        seen.update(lyapunov=(job.cfg.lyapunov_projection, job.cfg.lyapunov_alive))
+        shutil.copy(demo.embedded_model_path(), req.out)
         return 0
 
-    monkeypatch.setattr(training.commands, "run_train", fake_run_train)
+    monkeypatch.setattr(snmode_drake.cli.train, "train_and_report", fake_train_and_report)
     out = tmp_path / "trained"
     argv = ["demo", "--train", "--out", str(out), "--seed", "3", "--perturbed", "0"]
     rc = main([*argv, "--duration", "1", "--sweep-starts", "0", "--no-record"])

@@ -87,7 +87,7 @@ def test_set_changes_the_config_over_the_file_and_is_recorded(files, tmp_path, c
 
 
 def test_init_fine_tunes_a_model_and_records_what_it_started_from(files, tmp_path, capsys):
-    from training.commands import file_sha256
+    from training.run import file_sha256
 
     data, cfg = files
     first = tmp_path / "first.npz"
@@ -187,7 +187,7 @@ def test_the_model_file_keeps_the_learning_curves_and_eval_draws_them(files, tmp
 
 
 def test_training_curves_keep_a_mean_loss_and_the_best_rmse_per_stretch():
-    from training.commands import training_curves
+    from training.run import training_curves
 
     history = [{"stage": "tangent", "step": k, "loss": float(k)} for k in range(1000)]
     history += [
@@ -362,7 +362,7 @@ def test_an_existing_file_is_replaced_only_with_force_and_never_by_an_interrupte
 
 
 def test_sigterm_as_interrupt_outside_the_main_thread_changes_nothing(sigterm_guard):
-    from training.commands import sigterm_as_interrupt
+    from snmode_drake.scripting import sigterm_as_interrupt
 
     seen = []
 
