@@ -25,7 +25,7 @@ first, because this package never imports torch):
    converged and the task's count over the converged rollouts from a clear start.
 4. Files in ``--out DIR`` (created): ``rollouts.csv`` (the table, `write_csv`),
    ``rollouts.png`` (errors against time for every rollout, `plot_rollouts`),
-   ``recording.html`` (the nominal motion recorded by `diagrams.commands.record_html`, as
+   ``recording.html`` (the nominal motion recorded by `diagrams.recording.record_html`, as
    ``snmode record`` writes it; not with ``--no-record``), ``recording.png`` (with
    ``--screenshot``: headless Chromium, skipped with a message when none is installed) and
    ``sweep.png`` (the level (a) field sweep of `snmode_drake.sweep`: the learned field alone
@@ -396,7 +396,7 @@ def run_demo(args: argparse.Namespace) -> int:
     ``model`` (file or None: the embedded one), ``perturbed``, ``seed``, ``duration``,
     ``sweep_starts``, ``no_record``, ``screenshot``; optional ``progress`` (default True) and
     ``force`` (default False: a folder holding any of `FILES` is refused, exit 2)."""
-    from diagrams.commands import find_chromium, record_html, screenshot
+    from diagrams.recording import find_chromium, record_html, screenshot
     from snmode_drake.runtime import load_model
 
     t0 = time.perf_counter()

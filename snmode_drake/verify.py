@@ -23,9 +23,7 @@ locus). A wrong gradient, i.e. an f that does not decrease V, fails both.
 
 from __future__ import annotations
 
-import json
 import math
-import sys
 
 import numpy as np
 from tqdm import tqdm
@@ -197,31 +195,3 @@ def format_report(r: dict) -> str:
     if r["variant"] == "manek_kolter":
         lines.append("(a Manek-Kolter model: its base field is not pinned at x_e)")
     return "\n".join(lines)
-
-
-def run_verify(args) -> int:
-    from snmode_drake.modelfile import ModelFileError
-    from snmode_drake.runtime import load_model
-
-    if not 1 <= args.points <= MAX_POINTS:
-        print(
-            f"snmode verify: --points must be in 1..{MAX_POINTS:,} (about 150 bytes of memory "
-            f"each), got {args.points}",
-            file=sys.stderr,
-        )
-        return 2
-    try:
-        model = load_model(args.model, allow_unstable=True)
-    except (FileNotFoundError, ModelFileError) as e:
-        print(f"snmode verify: {e}", file=sys.stderr)
-        return 2
-    report = verify(
-        model,
-        points=args.points,
-        seed=args.seed,
-        box=args.box,
-        spd_radius=args.spd_radius,
-        progress=not args.json,
-    )
-    print(json.dumps(report, indent=1) if args.json else format_report(report))
-    return 0 if report["passed"] else 1

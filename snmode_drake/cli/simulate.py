@@ -3,17 +3,63 @@
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
 
 from snmode_drake.cli.common import FORCE_HELP, RECORD_DURATION, SIMULATE_DURATION, add_payload
 
 
+def _check_out(path, suffix: str, option: str, force: bool) -> None:
+    """`snmode_drake.fileio.check_output` of ``option``'s ``path`` with its ``suffix``."""
+    from snmode_drake.fileio import check_output
+
+    check_output(path, option, suffixes=(suffix,), force=force)
+
+
 def _run_simulate(args: argparse.Namespace) -> int:
+    """One closed-loop rollout (`diagrams.rollout.simulate_rollout`) from a perturbed start:
+    the final errors, convergence time, V's largest rise and the joint-limit margins (or JSON),
+    and with ``--plot`` its logs. 0 converged, 1 not (or stopped), 2 bad input."""
     try:
-        from diagrams.commands import run_simulate
+        from diagrams.rollout import simulate_rollout
+        from diagrams.rollout_report import plot_rollout, rollout_text
     except ImportError as e:  # drake missing
         print(f"snmode simulate: needs the drake extra ({e}); pip install 'snmode-drake[drake]'")
         return 2
-    return run_simulate(args)
+    perturb_pose = tuple(args.perturb_pose) if args.perturb_pose is not None else (0.0, 0.0)
+    payload = args.payload or 0.0
+    try:
+        if args.plot is not None:
+            _check_out(args.plot, ".png", "--plot", args.force)
+        result = simulate_rollout(
+            args.model,
+            duration=args.duration,
+            seed=args.seed,
+            perturb_joints=args.perturb_joints,
+            perturb_pose=perturb_pose,
+            scene=args.scene,
+            payload=payload,
+        )
+    except (ValueError, RuntimeError) as e:
+        print(f"snmode simulate: {e}", file=sys.stderr)
+        return 2
+    report = {"model": str(args.model), "scene": args.scene, "seed": args.seed}
+    if payload:
+        report["payload_kg"] = payload
+    report.update(result.summary())
+    if args.plot is not None:
+        try:
+            plot_rollout(result, args.plot, title=f"{Path(args.model).name} ({args.scene})")
+        except (OSError, ValueError) as e:
+            print(f"snmode simulate: --plot: {e}", file=sys.stderr)
+            return 2
+        report["plot"] = str(args.plot)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(rollout_text(result, report))
+    return 0 if result.converged else 1
 
 
 def _add_simulate(subparsers: argparse._SubParsersAction) -> None:
@@ -71,12 +117,44 @@ def _add_simulate(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run_record(args: argparse.Namespace) -> int:
+    """The shelving motion recorded into one HTML file (`diagrams.recording.record_html`), and
+    with ``--screenshot`` a picture of it (skipped with a message without Chromium). 0, or 2 on
+    bad input or a failed write."""
     try:
-        from diagrams.commands import run_record
+        from diagrams import recording
     except ImportError as e:  # drake missing
         print(f"snmode record: needs the drake extra ({e}); pip install 'snmode-drake[drake]'")
         return 2
-    return run_record(args)
+    try:
+        _check_out(args.out, ".html", "--out", args.force)
+        if args.screenshot is not None:
+            _check_out(args.screenshot, ".png", "--screenshot", args.force)
+        info = recording.record_html(args.model, args.out, duration=args.duration)
+    except (ValueError, RuntimeError, OSError) as e:
+        print(f"snmode record: {e}", file=sys.stderr)
+        return 2
+    result = info["result"]
+    print(
+        f"wrote {args.out} ({info['bytes'] / 2**20:.1f} MiB, {result.simulated:g} s of motion, "
+        f"{result.status}: final error {1e3 * result.final_position_error:.2f} mm, "
+        f"{result.final_orientation_error:.2f} deg)"
+    )
+    if args.screenshot is not None:
+        chromium = recording.find_chromium()
+        if chromium is None:
+            print(
+                "snmode record: --screenshot skipped: no Chromium found (install the Debian "
+                f"package chromium, or set {recording.CHROMIUM_ENV} to a Chromium binary)",
+                file=sys.stderr,
+            )
+            return 0
+        try:
+            recording.screenshot(args.out, args.screenshot, chromium=chromium)
+        except (RuntimeError, OSError) as e:
+            print(f"snmode record: --screenshot: {e}", file=sys.stderr)
+            return 2
+        print(f"wrote {args.screenshot}")
+    return 0
 
 
 def _add_record(subparsers: argparse._SubParsersAction) -> None:

@@ -3,12 +3,37 @@
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 
 
 def _run_verify(args: argparse.Namespace) -> int:
-    from snmode_drake.verify import run_verify
+    from snmode_drake.modelfile import ModelFileError
+    from snmode_drake.runtime import load_model
+    from snmode_drake.verify import MAX_POINTS, format_report, verify
 
-    return run_verify(args)
+    if not 1 <= args.points <= MAX_POINTS:
+        print(
+            f"snmode verify: --points must be in 1..{MAX_POINTS:,} (about 150 bytes of memory "
+            f"each), got {args.points}",
+            file=sys.stderr,
+        )
+        return 2
+    try:
+        model = load_model(args.model, allow_unstable=True)
+    except (FileNotFoundError, ModelFileError) as e:
+        print(f"snmode verify: {e}", file=sys.stderr)
+        return 2
+    report = verify(
+        model,
+        points=args.points,
+        seed=args.seed,
+        box=args.box,
+        spd_radius=args.spd_radius,
+        progress=not args.json,
+    )
+    print(json.dumps(report, indent=1) if args.json else format_report(report))
+    return 0 if report["passed"] else 1
 
 
 def _add_verify(subparsers: argparse._SubParsersAction) -> None:

@@ -1,9 +1,8 @@
-"""The handlers of ``snmode simulate`` and ``snmode record`` (diagrams/commands.py), called with
-the namespaces their argparse registration makes."""
+"""``snmode simulate`` and ``snmode record`` (snmode_drake/cli/simulate.py) through the CLI, and
+the recording's pieces (diagrams/recording.py)."""
 
 from __future__ import annotations
 
-import argparse
 import base64
 import json
 import re
@@ -16,7 +15,8 @@ pytest.importorskip("torch")
 
 from loop_models import make_models, save_model  # noqa: E402
 
-from diagrams.commands import find_chromium, run_record, run_simulate, screenshot  # noqa: E402
+from diagrams.recording import find_chromium, screenshot  # noqa: E402
+from snmode_drake.cli import main  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -29,25 +29,29 @@ def panda_cache_env(panda_cache_root, monkeypatch):
     monkeypatch.setenv("SNMODE_CACHE", str(panda_cache_root))
 
 
-def simulate_args(model, **kw):
-    args = dict(
-        model=str(model),
-        perturb_joints=0.0,
-        perturb_pose=None,
-        duration=2.5,
-        seed=0,
-        scene="empty",
-        plot=None,
-        json=False,
-    )
-    args.update(kw)
-    return argparse.Namespace(**args)
+def simulate(model, *, perturb_joints=0.0, perturb_pose=None, duration=2.5, **kw) -> int:
+    """``snmode simulate MODEL`` with these options (``plot``, ``scene``, ``payload``, ``json``)."""
+    argv = ["simulate", str(model), "--perturb-joints", str(perturb_joints)]
+    argv += ["--duration", str(duration), "--scene", kw.pop("scene", "empty")]
+    if perturb_pose is not None:
+        argv += ["--perturb-pose", *map(str, perturb_pose)]
+    for key, value in kw.items():
+        argv += [f"--{key}"] if value is True else [f"--{key}", str(value)]
+    try:
+        return main(argv)
+    except SystemExit as e:  # argparse's refusal of an option
+        return e.code
+
+
+def record(model, out, *, duration, screenshot=None) -> int:
+    argv = ["record", str(model), "--out", str(out), "--duration", str(duration)]
+    return main(argv + (["--screenshot", str(screenshot)] if screenshot else []))
 
 
 def test_simulate_prints_the_figures_and_plots(models, tmp_path, capsys):
     """A model without demos starts at the ready pose; the goal is near it (Q_GOAL)."""
     plot = tmp_path / "rollout.png"
-    rc = run_simulate(simulate_args(models["R3xS3"], perturb_pose=[0.01, 3.0], plot=str(plot)))
+    rc = simulate(models["R3xS3"], perturb_pose=[0.01, 3.0], plot=plot)
     out = capsys.readouterr().out
     assert rc == 0, out
     for text in (
@@ -64,7 +68,7 @@ def test_simulate_prints_the_figures_and_plots(models, tmp_path, capsys):
 
 
 def test_simulate_json(models, capsys):
-    rc = run_simulate(simulate_args(models["R3xS3"], perturb_joints=0.05, duration=0.5, json=True))
+    rc = simulate(models["R3xS3"], perturb_joints=0.05, duration=0.5, json=True)
     report = json.loads(capsys.readouterr().out)
     assert rc == 1 and report["status"] == "not converged"  # 0.5 s is too short
     assert report["seed"] == 0 and len(report["joint_margins_rad"]) == 7
@@ -79,16 +83,18 @@ def test_simulate_json(models, capsys):
         ("R3", {}, "manifold is 'R3'"),
         ("far", {}, "out of the Panda's reach"),
         ("R3xS3", {"plot": "/nonexistent/folder/x.png"}, "does not exist"),
-        ("R3xS3", {"scene": "moon"}, "scene"),
+        ("R3xS3", {"scene": "moon"}, "argument --scene: invalid choice: 'moon'"),
         ("R3xS3", {"payload": 5.0}, "rated payload"),
         ("R3xS3", {"payload": -0.5}, "payload must be a mass"),
     ],
 )
 def test_simulate_bad_input_exits_2_with_a_message(models, tmp_path, capsys, which, kw, match):
     model = tmp_path / "missing.npz" if which == "missing" else models[which]
-    assert run_simulate(simulate_args(model, **kw)) == 2
+    assert simulate(model, **kw) == 2
     err = capsys.readouterr().err
-    assert err.startswith("snmode simulate: ") and match in err
+    # argparse's own refusals come after its usage line
+    first = err.splitlines()[-1] if err.startswith("usage:") else err
+    assert first.startswith("snmode simulate: ") and match in first
 
 
 @pytest.fixture(scope="module")
@@ -104,10 +110,7 @@ def shelving_model(tmp_path_factory):
 
 def test_record_writes_one_self_contained_html(shelving_model, tmp_path, capsys):
     out = tmp_path / "shelving.html"
-    args = argparse.Namespace(
-        model=str(shelving_model), out=str(out), screenshot=None, duration=1.0
-    )
-    assert run_record(args) == 0
+    assert record(shelving_model, out, duration=1.0) == 0
     assert f"wrote {out}" in capsys.readouterr().out
     html = out.read_text(encoding="utf-8")
     assert len(html) > 1_000_000  # meshes and the animation are inside
@@ -122,10 +125,7 @@ def test_record_writes_one_self_contained_html(shelving_model, tmp_path, capsys)
 
 
 def test_record_bad_output_exits_2(shelving_model, tmp_path, capsys):
-    args = argparse.Namespace(
-        model=str(shelving_model), out=str(tmp_path / "x.txt"), screenshot=None, duration=1.0
-    )
-    assert run_record(args) == 2
+    assert record(shelving_model, tmp_path / "x.txt", duration=1.0) == 2
     assert "give a .html file name" in capsys.readouterr().err
 
 
@@ -138,10 +138,7 @@ def test_record_plays_in_headless_chromium_and_shows_the_robot_move(shelving_mod
     import numpy as np
 
     out, png = tmp_path / "s.html", tmp_path / "s.png"
-    args = argparse.Namespace(
-        model=str(shelving_model), out=str(out), screenshot=str(png), duration=4.0
-    )
-    assert run_record(args) == 0
+    assert record(shelving_model, out, duration=4.0, screenshot=png) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     frames = []
     for at_ms in (300, 4000):
@@ -156,11 +153,8 @@ def test_record_plays_in_headless_chromium_and_shows_the_robot_move(shelving_mod
 
 
 def test_record_without_chromium_says_so_and_skips(shelving_model, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("diagrams.commands.find_chromium", lambda: None)
+    monkeypatch.setattr("diagrams.recording.find_chromium", lambda: None)
     out, png = tmp_path / "n.html", tmp_path / "n.png"
-    args = argparse.Namespace(
-        model=str(shelving_model), out=str(out), screenshot=str(png), duration=0.3
-    )
-    assert run_record(args) == 0
+    assert record(shelving_model, out, duration=0.3, screenshot=png) == 0
     assert "--screenshot skipped: no Chromium found" in capsys.readouterr().err
     assert out.is_file() and not png.exists()
