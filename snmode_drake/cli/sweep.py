@@ -13,7 +13,7 @@ from snmode_drake.cli.common import FORCE_HELP, add_payload
 def _run_sweep(args: argparse.Namespace) -> int:
     if args.level == "robot":
         try:
-            from diagrams.sweep_command import run_sweep_robot
+            from snmode_drake.cli.sweep_robot import run_sweep_robot
         except ImportError as e:  # drake missing
             print(f"snmode sweep: --level robot needs the drake extra ({e})")
             return 2

@@ -34,7 +34,7 @@ from diagrams.sweep import (  # noqa: E402
     summarize,
     write_csv,
 )
-from diagrams.sweep_command import run_sweep_robot  # noqa: E402
+from snmode_drake.cli.sweep_robot import run_sweep_robot  # noqa: E402
 
 #: small perturbations and short runs: the untrained test model converges in ~1.5 s
 SMALL = {"joint_range": 0.05, "pose_range": (0.02, 5.0), "duration": 3.0}

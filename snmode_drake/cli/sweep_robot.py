@@ -1,5 +1,5 @@
-"""``snmode sweep --level robot``: the command's handler over `diagrams.sweep` (parse
-nothing; the CLI's parser hands it its arguments)."""
+"""``snmode sweep --level robot``: the command's handler over `diagrams.sweep` (the CLI's parser
+hands it its arguments). Imported only when that level is asked for: it needs drake."""
 
 from __future__ import annotations
 
