@@ -45,7 +45,6 @@ for the default sweep (`SWEEP_STARTS` starts, at most `SWEEP_MAX_STEPS` steps ea
 
 from __future__ import annotations
 
-import argparse
 import csv
 import importlib.resources
 import math
@@ -391,21 +390,37 @@ def _sweep(model, path, *, starts: int, seed: int, progress: bool):
     return report
 
 
-def run_demo(args: argparse.Namespace) -> int:
-    """The handler of ``snmode demo`` (module docstring). ``args``: ``out`` (folder or None),
-    ``model`` (file or None: the embedded one), ``perturbed``, ``seed``, ``duration``,
-    ``sweep_starts``, ``no_record``, ``screenshot``; optional ``progress`` (default True) and
-    ``force`` (default False: a folder holding any of `FILES` is refused, exit 2)."""
-    from diagrams.recording import find_chromium, record_html, screenshot
+def run_demo(
+    *,
+    out=None,
+    model=None,
+    perturbed: int = PERTURBED,
+    seed: int = 0,
+    duration: float = DURATION,
+    sweep_starts: int = SWEEP_STARTS,
+    record: bool = True,
+    screenshot: bool = False,
+    payload: float = 0.0,
+    progress: bool = True,
+    force: bool = False,
+) -> int:
+    """The job of ``snmode demo`` (module docstring), printing as it goes; the exit status.
+
+    ``out`` the folder to write (None: `DEFAULT_OUT`), refused (2) when it holds any of
+    `FILES` unless ``force``; ``model`` a model file (None: the embedded one); ``perturbed``
+    rollouts beside the nominal one, drawn with ``seed``; ``duration`` seconds each;
+    ``sweep_starts`` starts of the field sweep (0: none); ``record`` the Meshcat recording, and
+    with ``screenshot`` its picture; ``payload`` kg at the hand, unknown to the controller.
+    0 when every reachable rollout converged, 1 otherwise, 2 on bad input."""
+    from diagrams import recording
     from snmode_drake.runtime import load_model
 
     t0 = time.perf_counter()
-    progress = getattr(args, "progress", True)
-    out = Path(args.out if args.out is not None else DEFAULT_OUT)
-    duration = float(getattr(args, "duration", DURATION))
-    sweep_starts = int(getattr(args, "sweep_starts", SWEEP_STARTS))
-    embedded = args.model is None
-    model_path = embedded_model_path() if embedded else Path(args.model)
+    out = Path(out if out is not None else DEFAULT_OUT)
+    duration = float(duration)
+    sweep_starts = int(sweep_starts)
+    embedded = model is None
+    model_path = embedded_model_path() if embedded else Path(model)
 
     def fail(msg: str) -> int:
         print(f"snmode demo: {msg}", file=sys.stderr)
@@ -418,7 +433,7 @@ def run_demo(args: argparse.Namespace) -> int:
         )
     if out.exists() and not out.is_dir():
         return fail(f"--out {out}: is a file, not a folder")
-    refused = refuse_earlier(out, getattr(args, "force", False))
+    refused = refuse_earlier(out, force)
     if refused:
         return fail(refused)
     if not (math.isfinite(duration) and duration > 0):
@@ -426,7 +441,7 @@ def run_demo(args: argparse.Namespace) -> int:
     if sweep_starts < 0:
         return fail(f"--sweep-starts must be >= 0, got {sweep_starts}")
     try:
-        perts = perturbations(args.perturbed, args.seed)
+        perts = perturbations(perturbed, seed)
         model = load_model(model_path)
     except (ValueError, OSError) as e:
         return fail(str(e))
@@ -438,7 +453,7 @@ def run_demo(args: argparse.Namespace) -> int:
 
     from diagrams.scenario import check_payload
 
-    payload = getattr(args, "payload", None) or 0.0
+    payload = payload or 0.0
     try:
         check_payload(payload)
     except ValueError as e:
@@ -451,7 +466,7 @@ def run_demo(args: argparse.Namespace) -> int:
     print(
         f"{len(perts)} rollout{'s' * (len(perts) > 1)} of {duration:g} s in the shelving scene: "
         f"the nominal start (the first demonstration's) and {len(perts) - 1} perturbed "
-        f"(seed {args.seed})",
+        f"(seed {seed})",
         flush=True,
     )
     try:
@@ -477,24 +492,24 @@ def run_demo(args: argparse.Namespace) -> int:
     plot_rollouts(rows, out / FILES["plot"], title=f"{model_path.name}: {len(rows)} rollouts")
     written.append(out / FILES["plot"])
 
-    if not args.no_record:
+    if record:
         html = out / FILES["recording"]
         print(f"recording the nominal motion ({RECORD_DURATION:g} s) ...", flush=True)
-        info = record_html(model, html, duration=RECORD_DURATION, q0=q_nominal)
+        info = recording.record_html(model, html, duration=RECORD_DURATION, q0=q_nominal)
         written.append(html)
         print(f"  {html}: {info['bytes'] / 2**20:.1f} MiB, open it in a browser", flush=True)
-        if args.screenshot:
-            chromium = find_chromium()
+        if screenshot:
+            chromium = recording.find_chromium()
             png = out / FILES["screenshot"]
             if chromium is None:
                 print("  --screenshot skipped: no Chromium found (Debian package chromium)")
             else:
                 try:
-                    screenshot(html, png, chromium=chromium)
+                    recording.screenshot(html, png, chromium=chromium)
                     written.append(png)
                 except (RuntimeError, OSError) as e:
                     print(f"  --screenshot failed: {e}", file=sys.stderr)
-    elif args.screenshot:
+    elif screenshot:
         print("--screenshot skipped: nothing recorded (--no-record)")
 
     if sweep_starts > 0:
@@ -503,7 +518,7 @@ def run_demo(args: argparse.Namespace) -> int:
             flush=True,
         )
         report = _sweep(
-            model, out / FILES["sweep"], starts=sweep_starts, seed=args.seed, progress=progress
+            model, out / FILES["sweep"], starts=sweep_starts, seed=seed, progress=progress
         )
         s = report.summary()
         frac = s["convergence fraction"]

@@ -12,7 +12,6 @@ Drake nor any data.
 
 from __future__ import annotations
 
-import argparse
 import os
 import tempfile
 import time
@@ -58,29 +57,41 @@ def synthetic_demos(
     return np.moveaxis(demos, 0, 1), t
 
 
-def run_demo(args: argparse.Namespace) -> int:
-    if args.steps < 0 or args.points < 1:
+def run_demo(
+    *,
+    manifold: str = "S3",
+    steps: int = 300,
+    points: int = 10_000,
+    seed: int = 0,
+    out: str | None = None,
+    force: bool = False,
+) -> int:
+    """The synthetic demo (module docstring), printing as it goes: fit an sNMODE on
+    ``manifold`` to synthetic spirals for ``steps`` steps, write it to ``out`` (a ``.npz``,
+    refused when it exists unless ``force``; None: a temporary file) and check its certificate
+    at ``points`` points. 0 when it holds, 1 when not, 2 on bad input."""
+    if steps < 0 or points < 1:
         return bad_input("snmode demo: --steps must be >= 0 and --points >= 1")
-    if args.out:
+    if out:
         from snmode_drake.fileio import check_output
 
         try:  # before the fitting, which takes a minute
-            check_output(args.out, "--out", suffixes=(".npz",), force=getattr(args, "force", False))
+            check_output(out, "--out", suffixes=(".npz",), force=force)
         except ValueError as e:
             return bad_input(f"snmode demo: {e}")
     try:
-        m = get_manifold(args.manifold)
+        m = get_manifold(manifold)
     except ValueError as e:
         return bad_input(f"snmode demo: {e}")
-    torch.manual_seed(args.seed)
-    x_e = m.random_point(rng=args.seed + 1, scale=0.5)
-    demos, t = synthetic_demos(m, x_e, seed=args.seed)
+    torch.manual_seed(seed)
+    x_e = m.random_point(rng=seed + 1, scale=0.5)
+    demos, t = synthetic_demos(m, x_e, seed=seed)
     print(
         f"snmode demo on {m.name}: {demos.shape[0]} synthetic demonstrations x "
         f"{demos.shape[1]} samples over {t[-1]:.1f} s, goal x_e fixed by construction"
     )
 
-    model = SNMODE(m, x_e, SNMODEConfig(), seed=args.seed)
+    model = SNMODE(m, x_e, SNMODEConfig(), seed=seed)
     # Tangent targets u_i = log_{x_i}(x_{i+1}) / dt (paper, stage 1a), fitted through f itself.
     dt = float(t[1] - t[0])
     xs = torch.tensor(demos[:, :-1].reshape(-1, *m.point_shape))
@@ -88,11 +99,11 @@ def run_demo(args: argparse.Namespace) -> int:
     opt = torch.optim.AdamW(model.parameters(), lr=5e-3, weight_decay=1e-4)
     t0 = time.perf_counter()
     with tqdm(
-        range(args.steps),
+        range(steps),
         desc="fit f to demo tangents",
         unit="step",
         mininterval=0.5,
-        disable=args.steps == 0,
+        disable=steps == 0,
     ) as bar:
         for _ in bar:
             opt.zero_grad()
@@ -109,7 +120,7 @@ def run_demo(args: argparse.Namespace) -> int:
     err = m.dist(sol, demos)
     rmse = float(np.sqrt(np.mean(err**2)))
     scale = float(np.mean(m.dist(demos, np.broadcast_to(x_e, demos.shape))))
-    print(f"fitted in {fit_s:.1f} s ({args.steps} steps)")
+    print(f"fitted in {fit_s:.1f} s ({steps} steps)")
     print(
         f"solution RMSE vs demonstrations (manifold distance, same grid): {rmse:.4f} "
         f"(mean distance to goal {scale:.3f}; relative {rmse / scale:.3f})"
@@ -119,15 +130,15 @@ def run_demo(args: argparse.Namespace) -> int:
     provenance = {
         "dataset": "snmode demo (synthetic spirals)",
         "solver": "tangent fit",
-        "seed": args.seed,
-        "steps": args.steps,
-        "final_loss": float(loss.item()) if args.steps else None,
+        "seed": seed,
+        "steps": steps,
+        "final_loss": float(loss.item()) if steps else None,
     }
     with tempfile.TemporaryDirectory() as tmp:
-        path = args.out or os.path.join(tmp, "demo.npz")
+        path = out or os.path.join(tmp, "demo.npz")
         model.save(path, demos=demos, demo_times=t, provenance=provenance)
-        report = verify(load_model(path), points=args.points, seed=args.seed)
+        report = verify(load_model(path), points=points, seed=seed)
     print(format_report(report))
-    if args.out:
-        print(f"model written to {args.out}  (check it again: snmode verify {args.out})")
+    if out:
+        print(f"model written to {out}  (check it again: snmode verify {out})")
     return 0 if report["passed"] else 1

@@ -25,7 +25,14 @@ def _run_demo(args: argparse.Namespace) -> int:
             return bad_input(f"snmode demo: {', '.join(bad)}: not options of --synthetic")
         from snmode_drake.demo import run_demo
 
-        return run_demo(args)
+        return run_demo(
+            manifold=args.manifold,
+            steps=args.steps,
+            points=args.points,
+            seed=args.seed,
+            out=args.out,
+            force=args.force,
+        )
     bad = getattr(args, "synthetic_options", [])
     if bad:
         return bad_input(
@@ -79,7 +86,18 @@ def _run_demo(args: argparse.Namespace) -> int:
         if rc != 0:
             return rc
         args.model = req.out
-    return run_demo(args)
+    return run_demo(
+        out=args.out,
+        model=args.model,
+        perturbed=args.perturbed,
+        seed=args.seed,
+        duration=args.duration,
+        sweep_starts=args.sweep_starts,
+        record=not args.no_record,
+        screenshot=args.screenshot,
+        payload=args.payload or 0.0,
+        force=args.force,
+    )
 
 
 def _add_demo(subparsers: argparse._SubParsersAction) -> None:
