@@ -77,7 +77,6 @@ so far is written, and the trial that was running is marked failed, so that a st
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -250,39 +249,71 @@ def _positive(name: str, value, integer: bool = False) -> None:
         raise ValueError(f"{name}: must be a positive {kind}, got {value}")
 
 
-def prepare_tune(args: argparse.Namespace) -> TuneJob:
+@dataclasses.dataclass(frozen=True)
+class TuneRequest:
+    """What to tune: the arguments of ``snmode tune`` (its ``--help`` says each one).
+
+    ``dataset`` (with ``root`` / ``manifold`` as for training), ``config`` the base config
+    (a file or ``spec:NAME``) with ``sets`` over it, ``solver`` / ``method`` over those;
+    ``trials`` to run (0: only write what the study holds), ``timeout`` seconds for all of
+    them and ``max_time`` for each; ``seed`` the training seed, ``sampler_seed`` TPE's (None:
+    ``seed``); ``study`` its name and ``storage`` an Optuna RDB URL (None: SQLite beside
+    ``out``); ``out`` the best config's YAML and ``record`` its JSON record (None: beside
+    ``out``), replaced only when they are this study's own or with ``force``.
+    """
+
+    dataset: str
+    trials: int
+    config: str | None = None
+    sets: tuple[str, ...] = ()
+    solver: str | None = None
+    method: str | None = None
+    max_time: float | None = None
+    timeout: float | None = None
+    seed: int = 0
+    sampler_seed: int | None = None
+    study: str | None = None
+    storage: str | None = None
+    out: str | None = None
+    record: str | None = None
+    force: bool = False
+    root: str | None = None
+    manifold: str | None = None
+
+
+def prepare_tune(req: TuneRequest) -> TuneJob:
     """Check the command line and build the `TuneJob`; ValueError (ConfigError) naming the
     problem on bad input."""
     from snmode_drake.evaluate import load_dataset
     from training.config import resolve_config
     from training.trainer import Trainer
 
-    if args.trials < 0:  # 0: write what the study holds, run nothing
-        raise ValueError(f"--trials: must be a positive integer or 0, got {args.trials}")
-    for flag, value in (("--timeout", args.timeout), ("--max-time-per-trial", args.max_time)):
+    if req.trials < 0:  # 0: write what the study holds, run nothing
+        raise ValueError(f"--trials: must be a positive integer or 0, got {req.trials}")
+    for flag, value in (("--timeout", req.timeout), ("--max-time-per-trial", req.max_time)):
         if value is not None:
             _positive(flag, value)
-    if args.out is not None:
-        _check_suffix("--out", args.out, (".yaml", ".yml"), "the best training config")
-    record = args.record
+    if req.out is not None:
+        _check_suffix("--out", req.out, (".yaml", ".yml"), "the best training config")
+    record = req.record
     if record is not None:
         _check_suffix("--record", record, (".json",), "the study's record")
-    ds = load_dataset(args.dataset, args.root, args.manifold)
-    sets = tuple(getattr(args, "set", None) or ())
-    base = resolve_config(args.config, ds.manifold, sets)
-    changes = {k: v for k, v in (("solver", args.solver), ("method", args.method)) if v}
+    ds = load_dataset(req.dataset, req.root, req.manifold)
+    sets = req.sets
+    base = resolve_config(req.config, ds.manifold, sets)
+    changes = {k: v for k, v in (("solver", req.solver), ("method", req.method)) if v}
     base = base.replace(**changes) if changes else base
-    Trainer(ds, base, seed=args.seed, progress=False)  # the data suit the base config
-    study_name = args.study or f"{_slug(ds.name)}-{base.solver}"
-    out = Path(args.out) if args.out is not None else Path(f"{_slug(study_name)}.yaml")
+    Trainer(ds, base, seed=req.seed, progress=False)  # the data suit the base config
+    study_name = req.study or f"{_slug(ds.name)}-{base.solver}"
+    out = Path(req.out) if req.out is not None else Path(f"{_slug(study_name)}.yaml")
     sidecar = Path(record) if record is not None else out.with_suffix(".tune.json")
     # a study run again (more trials, the same storage) rewrites its own config and record;
     # any other existing file only with --force
     own = _records_study(sidecar, study_name)
-    force = own or bool(getattr(args, "force", False))
+    force = own or req.force
     check_output(str(out), "--out", force=force)
     check_output(str(sidecar), "--record", force=force)
-    storage = args.storage or f"sqlite:///{out.with_suffix('.db').resolve()}"
+    storage = req.storage or f"sqlite:///{out.with_suffix('.db').resolve()}"
     return TuneJob(
         dataset=ds,
         base=base,
@@ -290,27 +321,27 @@ def prepare_tune(args: argparse.Namespace) -> TuneJob:
         sidecar=sidecar,
         storage=storage,
         study_name=study_name,
-        trials=args.trials,
-        timeout=args.timeout,
-        max_time_per_trial=args.max_time,
-        seed=args.seed,
-        sampler_seed=args.seed if args.sampler_seed is None else args.sampler_seed,
+        trials=req.trials,
+        timeout=req.timeout,
+        max_time_per_trial=req.max_time,
+        seed=req.seed,
+        sampler_seed=req.seed if req.sampler_seed is None else req.sampler_seed,
         max_shot=max_shot_length(ds.n_samples, for_dataset(base, ds).stride),
-        command=_command(args),
-        base_path=args.config,
+        command=_command(req),
+        base_path=req.config,
         base_sets=sets,
         train_command=shlex.join(
             [
                 "snmode",
                 "train",
                 "--dataset",
-                args.dataset,
-                *(["--root", args.root] if args.root else []),
-                *(["--manifold", args.manifold] if args.manifold else []),
+                req.dataset,
+                *(["--root", req.root] if req.root else []),
+                *(["--manifold", req.manifold] if req.manifold else []),
                 "--config",
                 str(out),
                 "--seed",
-                str(args.seed),
+                str(req.seed),
                 "--out",
                 "MODEL.npz",
             ]
@@ -332,27 +363,27 @@ def _records_study(sidecar: Path, study_name: str) -> bool:
         return False
 
 
-def _command(args: argparse.Namespace) -> str:
+def _command(req: TuneRequest) -> str:
     if sys.argv[1:2] == ["tune"]:
         return shlex.join(["snmode", *sys.argv[1:]])
-    parts = ["snmode", "tune", "--dataset", args.dataset, "--trials", str(args.trials)]
+    parts = ["snmode", "tune", "--dataset", req.dataset, "--trials", str(req.trials)]
     for flag, value in (
-        ("--storage", args.storage),
-        ("--study", args.study),
-        ("--solver", args.solver),
-        ("--method", args.method),
-        ("--config", args.config),
-        ("--max-time-per-trial", args.max_time),
-        ("--seed", args.seed),
-        ("--sampler-seed", args.sampler_seed),
-        ("--timeout", args.timeout),
-        ("--out", args.out),
-        ("--root", args.root),
-        ("--manifold", args.manifold),
+        ("--storage", req.storage),
+        ("--study", req.study),
+        ("--solver", req.solver),
+        ("--method", req.method),
+        ("--config", req.config),
+        ("--max-time-per-trial", req.max_time),
+        ("--seed", req.seed),
+        ("--sampler-seed", req.sampler_seed),
+        ("--timeout", req.timeout),
+        ("--out", req.out),
+        ("--root", req.root),
+        ("--manifold", req.manifold),
     ):
         if value is not None:
             parts += [flag, str(value)]
-    for item in getattr(args, "set", None) or []:
+    for item in req.sets:
         parts += ["--set", item]
     return shlex.join(parts)
 
@@ -649,19 +680,19 @@ def _fmt(v) -> str:
     return "-" if v is None else str(v)
 
 
-def run_tune(args: argparse.Namespace) -> int:
+def run_tune(req: TuneRequest) -> int:
     """The ``snmode tune`` handler (see the module docstring); returns the exit status."""
     verbosity = optuna.logging.get_verbosity()
     optuna.logging.set_verbosity(optuna.logging.ERROR)  # our own line per trial instead
     try:
-        return _run(args)
+        return _run(req)
     finally:
         optuna.logging.set_verbosity(verbosity)
 
 
-def _run(args: argparse.Namespace) -> int:
+def _run(req: TuneRequest) -> int:
     try:
-        job = prepare_tune(args)
+        job = prepare_tune(req)
         study = open_study(job)
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"snmode tune: {e}", file=sys.stderr)
