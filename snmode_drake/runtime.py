@@ -16,6 +16,7 @@ import os
 
 import numpy as np
 
+from snmode_drake import single_point
 from snmode_drake.backend import get_ops
 from snmode_drake.field import component_kinds, stable_field_forward
 from snmode_drake.manifolds import SPD, Manifold, Product, Sphere, get_manifold
@@ -71,9 +72,8 @@ def _softplus(x):
     return get_ops(x).softplus(x)
 
 
-#: the message of the ValueError `Model.f_single` raises for a non-finite input (the compiled
-#: kernel in `snmode_drake.fast` raises the same)
-NON_FINITE_MESSAGE = "x: contains non-finite values (nan or inf)"
+#: the message of the ValueError `Model.f_single` raises for a non-finite input (on every path)
+NON_FINITE_MESSAGE = single_point.NON_FINITE_MESSAGE
 
 
 def _check_finite(x: np.ndarray) -> None:
@@ -162,13 +162,12 @@ class Model:
             math.sqrt(float(np.finfo(np.float64).tiny)),
         )
         self._xe_flat = self.manifold.to_flat(self.x_e)
-        self._single_numpy = _SinglePoint(self) if _SinglePoint.supports(self) else None
-        self._single = self._single_numpy
-        if self._single_numpy is not None:
-            from snmode_drake import fast
-
-            if fast.available():
-                self._single = fast.CompiledField(self._single_numpy)
+        self._single_numpy = self._single = None
+        if single_point.supports(self):
+            self._single_numpy = single_point.SinglePoint(self)
+            self._single = self._single_numpy
+            if single_point.available():
+                self._single = single_point.SinglePoint(self, compiled=True)
 
     # --- evaluation -----------------------------------------------------------------------------
     def evaluate(self, x) -> dict[str, np.ndarray]:
@@ -211,8 +210,8 @@ class Model:
         be exactly ``point_shape``, its dtype real (bool, integer or float; converted to
         float64), its entries finite; anything else raises ValueError naming the problem. It is
         not checked to lie on the manifold (use `prepare` first). On products of R^n and S^n
-        (ICNN depth 2) this is a dedicated path: compiled (`snmode_drake.fast`) where numba is
-        installed, else ~70 numpy calls on vectors; elsewhere it is `f`."""
+        (ICNN depth 2) this is a dedicated path, `snmode_drake.single_point`: compiled where numba
+        is installed, else the same function in numpy on vectors; elsewhere it is `f`."""
         x = self._single_input(x)
         if self._single is None:
             _check_finite(x)
@@ -316,100 +315,6 @@ class Model:
             f"Model({self.manifold.name}, variant={self.variant!r}, alpha={self.alpha:g}, "
             f"path={self.path!r})"
         )
-
-
-class _SinglePoint:
-    """The stable field at one point of a product of R^n and S^n (ICNN of depth 2, the
-    default), with everything that does not depend on the point (``h(x_e)``, ``C(F(x_e))``,
-    weight slices) computed once: the arithmetic of `stable_field_forward`, on vectors."""
-
-    def __init__(self, model: Model):
-        Wf, bf, u, Us, Wt, bt, hp = model._weights
-        kinds, alpha, eps, dr, mk, width, tiny = model._info
-        nH = Wf.shape[1] - model.manifold.ambient_size
-        self.h1 = Wt.shape[0] - nH
-        self.Wt, self.bt = Wt, bt
-        self.hidden = [(hp[2 * i], hp[2 * i + 1]) for i in range(len(hp) // 2 - 1)]
-        self.Bo, self.bo = hp[-2], hp[-1]
-        self.Wf, self.bf = Wf, bf
-        self.W_in, self.w_last = np.ascontiguousarray(Wf[:-1]), Wf[-1]
-        self.u, self.U = u, Us[0]
-        self.A1 = np.ascontiguousarray(Wt[self.h1 :])
-        self.nH, self.width = nH, width
-        self.alpha, self.eps, self.dr, self.mk, self.tiny = alpha, eps, dr, mk, tiny
-        self.xe = model._xe_flat
-        self.spheres = [s for k, s in kinds if k == "S"]
-        self.eucl = [s for k, s in kinds if k == "R"]
-        self.cut_tol2 = (float(np.finfo(np.float64).eps) ** 0.5) ** 2
-        c_e, t_e, *_ = self._convex(self.xe)
-        self.C_e = c_e
-        self.h_e = 0.0 if mk else self._h(t_e)
-
-    @staticmethod
-    def supports(model: Model) -> bool:
-        kinds = model._info[0]
-        return (
-            kinds is not None
-            and all(kind in "RS" for kind, _ in kinds)
-            and model.config["icnn_depth"] == 2
-        )
-
-    def _h(self, t):
-        a = t[: self.h1]
-        for B, b in self.hidden:
-            a = np.tanh(B @ a + b)
-        return self.Bo @ a + self.bo
-
-    def _convex(self, x):
-        t = np.tanh(self.Wt @ x + self.bt)
-        aH = t[self.h1 :]
-        P = self.Wf @ np.concatenate((aH, x)) + self.bf
-        w = self.width
-        p0 = P[:w]
-        z0 = np.where(p0 > 40.0, p0, np.log1p(np.exp(np.minimum(p0, 40.0))))
-        p1 = P[w : 2 * w] + self.U @ z0
-        z1 = np.where(p1 > 40.0, p1, np.log1p(np.exp(np.minimum(p1, 40.0))))
-        return float(self.u @ z1 + P[-1]), t, aH, p0, p1
-
-    def __call__(self, x):
-        _check_finite(x)
-        c, t, aH, p0, p1 = self._convex(x)
-        r = self._h(t) - self.h_e
-        # grad of C(F(x)): the hand-written backward, on vectors
-        d1 = self.u * (0.5 * (1.0 + np.tanh(0.5 * p1)))
-        d0 = (d1 @ self.U) * (0.5 * (1.0 + np.tanh(0.5 * p0)))
-        gy = np.concatenate((d0, d1)) @ self.W_in + self.w_last
-        nH = self.nH
-        e = gy[nH:] + (gy[:nH] * (1.0 - aH * aH)) @ self.A1
-        zc = c - self.C_e
-        zcl = min(max(zc, 0.0), self.dr)
-        V = zcl * zcl / (2 * self.dr) + max(zc - self.dr, 0.0)
-        q = (zcl / self.dr) * e
-        g = r.copy()
-        G = q.copy()
-        two_eps = 2 * self.eps
-        for s in self.eucl:
-            dlt = self.xe[s] - x[s]
-            V += self.eps * float(dlt @ dlt)
-            G[s] = q[s] - two_eps * dlt
-        for s in self.spheres:
-            xs = x[s]
-            sm = xs + self.xe[s]
-            if float(sm @ sm) < self.cut_tol2:  # on the cut locus of x_e: f = 0
-                return np.zeros_like(x)
-            rs, qs = r[s], q[s]
-            g[s] = rs - float(xs @ rs) * xs
-            dlt = self.xe[s] - xs
-            xd = float(xs @ dlt)
-            v = dlt - xd * xs
-            rr = math.sqrt(float(v @ v) + 1e-300)
-            cc = 1.0 + xd
-            theta = math.atan2(rr, cc)
-            V += self.eps * max(theta * theta - 1e-300, 0.0)
-            ratio = theta / (rr if cc > 0 else max(rr, 1e-12))
-            G[s] = (qs - float(xs @ qs) * xs) - (two_eps * ratio) * v
-        k = max(float(G @ g) + self.alpha * V, 0.0) / (float(G @ G) + self.tiny)
-        return g - k * G
 
 
 def load_model(path: str | os.PathLike, *, allow_unstable: bool = False) -> Model:

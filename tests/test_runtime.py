@@ -128,11 +128,13 @@ def test_single_point_path_matches_the_batch_path(spec, tmp_path):
     rt = snmode_drake.load_model(model.save(tmp_path / "m.npz"))
     assert rt._single is not None
     x = rt.manifold.random_point(300, rng=4)
-    single = np.stack([rt.f_single(xi) for xi in x])
-    assert np.abs(single - rt.f(x)).max() < 1e-12
-    assert np.all(rt.f_single(rt.x_e) == 0)
+    batch = rt.f(x)
     cut = rt.manifold.cut_point(rt.x_e)
-    assert np.all(rt.f_single(cut) == 0)
+    for name, path in _single_paths(rt).items():  # one kernel: compiled and plain numpy
+        single = np.stack([path(xi) for xi in x])
+        assert np.abs(single - batch).max() < 1e-12, name
+        assert np.all(path(rt.x_e) == 0), name
+        assert np.all(path(cut) == 0), name
 
 
 def test_single_point_path_falls_back_where_unsupported(tmp_path):
