@@ -104,7 +104,7 @@ def make_model(folder: str) -> str:
     from pydrake.multibody.plant import MultibodyPlant
 
     from diagrams.panda import add_panda
-    from snmode_drake.nmode import SNMODE, SNMODEConfig
+    from snmode_drake.model.snmode import SNMODE, SNMODEConfig
 
     plant = MultibodyPlant(0.0)
     panda = add_panda(plant, collision="primitive")

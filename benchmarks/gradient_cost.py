@@ -22,7 +22,7 @@ import numpy as np
 import torch
 
 from snmode_drake.manifolds import Sphere
-from snmode_drake.nmode import SNMODE, SNMODEConfig
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
 
 
 def main() -> None:

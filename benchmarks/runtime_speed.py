@@ -21,7 +21,7 @@ import torch
 
 import snmode_drake
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.nmode import SNMODE
+from snmode_drake.model.snmode import SNMODE
 
 
 def per_call(fn, reps: int, rounds: int = 9) -> float:

@@ -2,7 +2,7 @@
 
 One shooting step of stage 3 in miniature: forward and backward of the loss of a ``--steps``
 step Euler solution from ``--trajectories`` starts, for each solver (TS, Exp, DC), once with the
-fused code (the stable field as one autograd node, `snmode_drake.fused`; ``SPD.exp`` and
+fused code (the stable field as one autograd node, `snmode_drake.model.fused`; ``SPD.exp`` and
 ``SPD.dexpinv`` as one node each, `snmode_drake.backend`) and once with plain torch autograd
 through the same formulas (the field through `SNMODE.evaluate`, the maps through Cholesky
 whitening, the polynomial and the spectral functions), as before commit 0c04d9f. Medians of
@@ -20,7 +20,7 @@ import time
 import torch
 
 from snmode_drake.manifolds import SPD
-from snmode_drake.nmode import SNMODE
+from snmode_drake.model.snmode import SNMODE
 from snmode_drake.solvers import odeint
 
 

@@ -1,5 +1,5 @@
 """The robot sweep's picture (`plot_sweep`): final errors, convergence times and start
-positions by outcome, from the rows of `diagrams.sweep.robot_sweep`."""
+positions by outcome, from the rows of `diagrams.robot_sweep.robot_sweep`."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.robot_sweep import ERROR, KINDS, UNREACHABLE, is_reachable, meets_target
 from diagrams.rollout import CONVERGED_ANGLE_DEG, CONVERGED_POSITION
-from diagrams.sweep import ERROR, KINDS, UNREACHABLE, is_reachable, meets_target
 from snmode_drake.fileio import write_atomic
 
 #: outcome -> (colour, marker) of the start-position views

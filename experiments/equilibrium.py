@@ -16,12 +16,12 @@ them at a distance that does not shrink with time, an alpha-stable one brings th
 however slowly it starts (with ``alpha = 0.1`` the guarantee shrinks ``V`` by ``e`` every 10 s,
 and the distance may grow for a while as ``V`` falls). The solutions come from the training
 solver and step (Exp, Euler, the data's time step), and again from the runtime's
-error-controlled RK4 of ``snmode sweep`` (`snmode_drake.sweep.field_sweep`, at most
+error-controlled RK4 of ``snmode sweep`` (`snmode_drake.analysis.field_sweep.field_sweep`, at most
 ``--max-steps`` step attempts per start) on the saved model
 (``results/models/equilibrium-<variant>-s<seed>.npz``), each start until it is within ``1e-3``
 of ``x_e`` (converged), reaches ``--horizon`` or spends its steps: a fixed step can stall in, or
-chatter through, a stiff layer of the field (`snmode_drake.sweep`), and the two integrations
-differ there. Training
+chatter through, a stiff layer of the field (`snmode_drake.analysis.field_sweep`), and the two
+integrations differ there. Training
 runs that stop on non-finite losses are counted. Writes ``results/equilibrium.json`` and
 ``results/equilibrium.png`` (the solutions of every seed; the first seed's in colour).
 """
@@ -44,11 +44,11 @@ def run(args) -> dict:
     import torch
 
     from experiments.lasa import repo_relative
-    from snmode_drake.evaluate import load_dataset
+    from snmode_drake.analysis.field_sweep import field_sweep
+    from snmode_drake.datasets import load_dataset
     from snmode_drake.runtime import load_model
     from snmode_drake.scripting import git_commit, machine
     from snmode_drake.solvers import odeint
-    from snmode_drake.sweep import field_sweep
     from training.config import default_config, for_dataset
     from training.run import save_result
     from training.trainer import Trainer

@@ -1,5 +1,5 @@
 """Figures of the experiments, drawn from the model files in ``results/models`` with the numpy
-runtime (`snmode_drake.evaluate`): demonstrations (blue) against solutions (orange), the
+runtime (`snmode_drake.analysis.evaluate`): demonstrations (blue) against solutions (orange), the
 paper's figure style."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ RESULTS = ROOT / "results"
 
 
 def _panel(ax, rep, model, title: str) -> None:
-    from snmode_drake.evaluate import DEMO_COLOR, SOLUTION_COLOR, view_coords
+    from snmode_drake.analysis.evaluate import DEMO_COLOR, SOLUTION_COLOR, view_coords
 
     d, _ = view_coords(model.manifold, model.x_e, rep.demos)
     s, _ = view_coords(model.manifold, model.x_e, rep.solutions)
@@ -33,8 +33,9 @@ def all30_grid(family: str, rows_csv: Path | None = None) -> Path:
     from matplotlib.figure import Figure
 
     from experiments.lasa import read_rows, split_name
+    from snmode_drake.analysis.evaluate import evaluate_model
+    from snmode_drake.datasets import load_dataset
     from snmode_drake.datasets.plot import save_figure
-    from snmode_drake.evaluate import evaluate_model, load_dataset
     from snmode_drake.runtime import load_model
 
     rows = read_rows(rows_csv or RESULTS / "all30.csv")

@@ -30,10 +30,10 @@ without it, the fine-tuned one beside it
 ``stage_times_s``).
 
 ``floor`` trains nothing: for the comparison's five shapes of each family it computes
-`snmode_drake.metrics.separation_floor` of the demonstrations for each ``--growth`` (the least
-RMSE of any field whose solutions separate by at most that factor of their starts' distance)
+`snmode_drake.analysis.metrics.separation_floor` of the demonstrations for each ``--growth`` (the
+least RMSE of any field whose solutions separate by at most that factor of their starts' distance)
 and, for the paper's improved sets, the least growth at which the floor comes down to the
-paper's best RMSE for the shape (`snmode_drake.metrics.least_growth`). It tells whether a
+paper's best RMSE for the shape (`snmode_drake.analysis.metrics.least_growth`). It tells whether a
 paper figure is within reach of the demos as we build them: a floor far above it means the
 paper's data cannot be ours. Written to ``results/lasa-floor.json`` (recomputed every time;
 a minute or two, most of it building the datasets).
@@ -131,7 +131,7 @@ def key(row: dict) -> tuple:
 def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
     import numpy as np
 
-    from snmode_drake.evaluate import load_dataset
+    from snmode_drake.datasets import load_dataset
     from snmode_drake.scripting import git_commit, machine
     from training.config import for_dataset, resolve_config
     from training.run import save_result
@@ -207,9 +207,9 @@ def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
 
 
 def flow_rmse(path: Path, ds) -> float:
-    """The RMSE of the continuous flow (`snmode_drake.metrics.flow_reproduction`) of the model
-    file ``path`` on ``ds``, by the numpy runtime, as a controller follows it."""
-    from snmode_drake.metrics import flow_reproduction
+    """The RMSE of the continuous flow (`snmode_drake.analysis.metrics.flow_reproduction`) of the
+    model file ``path`` on ``ds``, by the numpy runtime, as a controller follows it."""
+    from snmode_drake.analysis.metrics import flow_reproduction
     from snmode_drake.runtime import load_model
 
     model = load_model(path)
@@ -304,7 +304,7 @@ def floor_row(ds, growths, stride: int, paper: float | None, paper_key: str):
     paper's figure ``paper``, the least growth that reaches it (JSON keys ``floor``,
     ``<paper_key>`` and ``least_growth_for_<paper_key>``); ``line`` says the same for the
     terminal. Shared by this script's and ``manytasks.py``'s ``floor``."""
-    from snmode_drake.metrics import LEAST_GROWTH_HI, least_growth, separation_floor
+    from snmode_drake.analysis.metrics import LEAST_GROWTH_HI, least_growth, separation_floor
 
     entry = {"floor": {}}
     for g in growths:

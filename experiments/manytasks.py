@@ -61,29 +61,29 @@ backward, and the folding of their weights), ``lyapunov`` (``V``, ``grad V`` and
 projection, forward and backward), ``manifold`` (`snmode_drake.manifolds` and the fused field's
 per-component maps), ``solver`` (`snmode_drake.solvers`) and ``other`` (losses, the optimiser,
 gradient clipping, the autograd engine's own C++ work, the training loop). cProfile's self time
-of a function that belongs to no bucket (numpy, torch operators, `snmode_drake.backend`) goes to
-its callers, in proportion. The fused stable field (`snmode_drake.field`) evaluates networks and
-Lyapunov gradient in one function each way, which cProfile cannot split: its time is split by
-the sampler's share of their source sections (forward: from the first layers to ``C(F(x))`` is
-``networks``, from the sigmoids on is ``lyapunov``; backward: down to "forward ICNN chain" is
+of a function that belongs to no bucket (numpy, torch operators, `snmode_drake.backend`)
+goes to its callers, in proportion. The fused stable field (`snmode_drake.runtime.field`) evaluates
+networks and Lyapunov gradient in one function each way, which cProfile cannot split: its time is
+split by the sampler's share of their source sections (forward: from the first layers to ``C(F(x))``
+is ``networks``, from the sigmoids on is ``lyapunov``; backward: down to "forward ICNN chain" is
 ``lyapunov``, the rest ``networks``). The table (seconds and share per bucket, cProfile and
 sampled) is printed and stored under ``profiles/<k>`` in ``results/manytasks-profile.json``; a k
 already there is skipped unless ``--force``. The backward of plain torch operations (stage 2
 evaluates ``V`` and ``grad V`` with ordinary torch operations) runs inside the autograd engine and
 is counted in ``other``.
 
-``stability`` checks trained models as the issue asks of a 9-task one: `snmode_drake.verify.verify`
-(``snmode verify``: the certificate on ``--points`` sampled points and the demos) and
-`snmode_drake.sweep.field_sweep` (``snmode sweep``, level (a): the field alone from ``--starts``
-sampled starts, error-controlled RK4 on the Exp solver, at most ``--max-steps`` step attempts per
-start). Each model's two reports go under ``models/<file name>`` in
-``results/manytasks-stability.json``, with the model's training config and provenance; the basin
-picture of each to ``results/manytasks-stability-<file stem>.png``. A model already there is
-skipped unless ``--force``. Exit status 0 when every model passed both, 1 otherwise.
+``stability`` checks trained models as the issue asks of a 9-task one:
+`snmode_drake.runtime.verify.verify` (``snmode verify``: the certificate on ``--points`` sampled
+points and the demos) and `snmode_drake.analysis.field_sweep.field_sweep` (``snmode sweep``, level
+(a): the field alone from ``--starts`` sampled starts, error-controlled RK4 on the Exp solver, at
+most ``--max-steps`` step attempts per start). Each model's two reports go under ``models/<file
+name>`` in ``results/manytasks-stability.json``, with the model's training config and provenance;
+the basin picture of each to ``results/manytasks-stability-<file stem>.png``. A model already there
+is skipped unless ``--force``. Exit status 0 when every model passed both, 1 otherwise.
 
-``floor`` computes, from the demonstrations alone, `snmode_drake.metrics.separation_floor` of
-``multi:<k>``: the least RMSE (the paper's loss, on the trainer's strided grid) of any field whose
-solutions separate by at most ``growth`` times their starts' distance (``growth = 1``: a field
+``floor`` computes, from the demonstrations alone, `snmode_drake.analysis.metrics.separation_floor`
+of ``multi:<k>``: the least RMSE (the paper's loss, on the trainer's strided grid) of any field
+whose solutions separate by at most ``growth`` times their starts' distance (``growth = 1``: a field
 that does not separate its solutions), for each ``--growth``, and by bisection the least growth
 at which the floor comes down to the paper's loss for that k. The demos of ``multi:2`` start
 0.036-0.105 apart (metres and radians) and every pair of them is 0.15-0.41 apart at its widest;
@@ -287,7 +287,7 @@ def _check_common(args) -> Path:
 def _check_config(path, dataset: str, root: Path) -> None:
     if not path:
         return
-    from snmode_drake.evaluate import load_dataset
+    from snmode_drake.datasets import load_dataset
     from training.config import ConfigError, resolve_config
 
     try:
@@ -439,7 +439,7 @@ def cmd_profile(args) -> int:
         print(f"k = {args.k}: in {repo_relative(out)}, skipped (--force profiles again)\n")
         print_profile(profiles[key])
         return 0
-    from snmode_drake.evaluate import load_dataset
+    from snmode_drake.datasets import load_dataset
     from snmode_drake.scripting import git_commit, machine
     from training.config import ConfigError, for_dataset, resolve_config
 
@@ -493,11 +493,11 @@ def cmd_profile(args) -> int:
 
 # --- stability: verify and the field sweep --------------------------------------------------
 def cmd_stability(args) -> int:
+    from snmode_drake.analysis.field_sweep import field_sweep
+    from snmode_drake.analysis.sweep_report import plot_basin
     from snmode_drake.runtime import load_model
+    from snmode_drake.runtime.verify import verify
     from snmode_drake.scripting import git_commit, machine
-    from snmode_drake.sweep import field_sweep
-    from snmode_drake.sweep_report import plot_basin
-    from snmode_drake.verify import verify
 
     for name in ("starts", "max_steps", "points"):
         v = getattr(args, name)

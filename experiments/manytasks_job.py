@@ -1,6 +1,6 @@
 """One job of ``experiments/manytasks.py``: train a dataset with a seed and return its CSV row.
 
-`train_job` trains in this process (a `snmode_drake.evaluate.load_dataset` name, a seed and a
+`train_job` trains in this process (a `snmode_drake.datasets.load_dataset` name, a seed and a
 config in; the row's metrics and provenance out, as strings and numbers, and the model saved to
 the models folder); `run_isolated` runs `train_job` in a fresh Python process, so that the row's
 memory figures are the job's alone, and returns its row (KeyboardInterrupt if the job was
@@ -60,8 +60,8 @@ def error_parts(model, ds, cfg) -> dict[str, float]:
     import numpy as np
     import torch
 
+    from snmode_drake.analysis.metrics import strided_indices
     from snmode_drake.manifolds import Euclidean, Sphere
-    from snmode_drake.metrics import strided_indices
 
     m = ds.manifold
     comps = getattr(m, "components", (m,))
@@ -105,14 +105,14 @@ def train_job(
     command: str = "",
     isolated: bool = False,
 ) -> dict:
-    """Train ``dataset`` (a `snmode_drake.evaluate.load_dataset` name) with ``seed`` in this
+    """Train ``dataset`` (a `snmode_drake.datasets.load_dataset` name) with ``seed`` in this
     process and return the row's metrics and provenance (the columns of
     `experiments.manytasks.METRICS`). ``config``: a `TrainConfig`, a YAML path, or None for the
     defaults of the dataset's manifold. The memory figures are this process's: per job only in
     a fresh process (`run_isolated`, which passes ``isolated=True``)."""
     import numpy as np
 
-    from snmode_drake.evaluate import load_dataset
+    from snmode_drake.datasets import load_dataset
     from snmode_drake.scripting import git_commit, machine
     from training.config import TrainConfig, default_config, for_dataset, resolve_config
     from training.run import save_result

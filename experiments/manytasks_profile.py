@@ -70,15 +70,15 @@ def classify(filename: str, name: str) -> str | None:
             return "solver"
         if rel == "snmode_drake/backend.py":
             return None
-        if rel == "snmode_drake/field.py":
+        if rel == "snmode_drake/runtime/field.py":
             if name in FUSED:
                 return FUSED[name]
             if name in _FIELD_MANIFOLD:
                 return "manifold"
             return "networks" if name == "unpack" else None
-        if rel == "snmode_drake/fused.py":
+        if rel == "snmode_drake/model/fused.py":
             return "networks"  # packing and unpacking the networks' weights around the field
-        if rel == "snmode_drake/nmode.py":
+        if rel == "snmode_drake/model/snmode.py":
             if name in _NMODE_LYAPUNOV:
                 return "lyapunov"
             if name in _NMODE_NETWORKS:
@@ -120,7 +120,7 @@ def field_sections() -> dict[str, dict[int, str]] | None:
     `SECTION_MARKERS`; None if a marker is not found exactly once (field.py changed)."""
     import inspect
 
-    from snmode_drake import field
+    from snmode_drake.runtime import field
 
     out = {}
     for name, markers in SECTION_MARKERS.items():

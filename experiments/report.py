@@ -654,7 +654,7 @@ def _floor_table(first: str, items, paper: str, ours: dict) -> list[str]:
     """Rows ``(name, floor entry)`` of a floor JSON as a table: the floor per growth, the growth
     the paper's figure needs (key ``least_growth_for_<paper>``), our lowest RMSE and the paper's
     figure (key ``<paper>``)."""
-    from snmode_drake.metrics import LEAST_GROWTH_HI
+    from snmode_drake.analysis.metrics import LEAST_GROWTH_HI
 
     items = list(items)
     growths = list(items[0][1]["floor"]) if items else []
@@ -709,7 +709,7 @@ def lasa_floor_section(path: Path | None = None) -> list[str]:
     ours = _lowest(_lasa_rows(), "dataset")
     out += [
         "The least RMSE that any field whose solutions separate by at most `growth` times "
-        "their starts' distance can reach on each shape's demos (`snmode_drake.metrics."
+        "their starts' distance can reach on each shape's demos (`snmode_drake.analysis.metrics."
         "separation_floor`), the least growth at which that floor comes down to the paper's "
         "best for the shape (`least_growth`; paper figures apply to the improved sets only), "
         "and the lowest RMSE of the comparison, tuned and fine-tuned rows.",
@@ -735,7 +735,7 @@ def floor_section(path: Path | None = None) -> list[str]:
     ours = _lowest([r for n in MANYTASKS_ROW_CSVS for r in _rows(n)], "k")
     out += [
         "The least RMSE that any field whose solutions separate by at most `growth` times "
-        "their starts' distance can reach on the demos (`snmode_drake.metrics."
+        "their starts' distance can reach on the demos (`snmode_drake.analysis.metrics."
         "separation_floor`: growth 1 is a field that does not separate its solutions), the "
         "least growth at which that floor comes down to the paper's loss, and the lowest RMSE "
         "of the rows above.",

@@ -208,7 +208,7 @@ def test_ctrl_c_ends_with_130_and_one_line_not_a_traceback(capsys):
 def test_simulate_and_record_default_to_the_demos_durations():
     """Long enough for the embedded model to converge (it needs about 7.6 s), as the demo's."""
     pytest.importorskip("pydrake")
-    from diagrams import demo
+    from diagrams import shelving_demo as demo
     from snmode_drake import cli
 
     assert (cli.SIMULATE_DURATION, cli.RECORD_DURATION) == (demo.DURATION, demo.RECORD_DURATION)

@@ -1,4 +1,4 @@
-"""snmode_drake.evaluate called as a library: the dataset an evaluation uses and its result
+"""snmode_drake.analysis.evaluate called as a library: the dataset an evaluation uses and its result
 (the command around it, ``snmode eval``, is tested in tests/training/test_train_command.py)."""
 
 import copy
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import snmode_drake
-from snmode_drake.evaluate import eval_dataset, evaluate, evaluate_model_file
-from snmode_drake.modelfile import read_model_file, write_model_file
+from snmode_drake.analysis.evaluate import eval_dataset, evaluate, evaluate_model_file
 from snmode_drake.runtime import load_model
+from snmode_drake.runtime.modelfile import read_model_file, write_model_file
 
 MODEL = Path(snmode_drake.__file__).parent / "models" / "shelving.npz"
 
@@ -78,7 +78,7 @@ def test_evaluation_errors(variant):
 
 
 def test_a_solution_leaving_the_manifold_is_a_linalg_error(monkeypatch):
-    from snmode_drake import evaluate as module
+    from snmode_drake.analysis import evaluate as module
 
     def leaves(*args, **kwargs):  # as numpy's Cholesky of a matrix no longer SPD raises
         raise np.linalg.LinAlgError("Matrix is not positive definite")

@@ -1,10 +1,10 @@
-"""snmode_drake.metrics: the separation floor, a lower bound on the paper's loss."""
+"""snmode_drake.analysis.metrics: the separation floor, a lower bound on the paper's loss."""
 
 import numpy as np
 import pytest
 
+from snmode_drake.analysis.metrics import least_growth, separation_floor
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.metrics import least_growth, separation_floor
 
 T = np.linspace(0.0, 1.0, 11)
 
@@ -81,7 +81,7 @@ def test_least_growth_brackets_the_target():
 
 
 def test_path_distance_is_time_free_and_symmetric():
-    from snmode_drake.metrics import path_distance
+    from snmode_drake.analysis.metrics import path_distance
 
     t = np.linspace(0.0, 1.0, 201)
     demo = np.stack([np.cos(np.pi * t), np.sin(np.pi * t)], axis=-1)[None]  # a half circle

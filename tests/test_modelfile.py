@@ -11,13 +11,13 @@ import torch
 
 import snmode_drake
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.modelfile import (
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
+from snmode_drake.runtime.modelfile import (
     ModelFileError,
     content_checksum,
     read_model_file,
     write_model_file,
 )
-from snmode_drake.nmode import SNMODE, SNMODEConfig
 
 
 @pytest.fixture

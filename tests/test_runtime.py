@@ -11,9 +11,9 @@ import torch
 
 import snmode_drake
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.nmode import SNMODE
+from snmode_drake.model.snmode import SNMODE
 from snmode_drake.runtime import QUATERNION_NORM_TOLERANCE
-from snmode_drake.sampling import certificate_points
+from snmode_drake.runtime.sampling import certificate_points
 
 SPECS = ["S3", "SPD2", "R3xS3", "(R3xS3)^3"]
 
@@ -78,7 +78,7 @@ def test_runtime_never_imports_torch(pair):
         f"m = snmode_drake.load_model({str(path)!r})\n"
         "x = m.manifold.random_point(1000, rng=0)\n"
         "m.f(x); m.V(x); m.grad_V(x); m.prepare(x[0])\n"
-        "import snmode_drake.runtime, snmode_drake.solvers, snmode_drake.sampling\n"
+        "import snmode_drake.runtime, snmode_drake.solvers, snmode_drake.runtime.sampling\n"
         "assert 'torch' not in sys.modules, 'torch was imported'\n"
         "print('ok')\n"
     )
@@ -138,7 +138,7 @@ def test_single_point_path_matches_the_batch_path(spec, tmp_path):
 
 
 def test_single_point_path_falls_back_where_unsupported(tmp_path):
-    from snmode_drake.nmode import SNMODEConfig
+    from snmode_drake.model.snmode import SNMODEConfig
 
     for spec, cfg in (("SPD2", SNMODEConfig()), ("S3", SNMODEConfig(icnn_depth=3))):
         m = get_manifold(spec)

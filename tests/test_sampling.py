@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.sampling import NEAR_CUT, NEAR_EQUILIBRIUM, certificate_points, shell
+from snmode_drake.runtime.sampling import NEAR_CUT, NEAR_EQUILIBRIUM, certificate_points, shell
 
 
 @pytest.mark.parametrize("spec", ["S3", "SPD2", "R3xS3"])
@@ -31,7 +31,7 @@ def test_certificate_points_cover_equilibrium_and_cut_locus():
 def test_region_points_cover_the_documented_region():
     m = get_manifold("R3xS3xSPD2")
     xe = m.random_point(rng=4, scale=0.5)
-    from snmode_drake.sampling import region_points
+    from snmode_drake.runtime.sampling import region_points
 
     p = region_points(m, xe, 2000, box=0.5, spd_radius=1.5, rng=5)
     r, q, s = m.split(p)

@@ -1,4 +1,5 @@
-"""Stability sweep, level (a): the field alone on its manifold (snmode_drake.sweep)."""
+"""Stability sweep, level (a): the field alone on its manifold
+(snmode_drake.analysis.field_sweep)."""
 
 from __future__ import annotations
 
@@ -9,17 +10,17 @@ import math
 import numpy as np
 import pytest
 
-from snmode_drake.cli.sweep import run_sweep_field
-from snmode_drake.nmode import SNMODE, SNMODEConfig
-from snmode_drake.runtime import load_model
-from snmode_drake.solvers import odeint
-from snmode_drake.sweep import (
+from snmode_drake.analysis.field_sweep import (
     BOX_HALF_WIDTH,
     STATUS,
     TOL,
     field_sweep,
 )
-from snmode_drake.sweep_report import plot_basin
+from snmode_drake.analysis.sweep_report import plot_basin
+from snmode_drake.cli.sweep import run_sweep_field
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
+from snmode_drake.runtime import load_model
+from snmode_drake.solvers import odeint
 
 GOALS = {
     "S3": [0.5, 0.5, -0.5, 0.5],
@@ -110,8 +111,8 @@ def test_region_is_the_documented_one(reports):
 
 
 def test_region_of_a_power_names_its_factor_once():
+    from snmode_drake.analysis.field_sweep import _region_text
     from snmode_drake.manifolds import get_manifold
-    from snmode_drake.sweep import _region_text
 
     text = _region_text(get_manifold("(R3xS3)^9"), 1.0, 2.0)
     assert text == "each of 9 factors: R3: box x_e +- 1, uniform on S3"
@@ -270,7 +271,7 @@ def test_the_default_ten_thousand_starts(files):
 
 
 def test_traces_are_thinned_and_keep_their_ends(files, monkeypatch):
-    import snmode_drake.sweep as sweep
+    import snmode_drake.analysis.field_sweep as sweep
 
     monkeypatch.setattr(sweep, "TRACE_POINTS", 10)
     r = field_sweep(load_model(files["S3"]), starts=5)
@@ -302,7 +303,7 @@ def test_a_step_that_leaves_the_spd_domain_is_rejected_not_raised(files, monkeyp
     """A trial step so long that an SPD stage rounds to an indefinite matrix (no Cholesky
     factor) is rejected and shortened like a step over its error target; before, the
     whole sweep ended in numpy's LinAlgError."""
-    import snmode_drake.sweep as sweep
+    import snmode_drake.analysis.field_sweep as sweep
 
     monkeypatch.setattr(sweep, "MIN_STEPS", 1)  # first trial steps over the whole horizon
     monkeypatch.setattr(sweep, "STEP_LENGTH", 1e12)
@@ -311,7 +312,7 @@ def test_a_step_that_leaves_the_spd_domain_is_rejected_not_raised(files, monkeyp
 
 
 def test_points_outside_the_field_get_nan_not_an_error(files):
-    from snmode_drake.sweep import _evaluate_or_nan, _in_domain
+    from snmode_drake.analysis.field_sweep import _evaluate_or_nan, _in_domain
 
     model = load_model(files["SPD2"])
     x = np.array([[[2.0, 0.3], [0.3, 1.0]], [[1.0, 2.0], [2.0, 1.0]], [[1.5, 0.0], [0.0, 1.0]]])

@@ -9,8 +9,8 @@ import pytest
 import torch
 
 from snmode_drake.cli import main
-from snmode_drake.modelfile import read_model_file
-from snmode_drake.nmode import SNMODE, SNMODEConfig
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
+from snmode_drake.runtime.modelfile import read_model_file
 
 
 def fit(model, steps, target):

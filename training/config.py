@@ -1,7 +1,7 @@
 """Training configuration: typed dataclasses with documented defaults, loadable from YAML.
 
-A config has the model's architecture (`snmode_drake.nmode.SNMODEConfig`), the solver, and one
-block per stage::
+A config has the model's architecture (`snmode_drake.model.snmode.SNMODEConfig`), the solver, and
+one block per stage::
 
     model:   {hidden: 64, depth: 2, features: 16, alpha: 0.1, eps: 0.001, ...}  # S^3: hidden 128
     solver: exp          # ts | exp | dc
@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from snmode_drake.manifolds import Manifold, get_manifold
-from snmode_drake.nmode import SNMODEConfig
+from snmode_drake.model.snmode import SNMODEConfig
 from snmode_drake.solvers import METHODS, SOLVERS
 
 #: the training config of the embedded shelving model (``snmode demo --train`` trains with it)
@@ -314,7 +314,7 @@ def for_dataset(cfg: TrainConfig, dataset) -> TrainConfig:
     a config with a stride is returned as it is."""
     if cfg.stride:
         return cfg
-    from snmode_drake.metrics import strided_indices
+    from snmode_drake.analysis.metrics import strided_indices
 
     stride = auto_stride(dataset)
     per_demo = len(strided_indices(dataset.n_samples, stride)) - 1

@@ -109,7 +109,7 @@ class TrainOutcome:
 def prepare(req: TrainRequest) -> TrainJob:
     """Dataset and config of ``req``, checked before any work: ValueError (a ConfigError or
     FileNotFoundError for a missing file) naming the argument."""
-    from snmode_drake.evaluate import load_dataset
+    from snmode_drake.datasets import load_dataset
     from snmode_drake.fileio import check_output
     from training.config import apply_sets, config_from_dict, for_dataset, resolve_config
 
@@ -154,8 +154,8 @@ def load_start_model(path: str, ds):
     mismatch (another manifold, another equilibrium than the dataset's goal)."""
     import numpy as np
 
-    from snmode_drake.modelfile import ModelFileError
-    from snmode_drake.nmode import SNMODE
+    from snmode_drake.model.snmode import SNMODE
+    from snmode_drake.runtime.modelfile import ModelFileError
 
     p = Path(path)
     if not p.is_file():
@@ -258,7 +258,7 @@ def training_curves(history: list[dict], points: int = CURVE_POINTS) -> dict:
 
 def init_record(path: str, result, loss: str) -> dict:
     """What a fine-tuned model's provenance says of the model it started from."""
-    from snmode_drake.modelfile import read_model_file
+    from snmode_drake.runtime.modelfile import read_model_file
 
     prov = read_model_file(path).meta.get("provenance", {})
     return {
@@ -285,7 +285,7 @@ def save_result(
 ):
     """Write ``result.model`` to ``path`` (atomically) with its `provenance` and the demos on
     the training grid; returns the path written."""
-    from snmode_drake.metrics import strided_indices
+    from snmode_drake.analysis.metrics import strided_indices
 
     idx = strided_indices(ds.n_samples, cfg.stride)
     return result.model.save(
@@ -385,7 +385,7 @@ def resolve_for(*, dataset=None, manifold=None, root=None, config=None, sets=())
     manifold of ``dataset`` (or of ``manifold``; neither: the general defaults), then the
     ``config`` file, then each of ``sets``. ConfigError / ValueError / FileNotFoundError name
     the argument."""
-    from snmode_drake.evaluate import load_dataset
+    from snmode_drake.datasets import load_dataset
     from training.config import resolve_config
 
     if dataset is not None:

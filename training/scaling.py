@@ -18,8 +18,8 @@ Other manifolds train at their own scale (``c = 1``).
 
 Independently of that, `input_standardization` gives the centre and scale with which the
 networks can read the demos' coordinates (the config's ``standardize``): a parametrisation of
-the first layers (`snmode_drake.nmode.SNMODE.standardize_inputs`) that the trained model folds
-into ordinary weights.
+the first layers (`snmode_drake.model.snmode.SNMODE.standardize_inputs`) that the trained model
+folds into ordinary weights.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import torch
 
 from snmode_drake.datasets import Dataset
 from snmode_drake.manifolds import SPD
-from snmode_drake.nmode import SNMODE
+from snmode_drake.model.snmode import SNMODE
 
 
 def spd_scale(ds: Dataset) -> float:

@@ -55,9 +55,9 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from snmode_drake.analysis.metrics import strided_indices
 from snmode_drake.datasets import Dataset
-from snmode_drake.metrics import strided_indices
-from snmode_drake.nmode import SNMODE
+from snmode_drake.model.snmode import SNMODE
 from snmode_drake.solvers import odeint
 from training.config import STAGE_TITLES, STAGES, StageConfig, TrainConfig, for_dataset
 from training.scaling import input_standardization, rescale_model, scaled_dataset, spd_scale

@@ -208,7 +208,7 @@ def base_params(base: TrainConfig, *, max_shot: int | None = None) -> dict[str, 
 
 def max_shot_length(n_samples: int, stride: int) -> int:
     """The longest shot (strided samples) a demo of ``n_samples`` samples allows."""
-    from snmode_drake.metrics import strided_indices
+    from snmode_drake.analysis.metrics import strided_indices
 
     return max(1, len(strided_indices(n_samples, stride)) - 1)
 
@@ -284,7 +284,7 @@ class TuneRequest:
 def prepare_tune(req: TuneRequest) -> TuneJob:
     """Check the command line and build the `TuneJob`; ValueError (ConfigError) naming the
     problem on bad input."""
-    from snmode_drake.evaluate import load_dataset
+    from snmode_drake.datasets import load_dataset
     from training.config import resolve_config
     from training.trainer import Trainer
 

@@ -14,9 +14,9 @@ DATASET_HELP = (
 ROOT_HELP = "folder of the RoboTasks9 .npy files (default: $SNMODE_ROBOTTASKS9)"
 
 
-#: the defaults of `snmode simulate` and `snmode record`: the demo's (`diagrams.demo.DURATION`,
-#: `diagrams.demo.RECORD_DURATION`), long enough for the embedded model to converge; written
-#: here so that parsing does not import Drake
+#: the defaults of `snmode simulate` and `snmode record`: the demo's
+#: (`diagrams.shelving_demo.DURATION`, `diagrams.shelving_demo.RECORD_DURATION`), long enough for
+#: the embedded model to converge; written here so that parsing does not import Drake
 SIMULATE_DURATION = 20.0
 
 

@@ -23,7 +23,7 @@ def _run_demo(args: argparse.Namespace) -> int:
         bad = [flag for flag, given in drake_only.items() if given]
         if bad:
             return bad_input(f"snmode demo: {', '.join(bad)}: not options of --synthetic")
-        from snmode_drake.demo import run_demo
+        from snmode_drake.synthetic_demo import run_demo
 
         return run_demo(
             manifold=args.manifold,
@@ -39,7 +39,7 @@ def _run_demo(args: argparse.Namespace) -> int:
             f"snmode demo: {', '.join(bad)}: options of the synthetic demo; add --synthetic"
         )
     try:
-        from diagrams.demo import (
+        from diagrams.shelving_demo import (
             DEFAULT_OUT,
             DURATION,
             PERTURBED,

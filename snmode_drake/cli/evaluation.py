@@ -15,11 +15,16 @@ def _run_eval(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from snmode_drake.evaluate import eval_dataset, evaluate, plot_curves, plot_reproduction
+    from snmode_drake.analysis.evaluate import (
+        eval_dataset,
+        evaluate,
+        plot_curves,
+        plot_reproduction,
+    )
+    from snmode_drake.analysis.metrics import FLOW_METHOD
     from snmode_drake.fileio import check_output
-    from snmode_drake.metrics import FLOW_METHOD
-    from snmode_drake.modelfile import ModelFileError
     from snmode_drake.runtime import load_model
+    from snmode_drake.runtime.modelfile import ModelFileError
 
     try:
         for flag, path in (("--plot", args.plot), ("--curve", args.curve)):

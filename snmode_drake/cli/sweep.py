@@ -48,9 +48,9 @@ ROBOT_OPTIONS = (
 
 
 def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
-    from snmode_drake.sampling import BOX_HALF_WIDTH, SPD_RADIUS
+    from snmode_drake.analysis.field_sweep import MAX_STEPS, TOL
+    from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS
     from snmode_drake.solvers import METHODS, SOLVERS
-    from snmode_drake.sweep import MAX_STEPS, TOL
 
     p = subparsers.add_parser(
         "sweep",
@@ -82,7 +82,8 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         help="time horizon (field default: the guarantee's time to bring the largest V0 down "
-        "to eps tol^2 at rate alpha, x1.1, at most 1000; robot default: see diagrams/sweep.py)",
+        "to eps tol^2 at rate alpha, x1.1, at most 1000; robot default: see "
+        "diagrams/robot_sweep.py)",
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     f = p.add_argument_group("--level field")
@@ -164,10 +165,10 @@ def run_sweep_field(args) -> int:
     converged, 1 otherwise, 2 on bad input (unreadable model file, bad numbers, a --plot
     folder that does not exist). Options absent from ``args`` or None take the defaults of
     `field_sweep` (``--starts`` 10,000, ``--seed`` 0), so one parser can serve every level."""
-    from snmode_drake.modelfile import ModelFileError
+    from snmode_drake.analysis.field_sweep import MAX_STARTS, field_sweep
+    from snmode_drake.analysis.sweep_report import format_report, plot_basin
     from snmode_drake.runtime import load_model
-    from snmode_drake.sweep import MAX_STARTS, field_sweep
-    from snmode_drake.sweep_report import format_report, plot_basin
+    from snmode_drake.runtime.modelfile import ModelFileError
 
     def fail(msg: str) -> int:
         print(f"snmode sweep: {msg}", file=sys.stderr)

@@ -1,5 +1,5 @@
-"""``snmode sweep --level robot``: the command's handler over `diagrams.sweep` (the CLI's parser
-hands it its arguments). Imported only when that level is asked for: it needs drake."""
+"""``snmode sweep --level robot``: the command's handler over `diagrams.robot_sweep` (the CLI's
+parser hands it its arguments). Imported only when that level is asked for: it needs drake."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from diagrams.sweep import (
+from diagrams.robot_sweep import (
     CSV_NAME,
     DEFAULT_DURATION,
     DEFAULT_JOINT_RANGE,

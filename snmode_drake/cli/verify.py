@@ -8,9 +8,9 @@ import sys
 
 
 def _run_verify(args: argparse.Namespace) -> int:
-    from snmode_drake.modelfile import ModelFileError
     from snmode_drake.runtime import load_model
-    from snmode_drake.verify import MAX_POINTS, format_report, verify
+    from snmode_drake.runtime.modelfile import ModelFileError
+    from snmode_drake.runtime.verify import MAX_POINTS, format_report, verify
 
     if not 1 <= args.points <= MAX_POINTS:
         print(
@@ -37,7 +37,7 @@ def _run_verify(args: argparse.Namespace) -> int:
 
 
 def _add_verify(subparsers: argparse._SubParsersAction) -> None:
-    from snmode_drake.sampling import BOX_HALF_WIDTH, SPD_RADIUS
+    from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS
 
     p = subparsers.add_parser(
         "verify",

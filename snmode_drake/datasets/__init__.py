@@ -281,3 +281,37 @@ def _preset(arg: str) -> tuple[tuple[str, ...], dict]:
     except ValueError:
         raise ValueError(f"datasets: scale must be a number, got {value.strip()!r}") from None
     return (shape,), {"tangent_scale": scale}
+
+
+def load_dataset(spec: str, root: str | None = None, manifold: str | None = None):
+    """A dataset from a name (``rlasa2-s3:GShape``, see `snmode_drake.datasets.load`) or a
+    file of one's own demonstrations: ``.npz`` (`Dataset.from_npz`) or ``.csv``
+    (`Dataset.from_csv`, which needs ``manifold``). A name or file followed by ``+trimmed``
+    (or ``+trimmed(<fraction>)``) is that dataset with its leading rest taken away
+    (`snmode_drake.datasets.preprocess.trim_rest`). ValueError naming the problem."""
+    import re
+    from pathlib import Path
+
+    from snmode_drake.datasets.preprocess import REST_FRACTION, TRIMMED_SUFFIX, trim_rest
+
+    trim = re.fullmatch(rf"(.+){re.escape(TRIMMED_SUFFIX)}(?:\((.*)\))?", spec.strip())
+    if trim:
+        try:
+            fraction = REST_FRACTION if trim.group(2) is None else float(trim.group(2))
+        except ValueError:
+            raise ValueError(
+                f"{spec}: {TRIMMED_SUFFIX}(<fraction>) needs a number, got {trim.group(2)!r}"
+            ) from None
+        return trim_rest(load_dataset(trim.group(1), root, manifold), fraction)
+    p = Path(spec)
+    if p.suffix.lower() == ".npz":
+        if not p.is_file():
+            raise ValueError(f"dataset file {spec}: not found")
+        return Dataset.from_npz(p)
+    if p.suffix.lower() == ".csv":
+        if not p.is_file():
+            raise ValueError(f"dataset file {spec}: not found")
+        if manifold is None:
+            raise ValueError(f"dataset file {spec}: a CSV file needs --manifold (e.g. R3xS3)")
+        return Dataset.from_csv(p, manifold, require_common_goal=True)
+    return load(spec, **({"root": root} if root else {}))

@@ -7,10 +7,10 @@ that wait away, with the slow creep that ends it: each demo starts at the last s
 it leaves its first point and is held at its last point (the goal) for the samples it lost,
 so the dataset keeps its time grid and shape. The paths themselves are unchanged; the
 time-free comparison of paths is
-`snmode_drake.metrics.path_distance`.
+`snmode_drake.analysis.metrics.path_distance`.
 
 By name: ``<dataset>+trimmed`` (``shelving+trimmed``, ``demos.npz+trimmed``) is the dataset
-trimmed with the default threshold (`snmode_drake.evaluate.load_dataset`), so a model file
+trimmed with the default threshold (`snmode_drake.datasets.load_dataset`), so a model file
 that records it reloads the same demos.
 """
 

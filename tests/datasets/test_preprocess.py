@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
-from snmode_drake.datasets import Dataset
+from snmode_drake.analysis.metrics import path_distance
+from snmode_drake.datasets import Dataset, load_dataset
 from snmode_drake.datasets.preprocess import rest_samples, trim_rest
-from snmode_drake.evaluate import load_dataset
-from snmode_drake.metrics import path_distance
 
 
 def _resting(waits=(0, 7, 15), n=30):

@@ -34,7 +34,7 @@ def save_model(path: Path, spec: str, x_e, *, alpha=ALPHA, eps=EPS, seed=0, demo
     """An untrained sNMODE on ``spec`` with equilibrium ``x_e``, written to ``path``."""
     import torch  # noqa: F401  (tests only: the model file is written with the torch model)
 
-    from snmode_drake.nmode import SNMODE, SNMODEConfig
+    from snmode_drake.model.snmode import SNMODE, SNMODEConfig
 
     config = SNMODEConfig(
         hidden=16, features=4, feature_hidden=16, icnn_hidden=16, alpha=alpha, eps=eps

@@ -1,4 +1,4 @@
-"""``snmode demo`` (diagrams/demo.py): the embedded shelving model's job, shortened — fewer
+"""``snmode demo`` (diagrams/shelving_demo.py): the embedded shelving model's job, shortened — fewer
 rollouts, a small sweep — through the CLI: the table, the files, the exit status."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("pydrake")
 
-from diagrams import demo  # noqa: E402
+from diagrams import shelving_demo as demo  # noqa: E402
 from snmode_drake.cli import main  # noqa: E402
 
 COLUMNS = (

@@ -1,5 +1,5 @@
-"""Level (b) of the stability sweep (diagrams/sweep.py): the robot in Drake from perturbed joint
-configurations and end-effector poses, serial, over spawned processes and through any executor
+"""Level (b) of the stability sweep (diagrams/robot_sweep.py): the robot in Drake from perturbed
+joint configurations and end-effector poses, serial, over spawned processes and through any executor
 with ``map``; rows, CSV, plot, summary, exit status; unreachable starts and failing tasks
 recorded, not raised. The real 100-rollout sweep of the embedded shelving model is ``slow``."""
 
@@ -21,9 +21,8 @@ pytest.importorskip("torch")
 
 from loop_models import make_models  # noqa: E402
 
-from diagrams import sweep  # noqa: E402
-from diagrams.rollout import CONVERGED_POSITION  # noqa: E402
-from diagrams.sweep import (  # noqa: E402
+from diagrams import robot_sweep as sweep  # noqa: E402
+from diagrams.robot_sweep import (  # noqa: E402
     CSV_COLUMNS,
     ERROR,
     UNREACHABLE,
@@ -34,6 +33,7 @@ from diagrams.sweep import (  # noqa: E402
     summarize,
     write_csv,
 )
+from diagrams.rollout import CONVERGED_POSITION  # noqa: E402
 from snmode_drake.cli.sweep_robot import run_sweep_robot  # noqa: E402
 
 #: small perturbations and short runs: the untrained test model converges in ~1.5 s

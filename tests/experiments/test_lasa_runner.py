@@ -13,7 +13,7 @@ pytest.importorskip("torch")
 
 from experiments import report  # noqa: E402
 from experiments.lasa import dataset_name, read_rows, select, split_name  # noqa: E402
-from snmode_drake.evaluate import load_dataset  # noqa: E402
+from snmode_drake.datasets import load_dataset  # noqa: E402
 from training.config import dump_config  # noqa: E402
 from training.run_specs import specs  # noqa: E402
 
@@ -244,8 +244,8 @@ def test_floor_of_a_shape_and_its_report(tmp_path, monkeypatch):
     import json
 
     from experiments import lasa
+    from snmode_drake.analysis.metrics import separation_floor
     from snmode_drake.datasets import load
-    from snmode_drake.metrics import separation_floor
 
     out = tmp_path / "floor.json"
     argv = ["floor", "--families", "rlasa2-spd:ambient", "--only", "CShape", "--out", str(out)]

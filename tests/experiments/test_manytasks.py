@@ -197,7 +197,7 @@ def test_buckets_and_fused_field_sections():
     assert classify(str(ROOT / "snmode_drake" / "nmode.py"), "vjp") == "lyapunov"
     assert classify(str(ROOT / "snmode_drake" / "field.py"), "_proj_vjp") == "manifold"
     assert classify(str(ROOT / "training" / "trainer.py"), "shooting_loss") == "other"
-    # the markers still split snmode_drake/field.py's two fused functions
+    # the markers still split snmode_drake/runtime/field.py's two fused functions
     sections = field_sections()
     assert sections is not None
     for name in ("stable_field_forward", "stable_field_backward"):
@@ -393,7 +393,7 @@ def test_profile_buckets_and_resume(tmp_path, tiny_yaml, capsys):
 
 
 def _untrained_model(path: Path) -> Path:
-    from snmode_drake.nmode import SNMODE, SNMODEConfig
+    from snmode_drake.model.snmode import SNMODE, SNMODEConfig
 
     # untrained, alpha and eps large: no stiff layer at the edge of V's ReHU zone, a fast sweep
     cfg = SNMODEConfig(alpha=1.0, eps=1.0, hidden=16, feature_hidden=16, icnn_hidden=16)
@@ -521,8 +521,8 @@ def test_floor_of_two_tasks_and_the_growth_the_paper_needs(tmp_path, capsys):
     assert row["floor"]["5"] < row["floor"]["1"]
     g = row["least_growth_for_paper_loss"]
     assert 2.0 < g < 2.2  # a field must pull some pair of starts more than 2x apart
+    from snmode_drake.analysis.metrics import separation_floor
     from snmode_drake.datasets import load
-    from snmode_drake.metrics import separation_floor
 
     ds = load("multi:2", root=ROBOTTASKS9)
 

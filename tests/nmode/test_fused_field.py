@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from snmode_drake import fused
 from snmode_drake.backend import get_ops
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.nmode import SNMODE, SNMODEConfig
-from snmode_drake.sampling import certificate_points
+from snmode_drake.model import fused
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
+from snmode_drake.runtime.sampling import certificate_points
 
 CONFIGS = {
     "default": SNMODEConfig(),

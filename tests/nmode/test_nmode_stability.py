@@ -7,8 +7,8 @@ import pytest
 import torch
 
 from snmode_drake.manifolds import Product, Sphere, get_manifold
-from snmode_drake.nmode import SNMODE, SNMODEConfig
-from snmode_drake.sampling import NEAR_CUT, NEAR_EQUILIBRIUM, certificate_points
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
+from snmode_drake.runtime.sampling import NEAR_CUT, NEAR_EQUILIBRIUM, certificate_points
 
 SPECS = ["S3", "SPD2", "R3xS3", "(R3xS3)^3"]
 N_RANDOM = 10_000

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.nmode import SNMODE, SNMODEConfig
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
 from snmode_drake.runtime import load_model
 
 SPECS = ["S3", "SPD2", "R3xS3"]

@@ -16,7 +16,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Ze
 
 import snmode_drake
 from snmode_drake.manifolds import Sphere, get_manifold
-from snmode_drake.nmode import SNMODE, SNMODEConfig
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
 from snmode_drake.quaternion import quat_mul
 from systems import (
     SUPPORTED_MANIFOLDS,

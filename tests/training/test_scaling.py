@@ -7,7 +7,7 @@ import torch
 from training_data import small_dataset, tiny_config
 
 from snmode_drake.manifolds import get_manifold
-from snmode_drake.nmode import SNMODE, SNMODEConfig
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
 from training.scaling import (
     COORDINATE_FLOOR,
     input_standardization,
@@ -45,7 +45,7 @@ def test_spd_training_at_unit_scale_matches_the_runtime(tmp_path):
     result = Trainer(big, cfg, seed=0, progress=False).run()
     np.testing.assert_allclose(result.model.x_e.numpy(), big.goal)
     # the exported model on the data's scale reproduces the training's own evaluation
-    from snmode_drake.metrics import reproduction
+    from snmode_drake.analysis.metrics import reproduction
 
     with torch.no_grad():
         rep = reproduction(
@@ -87,7 +87,7 @@ def test_input_standardization_of_the_demos():
 def test_standardised_training_exports_ordinary_weights(mode, tmp_path):
     """On SPD data at the data's scale (both foldings at once): the exported model has the
     usual parameters only and reproduces the training's own evaluation in the runtime."""
-    from snmode_drake.metrics import reproduction
+    from snmode_drake.analysis.metrics import reproduction
     from snmode_drake.runtime import load_model
 
     ds = small_dataset("SPD2")

@@ -55,8 +55,8 @@ def test_train_verify_eval(files, tmp_path, capsys):
     assert report["rmse"] == pytest.approx(summary["rmse"], rel=1e-8)
     assert len(report["rmse_per_demo"]) == 3
     # beside it the continuous flow's (RK4 at every sample), independently computed
-    from snmode_drake.evaluate import load_dataset
-    from snmode_drake.metrics import path_distance, reproduction
+    from snmode_drake.analysis.metrics import path_distance, reproduction
+    from snmode_drake.datasets import load_dataset
 
     ds = load_dataset(str(data))
     flow = reproduction(
@@ -160,7 +160,7 @@ def test_init_refuses_a_model_for_another_manifold_or_goal(files, tmp_path, caps
 
 
 def test_the_model_file_keeps_the_learning_curves_and_eval_draws_them(files, tmp_path, capsys):
-    from snmode_drake.nmode import SNMODE
+    from snmode_drake.model.snmode import SNMODE
 
     data, cfg = files
     out = tmp_path / "m.npz"
@@ -255,7 +255,7 @@ def test_eval_defaults_to_the_training_dataset(files, tmp_path, capsys):
 
 
 def test_eval_of_a_model_whose_solution_leaves_the_manifold(files, tmp_path, capsys, monkeypatch):
-    from snmode_drake import evaluate
+    from snmode_drake.analysis import evaluate
 
     data, cfg = files
     out = tmp_path / "m.npz"
@@ -389,8 +389,8 @@ def test_sigterm_as_interrupt_outside_the_main_thread_changes_nothing(sigterm_gu
     ],
 )
 def test_the_curve_names_the_loss_a_model_was_fine_tuned_on(loss, label, tmp_path, monkeypatch):
+    from snmode_drake.analysis.evaluate import plot_curves
     from snmode_drake.datasets import plot
-    from snmode_drake.evaluate import plot_curves
 
     figures = []
     monkeypatch.setattr(plot, "save_figure", lambda fig, out: figures.append(fig) or out)

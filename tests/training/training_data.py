@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from snmode_drake.datasets import Dataset
-from snmode_drake.demo import synthetic_demos
 from snmode_drake.manifolds import get_manifold
+from snmode_drake.synthetic_demo import synthetic_demos
 from training.config import StageConfig, default_config
 
 pytest.importorskip("torch")

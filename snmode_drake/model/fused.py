@@ -7,12 +7,12 @@ flop. Here forward and backward are written out by hand (reverse mode through ev
 `SNMODE.f_reference`, in the same floating-point order, so both agree to rounding), as one
 ``torch.autograd.Function``.
 
-The arithmetic is written once against the array namespace of `snmode_drake.backend` and runs
-on numpy for CPU tensors: on arrays of a few hundred numbers numpy's per-operation cost is a
+The arithmetic is written once against the array namespace of `snmode_drake.backend` and
+runs on numpy for CPU tensors: on arrays of a few hundred numbers numpy's per-operation cost is a
 fraction of torch's, and that cost is all there is. Other devices run it in torch.
 
 Supported: products of ``R^n``, ``S^n`` and ``SPD(n)`` (affine-invariant metric, written with
-Cholesky factors and eigendecompositions of the whitened matrices, `snmode_drake.field`);
+Cholesky factors and eigendecompositions of the whitened matrices, `snmode_drake.runtime.field`);
 `SNMODE.f` falls back to `SNMODE.evaluate` (autograd) on any other manifold.
 ``h(x_e)`` and ``C(F(x_e))`` are recomputed at every call as an extra row of the batch, which
 also makes ``f(x_e) = 0`` exact. First derivatives only (``once_differentiable``).
@@ -24,7 +24,7 @@ import torch
 from torch.autograd.function import once_differentiable
 
 from snmode_drake.backend import get_ops
-from snmode_drake.field import (
+from snmode_drake.runtime.field import (
     component_kinds,
     stable_field_backward,
     stable_field_forward,

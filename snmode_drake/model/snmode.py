@@ -29,9 +29,9 @@ from torch import nn
 from torch.nn import functional as Fn
 
 from snmode_drake.backend import SOFTPLUS_THRESHOLD, get_ops
-from snmode_drake.field import stable_field_forward, unpack
-from snmode_drake.fused import StableField, component_kinds, pack
 from snmode_drake.manifolds import Manifold, get_manifold
+from snmode_drake.model.fused import StableField, component_kinds, pack
+from snmode_drake.runtime.field import stable_field_forward, unpack
 from snmode_drake.solvers import odeint
 
 
@@ -428,8 +428,9 @@ class SNMODE(nn.Module):
         cut locus of ``x_e`` where ``grad V`` is undefined, and 0 at ``x_e``.
 
         On products of ``R^n``, ``S^n`` and ``SPD(n)`` this runs as one autograd node with a
-        hand-written backward (`snmode_drake.fused`); elsewhere through `evaluate`. Both use the
-        arithmetic of the numpy runtime; `f_reference` is an independent plain-torch formulation."""
+        hand-written backward (`snmode_drake.model.fused`); elsewhere through `evaluate`. Both use
+        the arithmetic of the numpy runtime; `f_reference` is an independent plain-torch
+        formulation."""
         if self._kinds is None:
             return self.evaluate(x, consts)["f"]
         self.manifold.check_shape(x, "x")
@@ -442,13 +443,13 @@ class SNMODE(nn.Module):
         return out.reshape(x.shape)
 
     def _field_info(self) -> tuple:
-        """The static part of `snmode_drake.field`'s ``info`` tuple."""
+        """The static part of `snmode_drake.runtime.field`'s ``info`` tuple."""
         c = self.config
         return (self._kinds, c.alpha, c.eps, c.rehu_d, c.manek_kolter, c.icnn_hidden)
 
     def evaluate(self, x, consts: dict | None = None) -> dict:
         """``{"f", "V", "grad_V", "g"}`` in one pass of the runtime's arithmetic
-        (`snmode_drake.field`) in torch operations, differentiable by autograd."""
+        (`snmode_drake.runtime.field`) in torch operations, differentiable by autograd."""
         mf = self.manifold
         mf.check_shape(x, "x")
         consts = consts or self.constants()
@@ -540,12 +541,13 @@ class SNMODE(nn.Module):
 
     # --- model files --------------------------------------------------------------------------
     def save(self, path, *, provenance: dict | None = None, demos=None, demo_times=None):
-        """Write this model to a model file (`snmode_drake.modelfile`; atomic). ``provenance``
-        (dataset, solver, config, seed, date, final_loss, ...) is stored as given, with the date
-        added if absent; ``demos`` / ``demo_times`` let `snmode verify` check along them."""
+        """Write this model to a model file (`snmode_drake.runtime.modelfile`; atomic).
+        ``provenance`` (dataset, solver, config, seed, date, final_loss, ...) is stored as given,
+        with the date added if absent; ``demos`` / ``demo_times`` let `snmode verify` check
+        along them."""
         import datetime
 
-        from snmode_drake.modelfile import write_model_file
+        from snmode_drake.runtime.modelfile import write_model_file
 
         # the model file holds ordinary weights: a standardisation is folded in, and a centred
         # C's replaced linear term
@@ -574,8 +576,8 @@ class SNMODE(nn.Module):
     @classmethod
     def load(cls, path, *, dtype: torch.dtype = torch.float64, allow_unstable: bool = True):
         """A torch model from a model file, for further training (`save`'s inverse)."""
-        from snmode_drake.modelfile import ModelFileError, read_model_file
         from snmode_drake.runtime import Model
+        from snmode_drake.runtime.modelfile import ModelFileError, read_model_file
 
         content = read_model_file(path)
         if content.variant == "manek_kolter" and not allow_unstable:

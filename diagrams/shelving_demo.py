@@ -28,9 +28,9 @@ first, because this package never imports torch):
    ``recording.html`` (the nominal motion recorded by `diagrams.recording.record_html`, as
    ``snmode record`` writes it; not with ``--no-record``), ``recording.png`` (with
    ``--screenshot``: headless Chromium, skipped with a message when none is installed) and
-   ``sweep.png`` (the level (a) field sweep of `snmode_drake.sweep`: the learned field alone
-   from ``--sweep-starts`` starts over all of S^3 and a box around the goal, and its basin
-   picture).
+   ``sweep.png`` (the level (a) field sweep of `snmode_drake.analysis.field_sweep`: the learned
+   field alone from ``--sweep-starts`` starts over all of S^3 and a box around the goal, and its
+   basin picture).
 
 Exit status 0 when every reachable rollout converged, 1 when one did not (the task's outcome is
 reported, not part of the exit status: perturbed starts inside the table are common), 2 on bad
@@ -380,8 +380,8 @@ def provenance_line(model, path, embedded: bool) -> str:
 
 
 def _sweep(model, path, *, starts: int, seed: int, progress: bool):
-    from snmode_drake.sweep import field_sweep
-    from snmode_drake.sweep_report import plot_basin
+    from snmode_drake.analysis.field_sweep import field_sweep
+    from snmode_drake.analysis.sweep_report import plot_basin
 
     report = field_sweep(
         model, starts=starts, seed=seed, max_steps=SWEEP_MAX_STEPS, progress=progress

@@ -1,7 +1,7 @@
 """Stability sweep, level (b): the whole robot in Drake from many perturbed starts, in parallel.
 
 ``snmode sweep MODEL --level robot`` (`snmode_drake.cli.sweep_robot.run_sweep_robot`; level (a), the
-field alone, is `snmode_drake.sweep`) runs the closed loop of `diagrams.rollout` from
+field alone, is `snmode_drake.analysis.field_sweep`) runs the closed loop of `diagrams.rollout` from
 ``n_joint`` perturbed initial joint configurations and ``n_pose`` perturbed end-effector poses
 and measures what the stability guarantee promises on the real arm: every start inside the
 reachable workspace converges to within 2 mm and 1 deg of the goal (`CONVERGED_POSITION`,

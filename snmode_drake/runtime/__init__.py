@@ -1,11 +1,16 @@
-"""The numpy runtime: evaluate a deployed sNMODE model file without torch.
+"""The deployable runtime: a model file evaluated with numpy, never importing torch.
+
+This package holds `Model` and `load_model` (here), the model file format (`modelfile`), the
+batched field kernel (`field`, on the array namespace of `snmode_drake.backend`), the
+single-point kernel of the control loop (`single_point`), and the certificate check
+(`verify`, sampling the manifold with `sampling`).
 
     model = snmode_drake.load_model("motion.npz")
     q = model.prepare(measured_pose)      # checks, renormalises quaternions, aligns hemispheres
     v = model.f(q)                        # tangent velocity, float64
 
 Everything is float64 numpy and batched over leading dimensions. ``grad_V`` is the hand-written
-backward pass through the exported networks (`snmode_drake.field`), the same arithmetic the
+backward pass through the exported networks (`snmode_drake.runtime.field`), the same arithmetic the
 torch model trains with. Importing this module never imports torch.
 """
 
@@ -16,11 +21,11 @@ import os
 
 import numpy as np
 
-from snmode_drake import single_point
 from snmode_drake.backend import get_ops
-from snmode_drake.field import component_kinds, stable_field_forward
 from snmode_drake.manifolds import SPD, Manifold, Product, Sphere, get_manifold
-from snmode_drake.modelfile import ModelFile, ModelFileError, read_model_file
+from snmode_drake.runtime import single_point
+from snmode_drake.runtime.field import component_kinds, stable_field_forward
+from snmode_drake.runtime.modelfile import ModelFile, ModelFileError, read_model_file
 
 #: |‖q‖ - 1| up to which `prepare` renormalises a quaternion (or any sphere component);
 #: beyond it the input is rejected as not a unit quaternion.
@@ -126,7 +131,7 @@ class Model:
         self.eps = float(cfg["eps"])
         self.variant = meta["variant"]
         self.provenance = dict(meta.get("provenance", {}))
-        #: the file's verified SHA-256 (`snmode_drake.modelfile`), None for an older file
+        #: the file's verified SHA-256 (`snmode_drake.runtime.modelfile`), None for an older file
         self.checksum = content.checksum
         self.demos = arr.get("demos")
         self.demo_times = arr.get("demo_times")
@@ -210,8 +215,8 @@ class Model:
         be exactly ``point_shape``, its dtype real (bool, integer or float; converted to
         float64), its entries finite; anything else raises ValueError naming the problem. It is
         not checked to lie on the manifold (use `prepare` first). On products of R^n and S^n
-        (ICNN depth 2) this is a dedicated path, `snmode_drake.single_point`: compiled where numba
-        is installed, else the same function in numpy on vectors; elsewhere it is `f`."""
+        (ICNN depth 2) this is a dedicated path, `snmode_drake.runtime.single_point`: compiled where
+        numba is installed, else the same function in numpy on vectors; elsewhere it is `f`."""
         x = self._single_input(x)
         if self._single is None:
             _check_finite(x)

@@ -2,8 +2,8 @@
 
 `field_at` evaluates ``f(x)`` at one point of a product of ``R^n`` and ``S^n`` (ICNN of depth
 2, the default architecture) from the weights `SinglePoint` prepares once per model: the
-arithmetic of `snmode_drake.field.stable_field_forward` on vectors. It is one function in the
-subset of numpy that numba compiles: with the optional ``numba`` dependency (``pip install
+arithmetic of `snmode_drake.runtime.field.stable_field_forward` on vectors. It is one function in
+the subset of numpy that numba compiles: with the optional ``numba`` dependency (``pip install
 'snmode-drake[fast]'``) `SinglePoint` runs it compiled (cached per machine), without numba the
 same function runs as plain numpy. Both paths are tested in every run where numba is installed.
 

@@ -2,8 +2,8 @@
 
 The solution started at each demo's first point is computed by the model's own solver, method
 and stride (from its training provenance; overridable) on the demo's time grid, and compared
-with the demo by the manifold distance (`snmode_drake.metrics`): `evaluate_model_file` (or, in
-steps, `eval_dataset` then `evaluate`) gives the RMSE over all demos and per demo (absolute,
+with the demo by the manifold distance (`snmode_drake.analysis.metrics`): `evaluate_model_file` (or,
+in steps, `eval_dataset` then `evaluate`) gives the RMSE over all demos and per demo (absolute,
 and relative to the dataset's mean distance to the goal), and the RMSE of the continuous flow
 (RK4 at every sample, `metrics.flow_reproduction`) and its time-free path distance to the demos
 (`metrics.path_distance`). `plot_reproduction` draws demos (blue) against solutions (orange) in
@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from snmode_drake.metrics import (
+from snmode_drake.analysis.metrics import (
     Reproduction,
     flow_reproduction,
     path_distance,
@@ -240,6 +240,8 @@ def eval_dataset(
     demos, those (`file_demos`; ``load_error`` says why). Raises ValueError when there is no
     dataset (none recorded, none held) or a named one does not load, FileNotFoundError,
     NotImplementedError."""
+    from snmode_drake.datasets import load_dataset
+
     name = dataset or model.provenance.get("dataset")
     if not name and model.demos is None:
         raise ValueError(f"{model.path}: records no dataset; pass --dataset NAME")
@@ -337,39 +339,3 @@ def file_demos(model, name: str | None = None):
         times=model.demo_times,
         goal=model.x_e,
     )
-
-
-def load_dataset(spec: str, root: str | None = None, manifold: str | None = None):
-    """A dataset from a name (``rlasa2-s3:GShape``, see `snmode_drake.datasets.load`) or a
-    file of one's own demonstrations: ``.npz`` (`Dataset.from_npz`) or ``.csv``
-    (`Dataset.from_csv`, which needs ``manifold``). A name or file followed by ``+trimmed``
-    (or ``+trimmed(<fraction>)``) is that dataset with its leading rest taken away
-    (`snmode_drake.datasets.preprocess.trim_rest`). ValueError naming the problem."""
-    import re
-    from pathlib import Path
-
-    from snmode_drake import datasets
-    from snmode_drake.datasets import Dataset
-    from snmode_drake.datasets.preprocess import REST_FRACTION, TRIMMED_SUFFIX, trim_rest
-
-    trim = re.fullmatch(rf"(.+){re.escape(TRIMMED_SUFFIX)}(?:\((.*)\))?", spec.strip())
-    if trim:
-        try:
-            fraction = REST_FRACTION if trim.group(2) is None else float(trim.group(2))
-        except ValueError:
-            raise ValueError(
-                f"{spec}: {TRIMMED_SUFFIX}(<fraction>) needs a number, got {trim.group(2)!r}"
-            ) from None
-        return trim_rest(load_dataset(trim.group(1), root, manifold), fraction)
-    p = Path(spec)
-    if p.suffix.lower() == ".npz":
-        if not p.is_file():
-            raise ValueError(f"dataset file {spec}: not found")
-        return Dataset.from_npz(p)
-    if p.suffix.lower() == ".csv":
-        if not p.is_file():
-            raise ValueError(f"dataset file {spec}: not found")
-        if manifold is None:
-            raise ValueError(f"dataset file {spec}: a CSV file needs --manifold (e.g. R3xS3)")
-        return Dataset.from_csv(p, manifold, require_common_goal=True)
-    return datasets.load(spec, **({"root": root} if root else {}))

@@ -1,5 +1,5 @@
-"""A field sweep's report (`snmode_drake.sweep.SweepReport`) for people: the basin picture
-(`plot_basin`) and the table ``snmode sweep --level field`` prints (`format_report`)."""
+"""A field sweep's report (`snmode_drake.analysis.field_sweep.SweepReport`) for people: the basin
+picture (`plot_basin`) and the table ``snmode sweep --level field`` prints (`format_report`)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
+from snmode_drake.analysis.field_sweep import BOUND_TOL, SweepReport
 from snmode_drake.manifolds import SPD, Euclidean, Product, Sphere
-from snmode_drake.sweep import BOUND_TOL, SweepReport
 
 
 # --- picture ----------------------------------------------------------------------------------

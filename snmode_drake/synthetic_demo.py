@@ -1,5 +1,5 @@
 """``snmode demo --synthetic``: fit an sNMODE to synthetic demonstrations and check its
-certificate (the main ``snmode demo``, the Drake shelving job, is `diagrams.demo`).
+certificate (the main ``snmode demo``, the Drake shelving job, is `diagrams.shelving_demo`).
 
 An embedded default that needs no data: three demonstrations on the chosen manifold, spirals
 into the goal drawn in its tangent space and mapped onto the manifold. An sNMODE is fitted to
@@ -22,10 +22,10 @@ from tqdm import tqdm
 
 from snmode_drake.fileio import bad_input
 from snmode_drake.manifolds import Euclidean, Manifold, get_manifold
-from snmode_drake.nmode import SNMODE, SNMODEConfig
+from snmode_drake.model.snmode import SNMODE, SNMODEConfig
 from snmode_drake.runtime import load_model
+from snmode_drake.runtime.verify import format_report, verify
 from snmode_drake.solvers import odeint
-from snmode_drake.verify import format_report, verify
 
 
 def synthetic_demos(

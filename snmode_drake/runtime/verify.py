@@ -1,9 +1,9 @@
 """``snmode verify MODEL``: a sampled stability certificate for a model file (numpy only).
 
-Points: `snmode_drake.sampling.certificate_points` (uniform on sphere parts, a box of half-width
-``box`` around ``x_e`` on Euclidean parts, a geodesic ball of radius ``spd_radius`` on SPD parts,
-shells down to 1e-10 around ``x_e`` and 1e-6 around its cut locus) plus the recorded training
-demonstrations, if the file has them. Conditions (all must hold):
+Points: `snmode_drake.runtime.sampling.certificate_points` (uniform on sphere parts, a box of
+half-width ``box`` around ``x_e`` on Euclidean parts, a geodesic ball of radius ``spd_radius`` on
+SPD parts, shells down to 1e-10 around ``x_e`` and 1e-6 around its cut locus) plus the recorded
+training demonstrations, if the file has them. Conditions (all must hold):
 
     V(x_e) = 0 and f(x_e) = 0                      (to 1e-12)
     V(x) >= eps d(x, x_e)^2                        (the theorem's lower bound, to 1e-9 relative)
@@ -29,7 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 from snmode_drake.runtime import Model
-from snmode_drake.sampling import BOX_HALF_WIDTH, SPD_RADIUS, certificate_points
+from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS, certificate_points
 
 TOL = 1e-9
 FD_STEP = 1e-6

@@ -2,9 +2,9 @@
 
 ``stable_field_forward`` evaluates ``g``, ``V``, ``grad V`` and ``f`` of an sNMODE from its
 (folded) weights on a flat batch; ``stable_field_backward`` is its reverse mode, step by step,
-for products of ``R^n``, ``S^n`` and ``SPD(n)``. `snmode_drake.fused` wraps both as a torch autograd
-Function for training; `snmode_drake.runtime` evaluates deployed models with the forward alone,
-on numpy, for any manifold.
+for products of ``R^n``, ``S^n`` and ``SPD(n)``. `snmode_drake.model.fused` wraps both as a torch
+autograd Function for training; `snmode_drake.runtime` evaluates deployed models with the forward
+alone, on numpy, for any manifold.
 
 Weights (all arrays of the backend in use):
     W, bW   folded input layers of the ICNN on ``[tanh(A_1 x + c_1), x]`` plus, as the last

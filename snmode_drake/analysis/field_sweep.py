@@ -4,10 +4,10 @@
 measures what the stability theorem promises: every start off the cut locus reaches ``x_e``, and
 ``V(x(t)) <= V(x_0) exp(-alpha t)``.
 
-Starts (`field_sweep`, ``starts=10_000``): `snmode_drake.sampling.region_points` with ``seed``,
-i.e. uniform on sphere parts (all of S^3, the neighbourhood of the antipode included), uniform in
-the box ``x_e +- box`` (`BOX_HALF_WIDTH`, data units) on Euclidean parts, uniform in geodesic
-radius up to ``spd_radius`` (`SPD_RADIUS`, affine-invariant distance) around ``x_e`` on SPD
+Starts (`field_sweep`, ``starts=10_000``): `snmode_drake.runtime.sampling.region_points` with
+``seed``, i.e. uniform on sphere parts (all of S^3, the neighbourhood of the antipode included),
+uniform in the box ``x_e +- box`` (`BOX_HALF_WIDTH`, data units) on Euclidean parts, uniform in
+geodesic radius up to ``spd_radius`` (`SPD_RADIUS`, affine-invariant distance) around ``x_e`` on SPD
 parts. Or any array of points.
 
 Cut locus: starts within ``sqrt(machine eps)`` of the cut locus of ``x_e`` (a sphere component at
@@ -63,7 +63,7 @@ the bound is larger than RK4's; ``solver="dc"`` keeps RK4's order at about twice
 ``solver="ts"`` integrates a different ODE away from ``x_e`` (the projection onto the tangent
 space at ``x_e`` is not the push-forward of ``f``), which the guarantee does not cover.
 ``V(t)`` of the first `TRACES` starts is kept for the picture
-(`snmode_drake.sweep_report.plot_basin`; the table is its `format_report`).
+(`snmode_drake.analysis.sweep_report.plot_basin`; the table is its `format_report`).
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ from tqdm import tqdm
 
 from snmode_drake.manifolds import SPD, Euclidean, Product, Sphere
 from snmode_drake.runtime import Model
-from snmode_drake.sampling import BOX_HALF_WIDTH, SPD_RADIUS, region_points
+from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS, region_points
 from snmode_drake.solvers import METHODS, SOLVERS, odeint
 
 #: convergence radius around x_e (manifold distance)
