@@ -178,7 +178,8 @@ def coverage_figure(ours: dict, sdsrm: dict, paths) -> list[Path]:
 
 def load_curve() -> tuple[dict, dict]:
     """Ours (from ``results/default-*.csv`` and ``results/coverage-*.csv``) and SDS-RM's."""
-    from experiments.report import _rows, latest
+    from experiments.report_common import _rows
+    from experiments.rows import latest
 
     return coverage_rows(latest(_rows("default") + _rows("coverage"))), sdsrm_coverage()
 

@@ -32,7 +32,7 @@ def all30_grid(family: str, rows_csv: Path | None = None) -> Path:
     """A grid of every shape of ``family`` in ``results/all30.csv`` (one model per shape)."""
     from matplotlib.figure import Figure
 
-    from experiments.lasa import read_rows, split_name
+    from experiments.rows import read_rows, split_name
     from snmode_drake.analysis.evaluate import evaluate_model
     from snmode_drake.datasets import load_dataset
     from snmode_drake.datasets.plot import save_figure

@@ -42,7 +42,6 @@ a minute or two, most of it building the datasets).
 from __future__ import annotations
 
 import argparse
-import csv
 import datetime
 import json
 import sys
@@ -50,6 +49,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run as a script, the repository is not on the path
+    sys.path.insert(0, str(ROOT))
+
+from experiments.rows import dataset_name, key, read_rows, split_name  # noqa: E402, F401
+
 RESULTS = ROOT / "results"
 
 # The paper's five "challenging" shapes per manifold (Table comparison-lasa).
@@ -87,27 +91,6 @@ def _kind(family: str) -> str:
     return "s3" if family.split(":")[0].endswith("s3") else "spd"
 
 
-def dataset_name(family: str, shape: str) -> str:
-    """``rlasa2-s3`` + ``GShape`` -> ``rlasa2-s3:GShape``; a family with a preset,
-    ``rlasa2-s3:legible``, -> ``rlasa2-s3:GShape:legible``."""
-    fam, _, preset = family.partition(":")
-    return f"{fam}:{shape}" + (f":{preset}" if preset else "")
-
-
-def split_name(dataset: str) -> tuple[str, str]:
-    """Inverse of `dataset_name`: (family, shape)."""
-    parts = dataset.split(":")
-    return (parts[0] + "".join(f":{p}" for p in parts[2:]), parts[1])
-
-
-def read_rows(path: Path) -> list[dict]:
-    path = Path(path)
-    if not path.is_file():
-        return []
-    with path.open(newline="") as fh:
-        return list(csv.DictReader(fh))
-
-
 def write_rows(path: Path, rows: list[dict], fields: Sequence[str] = FIELDS, **options) -> None:
     """Write ``rows`` to ``path`` (its folder created) atomically, one line per row;
     ``options`` go to `csv.DictWriter` (``extrasaction="ignore"`` drops keys not in ``fields``)."""
@@ -116,16 +99,6 @@ def write_rows(path: Path, rows: list[dict], fields: Sequence[str] = FIELDS, **o
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     write_csv_atomic(path, rows, fields, **options)
-
-
-def key(row: dict) -> tuple:
-    return (
-        row["dataset"],
-        row["solver"],
-        row["strategy"],
-        str(row["seed"]),
-        str(row.get("fine_tune_steps") or ""),
-    )
 
 
 def run_job(experiment, dataset, solver, strategy, seed, args) -> dict:
@@ -326,7 +299,7 @@ def floor_row(ds, growths, stride: int, paper: float | None, paper_key: str):
 
 def floor(args) -> int:
     """The ``floor`` experiment (module docstring)."""
-    from experiments.report import PAPER_BEST
+    from experiments.report_common import PAPER_BEST
     from snmode_drake.datasets import load
     from snmode_drake.scripting import git_commit, machine
 

@@ -8,11 +8,28 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 
+# Table comparison-lasa of the paper: best RMSE per shape over TS / Exp / DC.
+PAPER_BEST = {
+    "GShape": 0.11,
+    "NShape": 0.18,
+    "WShape": 0.06,
+    "BendedLine": 0.27,
+    "Multi_Models_4": 0.11,
+    "CShape": 0.0064,
+    "Sshape": 0.0049,
+    "Zshape": 0.0061,
+    "Leaf_1": 0.0037,
+    "Multi_Models_3": 0.0018,
+}
+
+
+PAPER_MEDIAN_TIME = 135.0  # s per model, three-stage, 24-core CPU
+
 
 def _rows(name: str) -> list[dict]:
     """Rows of ``results/<name>.csv`` and of ``results/<name>-*.csv`` (parts run in parallel
     processes write separate files)."""
-    from experiments.lasa import read_rows
+    from experiments.rows import read_rows
 
     files = [RESULTS / f"{name}.csv", *sorted(RESULTS.glob(f"{name}-*.csv"))]
     return [r for f in files for r in read_rows(f)]

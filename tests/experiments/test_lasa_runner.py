@@ -264,8 +264,8 @@ def test_floor_of_a_shape_and_its_report(tmp_path, monkeypatch):
 
     assert floor(g) <= 0.0064 < floor(0.99 * g)
     # the report's table, beside the lowest RMSE of the comparison rows
-    monkeypatch.setattr(report, "_rows", lambda name: [{"dataset": row["dataset"], "rmse": "0.02"}])
-    text = "\n".join(report.lasa_floor_section(out))
+    rows = [{"dataset": row["dataset"], "rmse": "0.02"}]
+    text = "\n".join(report.lasa_floor_section(out, rows))
     line = next(ln for ln in text.splitlines() if ln.startswith("| rlasa2-spd:CShape:ambient |"))
     assert line.endswith(f"| {g:.4g} | 0.02 | 0.0064 |")
     assert "_Missing" in "\n".join(report.lasa_floor_section(tmp_path / "none.json"))

@@ -194,8 +194,8 @@ def test_buckets_and_fused_field_sections():
     assert classify(str(torch_dir / "nn" / "modules" / "linear.py"), "forward") == "networks"
     assert classify(str(torch_dir / "optim" / "adam.py"), "adam") == "other"
     assert classify(str(torch_dir / "functional.py"), "einsum") is None
-    assert classify(str(ROOT / "snmode_drake" / "nmode.py"), "vjp") == "lyapunov"
-    assert classify(str(ROOT / "snmode_drake" / "field.py"), "_proj_vjp") == "manifold"
+    assert classify(str(ROOT / "snmode_drake" / "model" / "snmode.py"), "vjp") == "lyapunov"
+    assert classify(str(ROOT / "snmode_drake" / "runtime" / "field.py"), "_proj_vjp") == "manifold"
     assert classify(str(ROOT / "training" / "trainer.py"), "shooting_loss") == "other"
     # the markers still split snmode_drake/runtime/field.py's two fused functions
     sections = field_sections()
