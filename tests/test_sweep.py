@@ -133,6 +133,25 @@ def test_report_is_json_ready_and_reproducible(files, reports):
     np.testing.assert_array_equal(again.time_to_converge, r.time_to_converge)
 
 
+def test_a_start_that_ends_non_finite_keeps_the_report_json_ready(reports):
+    """A start whose solution left the field's domain ends with an infinite final distance;
+    the summary says None there (``snmode sweep --json`` once died on that inf)."""
+    import dataclasses
+
+    r = reports["SPD2"]
+    final = r.final_distance.copy()
+    final[3] = np.inf
+    status = r.status.astype(object)
+    status[3] = "non-finite"
+    conv = r.converged.copy()
+    conv[3] = False
+    bad = dataclasses.replace(r, final_distance=final, status=status, converged=conv)
+    d = json.loads(json.dumps(bad.to_dict(per_start=True), allow_nan=False))
+    assert d["summary"]["final distance max"] is None
+    assert d["summary"]["ended"]["non-finite"] == 1 and not d["passed"]
+    assert d["worst"]["not converged"][0]["final distance"] is None
+
+
 def test_starts_on_the_cut_locus_are_counted_apart(files):
     model = load_model(files["S3"])
     x_e = model.x_e

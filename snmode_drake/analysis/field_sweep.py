@@ -156,7 +156,8 @@ class SweepReport:
         return bool(np.all(self.converged[~self.on_cut]))
 
     def summary(self) -> dict:
-        """Counts, fractions and statistics (JSON-ready)."""
+        """Counts, fractions and statistics (JSON-ready: a statistic that is not a finite
+        number, e.g. the largest final distance where a start ended "non-finite", is None)."""
         off = ~self.on_cut
         n_off = int(off.sum())
         conv = self.converged & off
@@ -166,8 +167,8 @@ class SweepReport:
         inc = self.max_increase[off]
         inc_rel = self.max_increase_rel[off]
 
-        def stat(a, fn):
-            return float(fn(a)) if a.size else None
+        def stat(a, fn):  # JSON-ready: None for no data and for inf / nan (a non-finite end)
+            return _num(fn(a)) if a.size else None
 
         return {
             "starts": int(len(self.starts)),
