@@ -50,6 +50,8 @@ from diagrams.ik import IKError, solve_pose_ik
 from diagrams.scenario import Scenario
 from snmode_drake.quaternion import quat_mul, sign_continuous
 from snmode_drake.runtime import Model
+from snmode_drake.runtime.field import component_kinds
+from snmode_drake.runtime.single_point import exp_at
 
 if TYPE_CHECKING:
     from diagrams.task import TaskOutcome
@@ -555,6 +557,22 @@ def model_path(model: Model, x0: np.ndarray, times: np.ndarray) -> np.ndarray:
     the quaternion's sign continuous from ``x0``'s. Once a step moves less than 1e-12 the
     point is held (the flow has converged). Returns ``(len(times), *point_shape)``."""
     m = model.manifold
+    kinds = component_kinds(m)
+    if (
+        kinds is not None
+        and m.point_shape == (m.ambient_size,)
+        and {k for k, _ in kinds}
+        <= {
+            "R",
+            "S",
+        }
+    ):  # a flat product of R^n and S^n: the single-point exponential
+        spheres = [s for k, s in kinds if k == "S"]
+
+        def exp(x, u):
+            return exp_at(x, u, spheres)
+    else:
+        exp = m.exp
     x = np.array(x0, dtype=np.float64)
     out = np.empty((len(times),) + x.shape)
     out[0] = x
@@ -564,7 +582,7 @@ def model_path(model: Model, x0: np.ndarray, times: np.ndarray) -> np.ndarray:
             h = (times[k] - times[k - 1]) / MODEL_PATH_SUBSTEPS
             for _ in range(MODEL_PATH_SUBSTEPS):
                 u = h * model.f_single(x)
-                x = m.exp(x, u)
+                x = exp(x, u)
             still = float(np.max(np.abs(u))) < 1e-12
         out[k] = x
     return out

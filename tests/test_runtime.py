@@ -188,3 +188,19 @@ def test_f_single_refuses_every_malformed_input_on_every_path(spec, tmp_path):
             tol = 1e-5 if getattr(good, "dtype", None) == np.float32 else 0.0
             np.testing.assert_allclose(rt.f_single(good), want, rtol=0, atol=tol, err_msg=name)
         assert np.array_equal(rt.f_single(x), want), name  # nothing was corrupted
+
+
+@pytest.mark.parametrize("spec", ["S3", "R3xS3", "R2xS2"])
+def test_single_point_exp_matches_the_manifold(spec):
+    from snmode_drake.runtime.field import component_kinds
+    from snmode_drake.runtime.single_point import exp_at
+
+    m = get_manifold(spec)
+    spheres = [s for k, s in component_kinds(m) if k == "S"]
+    rng = np.random.default_rng(0)
+    for x in m.random_point(20, rng=1):
+        u = m.proj(x, rng.standard_normal(m.ambient_size))
+        for scale in (0.0, 1e-9, 0.3, 3.0):
+            np.testing.assert_allclose(
+                exp_at(x, scale * u, spheres), m.exp(x, scale * u), atol=1e-15
+            )

@@ -140,6 +140,20 @@ def field_at(
     return g - kk * G
 
 
+def exp_at(x, u, spheres):
+    """``exp_x(u)`` at one point of a product of ``R^n`` and ``S^n`` (ambient vectors): ``x + u``
+    on the Euclidean parts, ``cos|u| x + sin|u| / |u| u`` renormalised on each sphere part
+    (``spheres``: their slices), as `snmode_drake.manifolds.Sphere.exp` computes it, without
+    the manifold layer's per-call dispatch."""
+    y = x + u
+    for s in spheres:
+        us = u[s]
+        n = math.sqrt(float(us @ us) + 1e-300)  # sin(n)/n: 1 at u = 0
+        ys = math.cos(n) * x[s] + (math.sin(n) / n) * us
+        y[s] = ys / math.sqrt(float(ys @ ys))
+    return y
+
+
 _COMPILED: dict | None = None
 #: the functions of this module that `field_at` calls, compiled together with it
 _KERNEL = ("_softplus", "_sigmoid", "convex_at", "base_at", "field_at")
