@@ -193,7 +193,14 @@ def main() -> int:
     defaults = latest([r for r in _rows("default") if ":scale=" not in r["dataset"]])
     lines += default_section(defaults)
     lines += paper_v_section(_rows("paper-v"), defaults)
-    lines += seeds_section(_rows("seeds"), _rows("default"))
+    seeds = _rows("seeds")
+    # the S^3 default with a centred ICNN (1377904) at seed 1; the rest: width 64 (stop 26)
+    centred = [r for r in seeds if "seeds-centred-" in r["command"]]
+    older = [r for r in seeds if "seeds-centred-" not in r["command"]]
+    lines += seeds_section(older, _rows("default"))
+    lines += seeds_section(
+        centred, _rows("default"), title="The S^3 default (a centred ICNN) at seed 1 (issue 25)"
+    )
     lines += coverage_section(*load_curve())
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))

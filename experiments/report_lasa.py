@@ -247,11 +247,16 @@ def paper_v_section(baseline: list[dict], defaults: list[dict], sdsrm: dict | No
     return out
 
 
-def seeds_section(seeds: list[dict], defaults: list[dict], sdsrm: dict | None = None) -> list[str]:
-    """The default recipe at seeds 1 and 2 (``results/seeds-*.csv``) beside its seed-0 row
-    (of ``defaults``, every default row: the latest made before the dataset's first seed
-    row): per dataset the continuous flow's RMSE at each seed, their mean and how many seeds
-    are at or below SDS-RM's ``rmse_full``."""
+def seeds_section(
+    seeds: list[dict],
+    defaults: list[dict],
+    sdsrm: dict | None = None,
+    title: str = "The default recipe across seeds (issue 25)",
+) -> list[str]:
+    """The default recipe at other seeds (rows of ``results/seeds-*.csv`` of one recipe)
+    beside its seed-0 row (of ``defaults``, every default row: the latest made before the
+    dataset's first seed row): per dataset the continuous flow's RMSE at each seed, their mean
+    and how many seeds are at or below SDS-RM's ``rmse_full``; ``title`` the heading."""
     if not seeds:
         return []
     sdsrm = sdsrm_rows() if sdsrm is None else sdsrm
@@ -273,7 +278,7 @@ def seeds_section(seeds: list[dict], defaults: list[dict], sdsrm: dict | None = 
     shown = list(dict.fromkeys(r["dataset"] for r in seeds))
     all_seeds = sorted({int(r["seed"]) for r in seeds} | {0})
     out = [
-        "## The default recipe across seeds (issue 25)",
+        f"## {title}",
         "",
         "The default recipe of the seeds' commit (one config, one trial per row) trained "
         "again at other seeds; seed 0 is that recipe's default row (the latest made before "
