@@ -52,7 +52,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run as a script, the repository is not on the path
     sys.path.insert(0, str(ROOT))
 
-from experiments.rows import dataset_name, key, read_rows, split_name  # noqa: E402, F401
+from experiments.rows import dataset_name, key, read_rows  # noqa: E402
 
 RESULTS = ROOT / "results"
 

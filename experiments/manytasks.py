@@ -76,8 +76,9 @@ is counted in ``other``.
 `snmode_drake.runtime.verify.verify` (``snmode verify``: the certificate on ``--points`` sampled
 points and the demos) and `snmode_drake.analysis.field_sweep.field_sweep` (``snmode sweep``, level
 (a): the field alone from ``--starts`` sampled starts, error-controlled RK4 on the Exp solver, at
-most ``--max-steps`` step attempts per start). Each model's two reports go under ``models/<file
-name>`` in ``results/manytasks-stability.json``, with the model's training config and provenance;
+most ``--max-steps`` step attempts per start). Each model's two reports go under
+``models/<file name>`` in ``results/manytasks-stability.json``, with the model's training config
+and provenance;
 the basin picture of each to ``results/manytasks-stability-<file stem>.png``. A model already there
 is skipped unless ``--force``. Exit status 0 when every model passed both, 1 otherwise.
 
@@ -111,7 +112,6 @@ if str(ROOT) not in sys.path:  # run as a script, the repository is not on the p
 from experiments.lasa import (  # noqa: E402
     floor_row,
     parse_growths,
-    read_rows,
     repo_relative,
     write_rows,
 )
@@ -129,6 +129,7 @@ from experiments.manytasks_profile import (  # noqa: E402
     print_profile,
     profile_stage,
 )
+from experiments.rows import read_rows  # noqa: E402
 from snmode_drake.scripting import sigterm_as_interrupt  # noqa: E402
 from training.run_specs import config_name, config_path  # noqa: E402
 

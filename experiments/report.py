@@ -193,14 +193,13 @@ def main() -> int:
     defaults = latest([r for r in _rows("default") if ":scale=" not in r["dataset"]])
     lines += default_section(defaults)
     lines += paper_v_section(_rows("paper-v"), defaults)
-    seeds = _rows("seeds")
-    # the S^3 default with a centred ICNN (1377904) at seed 1; the rest: width 64 (stop 26)
-    centred = [r for r in seeds if "seeds-centred-" in r["command"]]
-    older = [r for r in seeds if "seeds-centred-" not in r["command"]]
-    lines += seeds_section(older, _rows("default"))
-    lines += seeds_section(
-        centred, _rows("default"), title="The S^3 default (a centred ICNN) at seed 1 (issue 25)"
-    )
+    # one table per commit: each commit's seed rows are its own default recipe's
+    by_commit: dict[str, list[dict]] = {}
+    for r in _rows("seeds"):
+        by_commit.setdefault(r["commit"], []).append(r)
+    for commit, rows in by_commit.items():
+        title = f"The default recipe of {commit[:12]} across seeds (issue 25)"
+        lines += seeds_section(rows, _rows("default"), title=title)
     lines += coverage_section(*load_curve())
     lines += comparison_section(_rows("comparison"))
     lines += tuned_section(_rows("tuned"), _rows("comparison"))

@@ -11,16 +11,23 @@ README = ROOT / "README.md"
 PAGES = [README, *sorted((ROOT / "docs").glob("*.md"))]
 
 
-@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def _blocks(page) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", page.read_text(), re.S)
+
+
+#: the pages that hold Python examples: each is run
+CODE_PAGES = [p for p in PAGES if _blocks(p)]
+
+
+def test_the_api_and_drake_pages_hold_python_examples():
+    assert {p.name for p in CODE_PAGES} >= {"api.md", "drake.md"}
+
+
+@pytest.mark.parametrize("page", CODE_PAGES, ids=lambda p: p.name)
 def test_python_blocks_run(page):
-    blocks = re.findall(r"```python\n(.*?)```", page.read_text(), re.S)
     namespace: dict = {}
-    for block in blocks:
+    for block in _blocks(page):
         exec(compile(block, str(page), "exec"), namespace)
-
-
-def test_the_python_examples_are_in_the_pages():
-    assert any("```python" in p.read_text() for p in PAGES if p != README)
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)

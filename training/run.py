@@ -333,9 +333,9 @@ def describe(job: TrainJob) -> str:
 
 def train(job: TrainJob, trainer=None, command: str | None = None) -> TrainOutcome:
     """Run ``job`` (with ``trainer``, default `trainer_for`) and write its model file; Ctrl-C
-    or SIGTERM ends training early and the best model so far is written (``result.
-    interrupted``), to ``OUT.interrupted.npz`` where ``out`` existed. ``command``: what the
-    provenance records (default: the request's own command line)."""
+    or SIGTERM ends training early and the best model so far is written
+    (``result.interrupted``), to ``OUT.interrupted.npz`` where ``out`` existed. ``command``:
+    what the provenance records (default: the request's own command line)."""
     req = job.request
     trainer = trainer or trainer_for(job)
     command = command or req.command()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 DATASET_HELP = (
     "dataset name (e.g. rlasa2-s3:GShape; `snmode data list`) or a file of your own "
@@ -46,3 +47,11 @@ def add_payload(p) -> None:
         metavar="KG",
         help="an unmodelled mass at the hand, kg (the controllers do not know it; default: 0)",
     )
+
+
+def request_of(cls, args: argparse.Namespace):
+    """The request dataclass ``cls`` (e.g. `training.run.TrainRequest`) of a command's parsed
+    flags: each field from the flag of the same name, ``sets`` from the repeatable ``--set``.
+    A field with no flag is an AttributeError: the parser and the request must agree."""
+    values = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls) if f.name != "sets"}
+    return cls(**values, sets=tuple(args.set or ()))

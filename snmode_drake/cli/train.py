@@ -7,41 +7,17 @@ import json
 import sys
 from pathlib import Path
 
-from snmode_drake.cli.common import DATASET_HELP, ROOT_HELP, add_set
-
-
-def train_request(args: argparse.Namespace):
-    """The `training.run.TrainRequest` of ``snmode train``'s parsed flags."""
-    from training.run import TrainRequest
-
-    return TrainRequest(
-        dataset=args.dataset,
-        out=args.out,
-        solver=args.solver,
-        method=args.method,
-        config=args.config,
-        sets=tuple(args.set or ()),
-        seed=args.seed,
-        max_time=args.max_time,
-        direct=args.direct,
-        init=args.init,
-        fine_tune_loss=args.fine_tune_loss,
-        force=args.force,
-        root=args.root,
-        manifold=args.manifold,
-        threads=args.threads,
-        quiet=args.quiet,
-    )
+from snmode_drake.cli.common import DATASET_HELP, ROOT_HELP, add_set, request_of
 
 
 def _run_train(args: argparse.Namespace) -> int:
     try:
-        import training.run  # noqa: F401
+        from training.run import TrainRequest
     except ImportError as e:  # torch or pyyaml missing
         print(f"snmode train: needs the training extra ({e}); pip install 'snmode-drake[torch]'")
         return 2
     command = "snmode " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["train"] else None
-    return train_and_report(train_request(args), as_json=args.json, command=command)
+    return train_and_report(request_of(TrainRequest, args), as_json=args.json, command=command)
 
 
 def train_and_report(req, *, as_json: bool = False, command: str | None = None) -> int:

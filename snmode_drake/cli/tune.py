@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from snmode_drake.cli.common import DATASET_HELP, FORCE_HELP, ROOT_HELP, add_set
+from snmode_drake.cli.common import DATASET_HELP, FORCE_HELP, ROOT_HELP, add_set, request_of
 
 
 def _run_tune(args: argparse.Namespace) -> int:
@@ -13,27 +13,7 @@ def _run_tune(args: argparse.Namespace) -> int:
     except ImportError as e:  # torch, pyyaml or optuna missing
         print(f"snmode tune: needs the training extra ({e}); pip install 'snmode-drake[torch]'")
         return 2
-    return run_tune(
-        TuneRequest(
-            dataset=args.dataset,
-            trials=args.trials,
-            config=args.config,
-            sets=tuple(args.set or ()),
-            solver=args.solver,
-            method=args.method,
-            max_time=args.max_time,
-            timeout=args.timeout,
-            seed=args.seed,
-            sampler_seed=args.sampler_seed,
-            study=args.study,
-            storage=args.storage,
-            out=args.out,
-            record=args.record,
-            force=args.force,
-            root=args.root,
-            manifold=args.manifold,
-        )
-    )
+    return run_tune(request_of(TuneRequest, args))
 
 
 def _add_tune(subparsers: argparse._SubParsersAction) -> None:

@@ -12,7 +12,8 @@ import pytest
 pytest.importorskip("torch")
 
 from experiments import report  # noqa: E402
-from experiments.lasa import dataset_name, read_rows, select, split_name  # noqa: E402
+from experiments.lasa import select  # noqa: E402
+from experiments.rows import dataset_name, read_rows, split_name  # noqa: E402
 from snmode_drake.datasets import load_dataset  # noqa: E402
 from training.config import dump_config  # noqa: E402
 from training.run_specs import specs  # noqa: E402
