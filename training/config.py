@@ -266,7 +266,14 @@ MANIFOLD_DEFAULTS: dict[str, dict[str, Any]] = {
     # 0.092 -> 0.163 at stride 16, Multi_Models_3 0.090 -> 0.123 at 20, rlasa-spd:Multi_Models_3
     # 0.0205 -> 0.0296 at 20 (better: Leaf_1 0.0357 -> 0.0299); S^3 gained on all five
     # original shapes (issue 25's note of stop 26)
-    "spd": {"solver": "ts", "lyapunov_projection": 1.0, "stride": 10},
+    # the networks read SPD(2) in the log chart at the goal (SNMODEConfig.chart), with a centred
+    # ICNN: V's learned part then grows with the distance to the goal (issue 25's note of stop 37)
+    "spd": {
+        "solver": "ts",
+        "lyapunov_projection": 1.0,
+        "stride": 10,
+        "model": {"chart": True, "centered": True},
+    },
     "euclidean": {"solver": "exp"},
     "product": {"solver": "exp"},
 }

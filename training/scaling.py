@@ -12,7 +12,8 @@ paper's loss are unchanged. So training runs on the data divided by ``c = det(x_
     H(x) = H'(x / c)          first layer's weights / c
     C(F(x)) = C'(F'(x / c))   the ICNN's weights on the carried-over x (and w_x) / c
 
-which gives ``g(x) = c g'(x/c)``, ``V(x) = V'(x/c)``, ``grad V(x) = c grad V'(x/c)`` and
+(with `SNMODEConfig.chart` the networks' inputs do not change under the scaling, so only ``h``'s
+last layer is multiplied), which gives ``g(x) = c g'(x/c)``, ``V(x) = V'(x/c)``, ``grad V(x) = c grad V'(x/c)`` and
 ``f(x) = c f'(x/c)``: the solutions are the scaled solutions, the certificate the same.
 Other manifolds train at their own scale (``c = 1``).
 
@@ -31,7 +32,10 @@ import torch
 
 from snmode_drake.datasets import Dataset
 from snmode_drake.manifolds import SPD
+from snmode_drake.backend import get_ops
 from snmode_drake.model.snmode import SNMODE
+from snmode_drake.runtime.chart import chart_inputs
+from snmode_drake.runtime.field import component_kinds
 
 
 def spd_scale(ds: Dataset) -> float:
@@ -46,14 +50,20 @@ def spd_scale(ds: Dataset) -> float:
 COORDINATE_FLOOR = 0.1
 
 
-def input_standardization(ds: Dataset, mode: str) -> tuple[np.ndarray, np.ndarray]:
-    """``(shift, scale)`` over the flat ambient coordinates of every sample of ``ds``: the
+def input_standardization(
+    ds: Dataset, mode: str, *, chart: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(shift, scale)`` over the flat ambient coordinates of every sample of ``ds`` (with
+    ``chart``, over their log-chart coordinates at the goal, `SNMODEConfig.chart`): the
     mean, and ``mode`` ``"scalar"`` (the root-mean-square of the coordinates' standard
     deviations, for all of them) or ``"coordinate"`` (each one's standard deviation, floored at
     `COORDINATE_FLOOR` times the scalar one, so that a coordinate the demos hardly move is not
     blown up)."""
     m = ds.manifold
     flat = np.asarray(m.to_flat(ds.demos), dtype=np.float64).reshape(-1, m.ambient_size)
+    if chart:
+        goal = np.asarray(m.to_flat(ds.goal), dtype=np.float64)
+        flat, _ = chart_inputs(get_ops(flat), component_kinds(m), flat, goal)
     shift = flat.mean(axis=0)
     std = flat.std(axis=0)
     rms = float(np.sqrt(np.mean(std**2)))
@@ -84,6 +94,8 @@ def rescale_model(model: SNMODE, c: float) -> SNMODE:
     out.h.layers[0].weight.div_(c)
     out.h.layers[-1].weight.mul_(c)
     out.h.layers[-1].bias.mul_(c)
+    if out.config.chart:  # the chart of x / c at x_e / c is the chart of x at x_e
+        return out
     out.H.layers[0].weight.div_(c)
     k = out.config.features
     out.C.W.weight[:, k:].div_(c)

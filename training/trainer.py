@@ -264,7 +264,9 @@ class Trainer:
             )
         if config.standardize != "none":
             # a parametrisation of the first layers; a given model keeps its function
-            shift, scale = input_standardization(dataset, config.standardize)
+            shift, scale = input_standardization(
+                dataset, config.standardize, chart=self.model.config.chart
+            )
             self.model.standardize_inputs(shift, scale, keep_function=model is not None)
         self.history: list[dict] = []
         self.stage_times: dict[str, float] = {}

@@ -31,6 +31,7 @@ from torch.nn import functional as Fn
 from snmode_drake.backend import SOFTPLUS_THRESHOLD, get_ops
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.model.fused import StableField, component_kinds, pack
+from snmode_drake.runtime.chart import chart_blocks, chart_inputs, chart_inputs_vjp
 from snmode_drake.runtime.field import stable_field_forward, unpack
 from snmode_drake.solvers import odeint
 
@@ -58,6 +59,10 @@ class SNMODEConfig:
             ``V``, zero wherever ``C(F(x)) < C(F(x_e))`` (near ``x_e`` on one side of the level
             set at least). A model file holds the replaced ``w`` (idempotent), so the runtime
             needs no flag.
+        chart: the networks read each SPD(2) component as ``logm(L^-1 X L^-T)`` (``x_e = L
+            L^T``), the log chart at the goal (`snmode_drake.runtime.chart`), instead of its
+            matrix entries: inputs as large as the distance to the goal, unbounded towards the
+            boundary of SPD. Only for manifolds with an SPD(2) component.
     """
 
     hidden: int = 64
@@ -71,6 +76,7 @@ class SNMODEConfig:
     rehu_d: float = 0.1
     manek_kolter: bool = False
     centered: bool = False
+    chart: bool = False
 
     def __post_init__(self):
         for name in ("hidden", "depth", "features", "feature_hidden", "icnn_hidden", "icnn_depth"):
@@ -89,7 +95,7 @@ class SNMODEConfig:
                 raise ValueError(
                     f"SNMODEConfig.{name}: must be a finite number {rel} {lo}, got {v!r}"
                 )
-        for name in ("manek_kolter", "centered"):
+        for name in ("manek_kolter", "centered", "chart"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"SNMODEConfig.{name}: must be true or false")
 
@@ -253,6 +259,12 @@ class SNMODE(nn.Module):
         self.manifold.check_point(x_e, "x_e")
         self.register_buffer("x_e", self.manifold.projx(x_e))
         self._kinds = component_kinds(self.manifold)
+        if self.config.chart:
+            if self._kinds is None or not chart_blocks(self._kinds):
+                raise ValueError(
+                    f"model.chart: the networks read SPD(2) components in the log chart at the "
+                    f"goal; {self.manifold.name} has none"
+                )
         m = self.manifold.ambient_size
         c = self.config
         if seed is not None:
@@ -344,6 +356,27 @@ class SNMODE(nn.Module):
         self.manifold.check_shape(x, "x")
         return self.manifold.to_flat(x)
 
+    def _inputs(self, xf):
+        """``(y, blocks)``: what the networks read of the flat points ``xf (..., m)``: ``xf``
+        itself, or with `SNMODEConfig.chart` its chart coordinates
+        (`snmode_drake.runtime.chart.chart_inputs`; ``blocks`` for `_input_vjp`)."""
+        if not self.config.chart:
+            return xf, None
+        m = self.manifold.ambient_size
+        y, blocks = chart_inputs(
+            get_ops(xf), self._kinds, xf.reshape(-1, m), self.manifold.to_flat(self.x_e)
+        )
+        return y.reshape(xf.shape), (blocks, xf)
+
+    def _input_vjp(self, blocks, cot):
+        """The gradient in the flat points of one in the networks' inputs (`_inputs`)."""
+        if blocks is None:
+            return cot
+        blocks, xf = blocks
+        m = self.manifold.ambient_size
+        out = chart_inputs_vjp(get_ops(cot), xf.reshape(-1, m), blocks, cot.reshape(-1, m))
+        return out.reshape(cot.shape)
+
     def constants(self) -> dict:
         """What does not depend on ``x``, for the current parameters: ``h(x_e)``, ``C(F(x_e))``,
         the ICNN's non-negative weights, and the folded weights of the fused path. Every public
@@ -355,7 +388,7 @@ class SNMODE(nn.Module):
         (b + W_H c_2)`` with ``a = tanh(A_1 x + c_1)``: one matmul on ``[a, x]`` gives every
         ICNN input layer and, as a last row, the linear term ``w^T F(x)``.
         """
-        xe = self.manifold.to_flat(self.x_e)
+        xe, _ = self._inputs(self.manifold.to_flat(self.x_e))
         Us, u = self.C.positive_weights()
         z_e = torch.cat([self.H(xe), xe], dim=-1)
         c_e, dc_e = self.C(z_e, (Us, u))
@@ -386,7 +419,7 @@ class SNMODE(nn.Module):
 
     def g(self, x, consts: dict | None = None):
         """Base field ``proj_x(h(x) - h(x_e))`` (Manek–Kolter: ``proj_x(h(x))``)."""
-        out = self.h(self._flat(x), first=consts["h_first"] if consts else None)
+        out = self.h(self._inputs(self._flat(x))[0], first=consts["h_first"] if consts else None)
         if not self.config.manek_kolter:
             out = out - (consts or self.constants())["h_e"]
         return self.manifold.proj(x, self.manifold.from_flat(out))
@@ -395,11 +428,11 @@ class SNMODE(nn.Module):
         """``(V(x), grad V(x))``: value (batch shape) and Riemannian gradient (point shape)."""
         m = self.manifold
         consts = consts or self.constants()
-        xf = self._flat(x)
+        xf, blocks = self._inputs(self._flat(x))
         hF, acts = self.H(xf, keep=True)
         c, dc = self.C(torch.cat([hF, xf], dim=-1), (consts["U"], consts["u"], consts["w"]))
         k = self.config.features
-        egrad = self.H.vjp(acts, dc[..., :k]) + dc[..., k:]
+        egrad = self._input_vjp(blocks, self.H.vjp(acts, dc[..., :k]) + dc[..., k:])
         s, ds = rehu(c - consts["C_e"], self.config.rehu_d)
         eps = self.config.eps
         log_e, d2 = m.log_sqdist(x, self.x_e.expand_as(x))
@@ -412,7 +445,7 @@ class SNMODE(nn.Module):
         """``C(F(x)) - C(F(x_e))``, the argument of the ReHU in ``V``: where it is <= 0 the
         learned part of ``V`` vanishes (``V = eps d^2``) and passes no gradient to ``H``, ``C``."""
         consts = consts or self.constants()
-        xf = self._flat(x)
+        xf, _ = self._inputs(self._flat(x))
         weights = (consts["U"], consts["u"], consts["w"])
         c, _ = self.C(torch.cat([self.H(xf), xf], dim=-1), weights)
         return c - consts["C_e"]
@@ -445,7 +478,7 @@ class SNMODE(nn.Module):
     def _field_info(self) -> tuple:
         """The static part of `snmode_drake.runtime.field`'s ``info`` tuple."""
         c = self.config
-        return (self._kinds, c.alpha, c.eps, c.rehu_d, c.manek_kolter, c.icnn_hidden)
+        return (self._kinds, c.alpha, c.eps, c.rehu_d, c.manek_kolter, c.icnn_hidden, c.chart)
 
     def evaluate(self, x, consts: dict | None = None) -> dict:
         """``{"f", "V", "grad_V", "g"}`` in one pass of the runtime's arithmetic
@@ -458,7 +491,8 @@ class SNMODE(nn.Module):
         packed, layout = consts["packed"]
         ts = unpack(packed, layout)
         n_us = len(consts["U"])
-        info = (*self._field_info(), torch.finfo(x.dtype).tiny ** 0.5)
+        *head, chart = self._field_info()
+        info = (*head, torch.finfo(x.dtype).tiny ** 0.5, chart)
         f, cache = stable_field_forward(
             get_ops(xf),
             info,

@@ -165,6 +165,7 @@ class Model:
             bool(c["manek_kolter"]),
             int(c["icnn_hidden"]),
             math.sqrt(float(np.finfo(np.float64).tiny)),
+            bool(c.get("chart", False)),
         )
         self._xe_flat = self.manifold.to_flat(self.x_e)
         self._single_numpy = self._single = None

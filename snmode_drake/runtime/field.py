@@ -21,6 +21,7 @@ import numpy as np
 from snmode_drake.backend import _SPECTRAL
 from snmode_drake.manifolds import SPD, Euclidean, Manifold, Product, Sphere
 from snmode_drake.manifolds.spd import _sym
+from snmode_drake.runtime import chart as _chart
 
 _TAU2 = {"float64": 1e-300, "float32": 1e-37}
 _FLOOR = {"float64": 1e-12, "float32": 1e-6}
@@ -300,10 +301,12 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
     """``(f, cache)``: the stable field on a flat batch ``x (N, m)``; ``cache`` also holds
     ``V`` and ``G`` (= grad V) and what `stable_field_backward` needs.
 
-    ``info = (kinds, alpha, eps, rehu_d, manek_kolter, icnn_width, tiny)`` with ``kinds`` from
-    `component_kinds`, or None together with ``manifold`` for the generic path (forward only).
+    ``info = (kinds, alpha, eps, rehu_d, manek_kolter, icnn_width, tiny, chart)`` with
+    ``kinds`` from `component_kinds`, or None together with ``manifold`` for the generic path
+    (forward only); ``chart``: the networks read SPD(2) components in the log chart at the goal
+    (`snmode_drake.runtime.chart`), else the flat ambient coordinates.
     """
-    kinds, alpha, eps, dr, mk, width, tiny = info
+    kinds, alpha, eps, dr, mk, width, tiny, chart = info
     N, m = x.shape
     geo = None if kinds is not None else _Generic(manifold, x, x_e)
     sp = None
@@ -318,6 +321,12 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
     h1 = Wt.shape[0] - nH
     A1 = Wt[h1:]
     X = xp.concat([x, x_e[None]], axis=0)  # the last row is x_e: h(x_e), C(F(x_e)) alike
+    blocks = None
+    if chart:
+        if kinds is None:
+            raise ValueError("chart inputs need a product of R^n, S^n and SPD(2)")
+        X, blocks = _chart.chart_inputs(xp, kinds, X, x_e)
+        blocks = _chart.head(blocks, N)
     T = xp.tanh(X @ Wt.T + bt)  # first hidden layers of h and H in one matmul
     aH = T[:, h1:]
     # base network h on all rows
@@ -352,6 +361,9 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
     om = 1 - aH[:N] * aH[:N]
     tt = gaH * om
     e = gy[:, nH:] + tt @ A1
+    e_in = e
+    if blocks:  # the Euclidean gradient in x from the one in the networks' inputs
+        e = _chart.chart_inputs_vjp(xp, x, blocks, e_in)
     zc = cval[:N] - cval[N:]
     zcl = xp.clip(zc, 0.0, dr)
     s = zcl * zcl / (2 * dr) + xp.relu(zc - dr)
@@ -400,6 +412,8 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
         tt=tt,
         Delta=Delta,
         e=e,
+        e_in=e_in,
+        blocks=blocks,
         q=q,
         ds=ds,
         zc=zc,
@@ -420,7 +434,7 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
 def stable_field_backward(xp, info, c, fb):
     """Gradients ``(x, W, bW, u, Us, Wt, bt, hp)`` of ``<fb, f>`` (reverse mode through
     `stable_field_forward`, step by step)."""
-    kinds, alpha, eps, dr, mk, width, tiny = info
+    kinds, alpha, eps, dr, mk, width, tiny, chart = info
     x, W, u, A1, Us, hp = c["x"], c["W"], c["u"], c["A1"], c["Us"], c["hp"]
     ys, zs, sig, deltas, ms = c["ys"], c["zs"], c["sig"], c["deltas"], c["ms"]
     aH, G, g, n, k = c["aH"], c["G"], c["g"], c["n"], c["k"]
@@ -447,6 +461,10 @@ def stable_field_backward(xp, info, c, fb):
     x_b = x_b + _log_sqdist_vjp(xp, kinds, x, c["lcache"], -2 * eps * G_b, eps * V_b, sp)
     e_b = c["ds"][:, None] * q_b
     ds_b = xp.sum(q_b * c["e"], axis=-1)
+    blocks = c["blocks"]
+    if blocks:  # e = J^T e_in with J the chart's Jacobian at x
+        e_b, xc_b = _chart.chart_inputs_jvp(xp, x, blocks, e_b, c["e_in"])
+        x_b = x_b + xc_b
     zc = c["zc"]
     inside = xp.cast((zc > 0) & (zc < dr), x)
     zc_b = V_b * c["ds"] + ds_b * inside / dr
@@ -508,7 +526,7 @@ def stable_field_backward(xp, info, c, fb):
     Wt_b = xp.concat([Wt_b[: Wt_b.shape[0] - nH], Wt_b[Wt_b.shape[0] - nH :] + A1_b], axis=0)
     bt_b = xp.sum(T_b, axis=0)
     X_b = X_b + T_b @ c["Wt"]
-    x_b = x_b + X_b[:N]
+    x_b = x_b + (_chart.chart_inputs_vjp(xp, x, blocks, X_b[:N]) if blocks else X_b[:N])
     return x_b, W_b, bW_b, u_b, U_b, Wt_b, bt_b, hp_b
 
 

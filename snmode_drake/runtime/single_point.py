@@ -183,6 +183,7 @@ def supports(model) -> bool:
         kinds is not None
         and all(kind in "RS" for kind, _ in kinds)
         and model.config["icnn_depth"] == 2
+        and not model.config.get("chart", False)
     )
 
 
@@ -196,7 +197,7 @@ class SinglePoint:
         if compiled and not available():
             raise RuntimeError("the compiled single-point path needs numba")
         Wf, bf, u, Us, Wt, bt, hp = model._weights
-        kinds, alpha, eps, dr, mk, width, tiny = model._info
+        kinds, alpha, eps, dr, mk, width, tiny, _ = model._info
         nH = Wf.shape[1] - model.manifold.ambient_size
         h1 = Wt.shape[0] - nH
         hidden = [(hp[2 * i], hp[2 * i + 1]) for i in range(len(hp) // 2 - 1)]

@@ -17,6 +17,7 @@ CONFIGS = {
     "shallow": SNMODEConfig(depth=1, icnn_depth=1, features=4),
     "deep-mk": SNMODEConfig(depth=3, icnn_depth=3, manek_kolter=True, rehu_d=0.01),
     "centered": SNMODEConfig(centered=True),
+    "chart": SNMODEConfig(centered=True, chart=True),
 }
 
 
@@ -26,13 +27,10 @@ def points(m, xe, n=300):
 
 
 SPECS = ["S3", "R3", "S2xR2", "R3xS3", "(R3xS3)^3", "SPD2", "SPD3", "R2xSPD2"]
-# the centred ICNN changes only the linear term's weights: one manifold of each kind
-CASES = [
-    (spec, name)
-    for name in CONFIGS
-    for spec in SPECS
-    if name != "centered" or spec in ("S3", "R3xS3", "SPD2")
-]
+# the centred ICNN changes only the linear term's weights: one manifold of each kind; the
+# chart inputs exist for SPD(2) components
+ONLY = {"centered": ("S3", "R3xS3", "SPD2"), "chart": ("SPD2", "R2xSPD2")}
+CASES = [(spec, name) for name in CONFIGS for spec in SPECS if spec in ONLY.get(name, SPECS)]
 
 
 @pytest.mark.parametrize(("spec", "name"), CASES)
