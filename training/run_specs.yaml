@@ -329,6 +329,8 @@ rlasa2-spd-CShape-ambient-ts-pin:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -356,6 +358,8 @@ rlasa2-spd-CShape-ambient-ts-std-pin-retuned:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=320
@@ -385,6 +389,8 @@ rlasa2-spd-CShape-ambient-ts-std-pin:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=383
@@ -412,6 +418,8 @@ rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ev5:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -446,6 +454,8 @@ rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ms01-ev5:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -479,6 +489,8 @@ rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f4-ms01-ev5:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -512,6 +524,8 @@ rlasa2-spd-CShape-ambient-ts-wide-g4:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -545,6 +559,8 @@ rlasa2-spd-CShape-ambient-ts-wide:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -582,6 +598,8 @@ rlasa2-spd-CShape-ambient-ts:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -612,6 +630,8 @@ rlasa2-spd-Leaf_1-ambient-ts-from-mm3:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=680
@@ -647,6 +667,8 @@ rlasa2-spd-Leaf_1-ambient-ts-pin-retuned:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -678,6 +700,8 @@ rlasa2-spd-Leaf_1-ambient-ts-pin:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -705,6 +729,8 @@ rlasa2-spd-Leaf_1-ambient-ts-std-pin:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=326
@@ -732,6 +758,8 @@ rlasa2-spd-Leaf_1-ambient-ts-wide-p100-f2-ev5:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -765,6 +793,8 @@ rlasa2-spd-Leaf_1-ambient-ts-wide-p100-f2:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -799,6 +829,8 @@ rlasa2-spd-Leaf_1-ambient-ts-wide-p100:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -832,6 +864,8 @@ rlasa2-spd-Leaf_1-ambient-ts-wide:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -869,6 +903,8 @@ rlasa2-spd-Leaf_1-ambient-ts:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -899,6 +935,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-pin:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -926,6 +964,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.depth=3
   - method=euler
   - lyapunov_keep_best=false
@@ -959,6 +999,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms003-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.depth=3
   - method=euler
   - lyapunov_keep_best=false
@@ -992,6 +1034,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms01-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.depth=3
   - method=euler
   - lyapunov_keep_best=false
@@ -1022,6 +1066,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms03-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.depth=3
   - method=euler
   - lyapunov_keep_best=false
@@ -1051,6 +1097,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-p100-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.depth=3
   - method=euler
   - lyapunov_projection=100.0
@@ -1082,6 +1130,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=373
@@ -1113,6 +1163,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=517
@@ -1140,6 +1192,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-wide:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1177,6 +1231,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -1207,6 +1263,8 @@ rlasa2-spd-Sshape-ambient-dc-wide-flr3-f4-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1240,6 +1298,8 @@ rlasa2-spd-Sshape-ambient-ts-from-mm3:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=263
@@ -1273,6 +1333,8 @@ rlasa2-spd-Sshape-ambient-ts-pin:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -1299,6 +1361,8 @@ rlasa2-spd-Sshape-ambient-ts-std-pin-retuned:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=151
@@ -1329,6 +1393,8 @@ rlasa2-spd-Sshape-ambient-ts-std-pin:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=294
@@ -1355,6 +1421,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1390,6 +1458,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f16-ms02-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1423,6 +1493,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f16-ms03-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1456,6 +1528,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f2-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1489,6 +1563,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f32-ms02-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1522,6 +1598,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1555,6 +1633,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ms01-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1588,6 +1668,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ms3-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1620,6 +1702,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1653,6 +1737,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms01-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1686,6 +1772,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms02-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1719,6 +1807,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1752,6 +1842,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-lf001-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1786,6 +1878,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr6-f8-ms03-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1819,6 +1913,8 @@ rlasa2-spd-Sshape-ambient-ts-wide:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -1856,6 +1952,8 @@ rlasa2-spd-Sshape-ambient-ts:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -1885,6 +1983,8 @@ rlasa2-spd-Zshape-ambient-ts-from-mm3:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=246
@@ -1918,6 +2018,8 @@ rlasa2-spd-Zshape-ambient-ts-pin:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none
@@ -1945,6 +2047,8 @@ rlasa2-spd-Zshape-ambient-ts-std-pin-retuned:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=154
@@ -1973,6 +2077,8 @@ rlasa2-spd-Zshape-ambient-ts-std-pin:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - tangent.steps=284
@@ -2000,6 +2106,8 @@ rlasa2-spd-Zshape-ambient-ts-wide:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - model.hidden=128
   - model.feature_hidden=128
   - model.icnn_hidden=128
@@ -2040,6 +2148,8 @@ rlasa2-spd-Zshape-ambient-ts:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.chart=false
+  - model.centered=false
   - method=euler
   - lyapunov_keep_best=false
   - standardize=none

@@ -12,10 +12,10 @@ paper's loss are unchanged. So training runs on the data divided by ``c = det(x_
     H(x) = H'(x / c)          first layer's weights / c
     C(F(x)) = C'(F'(x / c))   the ICNN's weights on the carried-over x (and w_x) / c
 
-(with `SNMODEConfig.chart` the networks' inputs do not change under the scaling, so only ``h``'s
-last layer is multiplied), which gives ``g(x) = c g'(x/c)``, ``V(x) = V'(x/c)``, ``grad V(x) = c grad V'(x/c)`` and
-``f(x) = c f'(x/c)``: the solutions are the scaled solutions, the certificate the same.
-Other manifolds train at their own scale (``c = 1``).
+(with `SNMODEConfig.chart` the networks' inputs do not change under the scaling, so only
+``h``'s last layer is multiplied), which gives ``g(x) = c g'(x/c)``, ``V(x) = V'(x/c)``,
+``grad V(x) = c grad V'(x/c)`` and ``f(x) = c f'(x/c)``: the solutions are the scaled
+solutions, the certificate the same. Other manifolds train at their own scale (``c = 1``).
 
 Independently of that, `input_standardization` gives the centre and scale with which the
 networks can read the demos' coordinates (the config's ``standardize``): a parametrisation of
@@ -30,9 +30,9 @@ import copy
 import numpy as np
 import torch
 
+from snmode_drake.backend import get_ops
 from snmode_drake.datasets import Dataset
 from snmode_drake.manifolds import SPD
-from snmode_drake.backend import get_ops
 from snmode_drake.model.snmode import SNMODE
 from snmode_drake.runtime.chart import chart_inputs
 from snmode_drake.runtime.field import component_kinds
@@ -91,11 +91,11 @@ def rescale_model(model: SNMODE, c: float) -> SNMODE:
     if c == 1.0:
         return out
     out.x_e.mul_(c)
-    out.h.layers[0].weight.div_(c)
     out.h.layers[-1].weight.mul_(c)
     out.h.layers[-1].bias.mul_(c)
     if out.config.chart:  # the chart of x / c at x_e / c is the chart of x at x_e
         return out
+    out.h.layers[0].weight.div_(c)
     out.H.layers[0].weight.div_(c)
     k = out.config.features
     out.C.W.weight[:, k:].div_(c)

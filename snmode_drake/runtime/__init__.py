@@ -108,6 +108,7 @@ class Model:
         if missing:
             raise ModelFileError(f"{path}: config lacks {missing}")
         self.config = {k: cfg[k] for k in _CONFIG_KEYS}
+        self.config["chart"] = bool(cfg.get("chart", False))  # absent in older files
         if bool(cfg["manek_kolter"]) != (meta["variant"] == "manek_kolter"):
             raise ModelFileError(f"{path}: variant {meta['variant']!r} disagrees with the config")
         want = expected_shapes(self.manifold, self.config)
@@ -165,7 +166,7 @@ class Model:
             bool(c["manek_kolter"]),
             int(c["icnn_hidden"]),
             math.sqrt(float(np.finfo(np.float64).tiny)),
-            bool(c.get("chart", False)),
+            c["chart"],
         )
         self._xe_flat = self.manifold.to_flat(self.x_e)
         self._single_numpy = self._single = None

@@ -92,7 +92,8 @@ _CONFIG_RULES = (
 def check_config(config, where: str = "config") -> None:
     """Raise ModelFileError naming the entry unless ``config`` has the architecture sizes as
     positive integers, ``alpha >= 0`` and ``eps``, ``rehu_d > 0`` as finite numbers (the
-    rules of `snmode_drake.model.snmode.SNMODEConfig`), and ``manek_kolter`` (and ``chart``, where present) a boolean."""
+    rules of `snmode_drake.model.snmode.SNMODEConfig`), and ``manek_kolter`` (and ``chart``,
+    where present) a boolean."""
     import math
 
     if not isinstance(config, dict):

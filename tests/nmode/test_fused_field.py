@@ -113,11 +113,13 @@ def test_fused_is_exact_at_the_equilibrium_and_zero_on_the_cut_locus():
     assert torch.equal(model.f(cut), torch.zeros(7, dtype=torch.float64))
 
 
-@pytest.mark.parametrize("spec", ["R3xS3", "R2xSPD2"])
-def test_torch_backend_of_the_fused_code_matches_numpy(spec):
+@pytest.mark.parametrize(
+    ("spec", "chart"), [("R3xS3", False), ("R2xSPD2", False), ("R2xSPD2", True)]
+)
+def test_torch_backend_of_the_fused_code_matches_numpy(spec, chart):
     # Non-CPU tensors run the same code on torch ops: exercise that path on the CPU.
     m = get_manifold(spec)
-    model = SNMODE(m, m.origin(), seed=6)
+    model = SNMODE(m, m.origin(), SNMODEConfig(chart=chart), seed=6)
     c = model.constants()
     x = points(m, model.x_e.numpy(), 50)
     packed, layout = c["packed"]
@@ -125,7 +127,7 @@ def test_torch_backend_of_the_fused_code_matches_numpy(spec):
     n_us = len(c["U"])
     args = [*ts[:3], ts[3 : 3 + n_us], *ts[3 + n_us : 5 + n_us], ts[5 + n_us :]]
     cfg = model.config
-    info = (model._kinds, cfg.alpha, cfg.eps, cfg.rehu_d, False, cfg.icnn_hidden, 1e-150)
+    info = (model._kinds, cfg.alpha, cfg.eps, cfg.rehu_d, False, cfg.icnn_hidden, 1e-150, chart)
     with torch.no_grad():
         ft, cache_t = fused.stable_field_forward(get_ops(x), info, x, model.x_e, *args)
     np_args = [

@@ -18,10 +18,12 @@ from training.scaling import (
 from training.trainer import Trainer
 
 
-def test_rescaled_model_is_the_scaled_model():
+@pytest.mark.parametrize("chart", [False, True])
+def test_rescaled_model_is_the_scaled_model(chart):
     m = get_manifold("SPD2")
     x_e = np.array([[1.2, 0.3], [0.3, 0.9]])
-    a = SNMODE("SPD2", x_e, SNMODEConfig(hidden=16, features=4, icnn_hidden=16), seed=0)
+    cfg = SNMODEConfig(hidden=16, features=4, icnn_hidden=16, chart=chart)
+    a = SNMODE("SPD2", x_e, cfg, seed=0)
     c = 100.0
     b = rescale_model(a, c)
     x = torch.as_tensor(m.random_point(20, rng=np.random.default_rng(1)))
