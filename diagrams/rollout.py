@@ -558,15 +558,7 @@ def model_path(model: Model, x0: np.ndarray, times: np.ndarray) -> np.ndarray:
     point is held (the flow has converged). Returns ``(len(times), *point_shape)``."""
     m = model.manifold
     kinds = component_kinds(m)
-    if (
-        kinds is not None
-        and m.point_shape == (m.ambient_size,)
-        and {k for k, _ in kinds}
-        <= {
-            "R",
-            "S",
-        }
-    ):  # a flat product of R^n and S^n: the single-point exponential
+    if kinds is not None and all(k in "RS" for k, _ in kinds):  # R^n x S^n: flat points
         spheres = [s for k, s in kinds if k == "S"]
 
         def exp(x, u):

@@ -187,7 +187,8 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
         "",
         f"At or below every target: {wins} of {total}. Training time per model: median "
         f"{statistics.median(times):.0f} s, slowest {max(times):.0f} s (two runs side by side "
-        f"on the machine named; the paper's median {PAPER_MEDIAN_TIME:.0f} s was on 24 cores).",
+        "on the machine named, some with the test suite or sweeps beside them as well; the "
+        f"paper's median {PAPER_MEDIAN_TIME:.0f} s was on 24 cores).",
         "",
         _provenance(rows),
         "",

@@ -74,8 +74,8 @@ def test_chart_derivatives_match_autograd():
     (curv_ref,) = torch.autograd.grad((g * torch.tensor(v)).sum(), xt)
     xp = get_ops(x)
     _, blocks = chart_inputs(xp, KINDS, x, xe)
-    vjp = chart_inputs_vjp(xp, x, blocks, c)
-    jv, curv = chart_inputs_jvp(xp, x, blocks, v, c)
+    vjp = chart_inputs_vjp(xp, blocks, c)
+    jv, curv = chart_inputs_jvp(xp, blocks, v, c)
     for ours, ref in ((vjp, g), (jv, jv_ref), (curv, curv_ref)):
         ref = ref.detach().numpy()
         assert np.isfinite(ref).all()
@@ -124,3 +124,16 @@ def test_chart_model_keeps_the_guarantee_and_the_runtime_agrees(tmp_path):
     )  # numpy and torch round differently: 3e-10 relative at |f| ~ 1e5 (eigenvalue ratio e^8)
     np.testing.assert_allclose(rt.V(x.numpy()), V.detach().numpy(), rtol=1e-10, atol=1e-14)
     assert np.abs(rt.f(rt.x_e)).max() == 0.0
+
+
+def test_runtime_refuses_a_chart_model_without_an_spd2_component(tmp_path):
+    from snmode_drake.runtime.modelfile import ModelFileError, read_model_file, write_model_file
+
+    good = tmp_path / "s3.npz"
+    SNMODE("S3", [1.0, 0, 0, 0], seed=0).save(good)
+    content = read_model_file(good)
+    meta = {k: content.meta[k] for k in ("variant", "manifold", "config", "x_e", "provenance")}
+    meta["config"] = {**meta["config"], "chart": True}
+    bad = write_model_file(tmp_path / "s3-chart.npz", meta, dict(content.arrays))
+    with pytest.raises(ModelFileError, match="model.chart: .* S3 has none"):
+        load_model(bad)

@@ -31,7 +31,7 @@ from torch.nn import functional as Fn
 from snmode_drake.backend import SOFTPLUS_THRESHOLD, get_ops
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.model.fused import StableField, component_kinds, pack
-from snmode_drake.runtime.chart import chart_blocks, chart_inputs, chart_inputs_vjp
+from snmode_drake.runtime.chart import chart_inputs, chart_inputs_vjp, require_blocks
 from snmode_drake.runtime.field import stable_field_forward, unpack
 from snmode_drake.solvers import odeint
 
@@ -260,11 +260,7 @@ class SNMODE(nn.Module):
         self.register_buffer("x_e", self.manifold.projx(x_e))
         self._kinds = component_kinds(self.manifold)
         if self.config.chart:
-            if self._kinds is None or not chart_blocks(self._kinds):
-                raise ValueError(
-                    f"model.chart: the networks read SPD(2) components in the log chart at the "
-                    f"goal; {self.manifold.name} has none"
-                )
+            require_blocks(self._kinds, self.manifold.name)
         m = self.manifold.ambient_size
         c = self.config
         if seed is not None:
@@ -366,16 +362,14 @@ class SNMODE(nn.Module):
         y, blocks = chart_inputs(
             get_ops(xf), self._kinds, xf.reshape(-1, m), self.manifold.to_flat(self.x_e)
         )
-        return y.reshape(xf.shape), (blocks, xf)
+        return y.reshape(xf.shape), blocks
 
     def _input_vjp(self, blocks, cot):
         """The gradient in the flat points of one in the networks' inputs (`_inputs`)."""
         if blocks is None:
             return cot
-        blocks, xf = blocks
         m = self.manifold.ambient_size
-        out = chart_inputs_vjp(get_ops(cot), xf.reshape(-1, m), blocks, cot.reshape(-1, m))
-        return out.reshape(cot.shape)
+        return chart_inputs_vjp(get_ops(cot), blocks, cot.reshape(-1, m)).reshape(cot.shape)
 
     def constants(self) -> dict:
         """What does not depend on ``x``, for the current parameters: ``h(x_e)``, ``C(F(x_e))``,

@@ -24,6 +24,7 @@ import numpy as np
 from snmode_drake.backend import get_ops
 from snmode_drake.manifolds import SPD, Manifold, Product, Sphere, get_manifold
 from snmode_drake.runtime import single_point
+from snmode_drake.runtime.chart import require_blocks
 from snmode_drake.runtime.field import component_kinds, stable_field_forward
 from snmode_drake.runtime.modelfile import ModelFile, ModelFileError, read_model_file
 
@@ -109,6 +110,11 @@ class Model:
             raise ModelFileError(f"{path}: config lacks {missing}")
         self.config = {k: cfg[k] for k in _CONFIG_KEYS}
         self.config["chart"] = bool(cfg.get("chart", False))  # absent in older files
+        if self.config["chart"]:
+            try:
+                require_blocks(component_kinds(self.manifold), self.manifold.name)
+            except ValueError as e:
+                raise ModelFileError(f"{path}: {e}") from None
         if bool(cfg["manek_kolter"]) != (meta["variant"] == "manek_kolter"):
             raise ModelFileError(f"{path}: variant {meta['variant']!r} disagrees with the config")
         want = expected_shapes(self.manifold, self.config)

@@ -58,6 +58,19 @@ def chart_blocks(kinds) -> list[slice]:
     return out
 
 
+def require_blocks(kinds, name: str) -> list[slice]:
+    """`chart_blocks` of a manifold (``kinds``: `component_kinds`, None outside R^n, S^n and
+    SPD(n) products; ``name`` for the message) whose model reads the chart: ValueError unless
+    it has an SPD(2) component and no larger SPD one."""
+    blocks = chart_blocks(kinds) if kinds is not None else []
+    if not blocks:
+        raise ValueError(
+            f"model.chart: the networks read SPD(2) components in the log chart at the goal; "
+            f"{name} has none"
+        )
+    return blocks
+
+
 def _whiten(xp, x_e, s):
     """``L^-1`` of the goal's block ``s`` (``x_e = L L^T``), shape ``(2, 2)``."""
     Xe = x_e[s].reshape(1, 2, 2)
@@ -105,8 +118,11 @@ class _Block:
         self.b_ms = -(3.0 * dph + 2.0 * u * ddph) / (m2 * m2)
         self.b_ss = ddph / (m2 * m2 * m)
 
-    _ROWS = ("m", "n1", "q", "a", "b", "a_m", "a_s", "b_m", "b_s", "a_mm", "a_ms", "a_ss")
-    _ROWS += ("b_mm", "b_ms", "b_ss")
+    _ROWS = (
+        *("m", "n1", "q", "a", "b"),
+        *("a_m", "a_s", "b_m", "b_s"),
+        *("a_mm", "a_ms", "a_ss", "b_mm", "b_ms", "b_ss"),
+    )
 
     def head(self, n: int) -> _Block:
         """The block of the batch's first ``n`` rows."""
@@ -180,14 +196,14 @@ def head(blocks, n: int) -> list:
     return [b.head(n) for b in blocks]
 
 
-def chart_inputs_vjp(xp, x, blocks, cot):
+def chart_inputs_vjp(xp, blocks, cot):
     """``x_bar`` of `chart_inputs` for the cotangent ``cot (N, m)`` of its ``y``."""
     if not blocks:
         return cot
     return _splice(xp, cot, blocks, [b.vjp(xp, cot[:, b.s]) for b in blocks])
 
 
-def chart_inputs_jvp(xp, x, blocks, v, c):
+def chart_inputs_jvp(xp, blocks, v, c):
     """``(J v, x_bar)`` of `chart_inputs` (Jacobian ``J`` at ``x``): its derivative along ``v``
     and the gradient in ``x`` of ``<c, J v>`` at fixed ``v`` and ``c`` (zero outside the
     chart's blocks), for the reverse mode of ``J^T c``."""

@@ -322,9 +322,7 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
     A1 = Wt[h1:]
     X = xp.concat([x, x_e[None]], axis=0)  # the last row is x_e: h(x_e), C(F(x_e)) alike
     blocks = None
-    if chart:
-        if kinds is None:
-            raise ValueError("chart inputs need a product of R^n, S^n and SPD(2)")
+    if chart:  # kinds: a chart model has an SPD(2) component (`chart.require_blocks`)
         X, blocks = _chart.chart_inputs(xp, kinds, X, x_e)
         blocks = _chart.head(blocks, N)
     T = xp.tanh(X @ Wt.T + bt)  # first hidden layers of h and H in one matmul
@@ -363,7 +361,7 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
     e = gy[:, nH:] + tt @ A1
     e_in = e
     if blocks:  # the Euclidean gradient in x from the one in the networks' inputs
-        e = _chart.chart_inputs_vjp(xp, x, blocks, e_in)
+        e = _chart.chart_inputs_vjp(xp, blocks, e_in)
     zc = cval[:N] - cval[N:]
     zcl = xp.clip(zc, 0.0, dr)
     s = zcl * zcl / (2 * dr) + xp.relu(zc - dr)
@@ -463,7 +461,7 @@ def stable_field_backward(xp, info, c, fb):
     ds_b = xp.sum(q_b * c["e"], axis=-1)
     blocks = c["blocks"]
     if blocks:  # e = J^T e_in with J the chart's Jacobian at x
-        e_b, xc_b = _chart.chart_inputs_jvp(xp, x, blocks, e_b, c["e_in"])
+        e_b, xc_b = _chart.chart_inputs_jvp(xp, blocks, e_b, c["e_in"])
         x_b = x_b + xc_b
     zc = c["zc"]
     inside = xp.cast((zc > 0) & (zc < dr), x)
@@ -526,7 +524,7 @@ def stable_field_backward(xp, info, c, fb):
     Wt_b = xp.concat([Wt_b[: Wt_b.shape[0] - nH], Wt_b[Wt_b.shape[0] - nH :] + A1_b], axis=0)
     bt_b = xp.sum(T_b, axis=0)
     X_b = X_b + T_b @ c["Wt"]
-    x_b = x_b + (_chart.chart_inputs_vjp(xp, x, blocks, X_b[:N]) if blocks else X_b[:N])
+    x_b = x_b + (_chart.chart_inputs_vjp(xp, blocks, X_b[:N]) if blocks else X_b[:N])
     return x_b, W_b, bW_b, u_b, U_b, Wt_b, bt_b, hp_b
 
 

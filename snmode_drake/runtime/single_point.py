@@ -183,7 +183,6 @@ def supports(model) -> bool:
         kinds is not None
         and all(kind in "RS" for kind, _ in kinds)
         and model.config["icnn_depth"] == 2
-        and not model.config["chart"]
     )
 
 
