@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from snmode_drake import elementwise
+
 Array = Any  # numpy.ndarray or torch.Tensor
 
 
@@ -48,12 +50,11 @@ class NumpyOps:
 
     @staticmethod
     def tanh(x):
-        # numpy's tanh is scalar code: on large arrays e/(e + 2), e = expm1(2x), runs ~2x faster
-        # (same value to ~4e-16 relative; the clip keeps expm1 finite, tanh(+-20) = +-1 exactly).
+        # numpy's tanh is scalar code: on large arrays `snmode_drake.elementwise.tanh`, ~2.5x
+        # faster (one compiled loop with numba)
         if x.size < 4096:
             return np.tanh(x)
-        e = np.expm1(np.minimum(np.maximum(2.0 * x, -40.0), 40.0))
-        return e / (e + 2.0)
+        return elementwise.tanh(x)
 
     where = staticmethod(np.where)
     maximum = staticmethod(np.maximum)
@@ -118,6 +119,11 @@ class NumpyOps:
     @staticmethod
     def sigmoid(x):
         return 0.5 * (1.0 + np.tanh(0.5 * x))
+
+    @staticmethod
+    def softplus_sigmoid(x):
+        """``(softplus(x), sigmoid(x))`` (`snmode_drake.elementwise.softplus_sigmoid`)."""
+        return elementwise.softplus_sigmoid(x)
 
     @staticmethod
     def relu(x):
@@ -225,6 +231,11 @@ class TorchOps:
 
     def softplus(self, x):
         return self.torch.nn.functional.softplus(x, threshold=SOFTPLUS_THRESHOLD)
+
+    def softplus_sigmoid(self, x):
+        """``(softplus(x), sigmoid(x))``, the sigmoid as ``exp(x - softplus(x))``."""
+        z = self.softplus(x)
+        return z, self.torch.exp(x - z)
 
     def sigmoid(self, x):
         return self.torch.sigmoid(x)

@@ -191,11 +191,17 @@ def test_four_field_evaluations_per_rk4_step(files, monkeypatch):
     evaluations for the other RK4 stages, one at the new point."""
     model = load_model(files["S3"])
     calls = []
-    evaluate = model.evaluate
-    monkeypatch.setattr(model, "evaluate", lambda x: calls.append(len(x)) or evaluate(x))
+    batched = model._batched
+
+    def count(x, threads, value_only):
+        calls.append(value_only)
+        return batched(x, threads, value_only)
+
+    monkeypatch.setattr(model, "_batched", count)
     r = field_sweep(model, starts=20, dt=0.1)
-    # V(x0) for the duration, the pool's first evaluation, then 4 per step of the pool
-    assert len(calls) == 2 + 4 * r.steps.max()
+    # V(x0) alone for the duration, the pool's first evaluation, then 4 per step of the pool
+    assert calls.count(True) == 1
+    assert calls.count(False) == 1 + 4 * r.steps.max()
 
 
 def test_plot_basin_writes_a_picture(reports, tmp_path):

@@ -49,6 +49,37 @@ def add_payload(p) -> None:
     )
 
 
+def add_threads(p: argparse.ArgumentParser) -> None:
+    """``--threads N``: the worker threads of the batch evaluation
+    (`snmode_drake.runtime.parallel`)."""
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker threads for the batched field evaluation (default: $SNMODE_THREADS, else "
+        "the CPUs this process may use)",
+    )
+
+
+def apply_threads(args: argparse.Namespace, command: str) -> bool:
+    """Set `--threads` (`add_threads`) for the run; False, with the message printed, for a
+    value that is not a positive integer."""
+    import sys
+
+    from snmode_drake.runtime import parallel
+
+    n = getattr(args, "threads", None)
+    try:
+        if n is not None:
+            parallel.set_threads(n)
+        parallel.threads()  # a bad $SNMODE_THREADS is named before any work
+    except ValueError as e:
+        print(f"snmode {command}: --threads: {e}", file=sys.stderr)
+        return False
+    return True
+
+
 def request_of(cls, args: argparse.Namespace):
     """The request dataclass ``cls`` (e.g. `training.run.TrainRequest`) of a command's parsed
     flags: each field from the flag of the same name, ``sets`` from the repeatable ``--set``.

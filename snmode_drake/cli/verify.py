@@ -8,10 +8,13 @@ import sys
 
 
 def _run_verify(args: argparse.Namespace) -> int:
+    from snmode_drake.cli.common import apply_threads
     from snmode_drake.runtime import load_model
     from snmode_drake.runtime.modelfile import ModelFileError
     from snmode_drake.runtime.verify import MAX_POINTS, format_report, verify
 
+    if not apply_threads(args, "verify"):
+        return 2
     if not 1 <= args.points <= MAX_POINTS:
         print(
             f"snmode verify: --points must be in 1..{MAX_POINTS:,} (about 150 bytes of memory "
@@ -37,6 +40,7 @@ def _run_verify(args: argparse.Namespace) -> int:
 
 
 def _add_verify(subparsers: argparse._SubParsersAction) -> None:
+    from snmode_drake.cli.common import add_threads
     from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS
 
     p = subparsers.add_parser(
@@ -71,4 +75,5 @@ def _add_verify(subparsers: argparse._SubParsersAction) -> None:
         help="geodesic radius around x_e on SPD parts (default: %(default)s)",
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    add_threads(p)
     p.set_defaults(handler=_run_verify)

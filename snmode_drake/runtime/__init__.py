@@ -23,7 +23,7 @@ import numpy as np
 
 from snmode_drake.backend import get_ops
 from snmode_drake.manifolds import SPD, Manifold, Product, Sphere, get_manifold
-from snmode_drake.runtime import single_point
+from snmode_drake.runtime import parallel, single_point
 from snmode_drake.runtime.chart import require_blocks
 from snmode_drake.runtime.field import component_kinds, stable_field_forward
 from snmode_drake.runtime.modelfile import ModelFile, ModelFileError, read_model_file
@@ -34,8 +34,8 @@ QUATERNION_NORM_TOLERANCE = 1e-3
 #: asymmetry (max |S - S^T|, relative to max |S|) beyond which `prepare` rejects an SPD part.
 SPD_SYMMETRY_TOLERANCE = 1e-8
 
-#: rows per pass in `Model.evaluate`: the intermediate arrays of a 1024-row chunk stay in cache,
-#: ~1.8x the throughput of one pass over 10,000 points (benchmarks/runtime_speed.py)
+#: rows per pass in `Model.evaluate`: a chunk's intermediate arrays stay in cache, and the
+#: chunks are what `parallel.map_chunks` spreads over the worker threads
 EVAL_CHUNK = 1024
 
 _CONFIG_KEYS = (
@@ -183,38 +183,51 @@ class Model:
                 self._single = single_point.SinglePoint(self, compiled=True)
 
     # --- evaluation -----------------------------------------------------------------------------
-    def evaluate(self, x) -> dict[str, np.ndarray]:
+    def evaluate(self, x, *, threads: int | None = None) -> dict[str, np.ndarray]:
         """``{"f", "V", "grad_V", "g"}`` at ``x (..., *point_shape)`` in one pass (no checks
-        beyond the shape: see `prepare` for control input)."""
+        beyond the shape: see `prepare` for control input). Batches run in chunks of
+        `EVAL_CHUNK` points on ``threads`` workers (default `parallel.threads`); the values do
+        not depend on the number of workers."""
+        return self._batched(x, threads, value_only=False)
+
+    def _batched(self, x, threads: int | None, value_only: bool) -> dict[str, np.ndarray]:
         m = self.manifold
         x = np.asarray(x, dtype=np.float64)
         m.check_shape(x, "x")
         batch = x.shape[: x.ndim - len(m.point_shape)]
-        xf = m.to_flat(x).reshape(-1, m.ambient_size)
-        parts: dict[str, list] = {"f": [], "V": [], "G": [], "g": []}
-        for i in range(0, max(len(xf), 1), EVAL_CHUNK):
-            xc = xf[i : i + EVAL_CHUNK]
+        xf = np.ascontiguousarray(m.to_flat(x).reshape(-1, m.ambient_size))
+        keys = ("V",) if value_only else ("f", "V", "G", "g")
+
+        def run(s: slice) -> dict:
+            xc = xf[s]
             f, cache = stable_field_forward(
-                get_ops(xc), self._info, xc, self._xe_flat, *self._weights, manifold=m
+                get_ops(xc),
+                self._info,
+                xc,
+                self._xe_flat,
+                *self._weights,
+                manifold=m,
+                value_only=value_only,
             )
-            parts["f"].append(f)
-            for k in ("V", "G", "g"):
-                parts[k].append(cache[k])
-        out = {k: np.concatenate(v) if len(v) > 1 else v[0] for k, v in parts.items()}
+            return {"f": f, **{k: cache[k] for k in keys if k != "f"}}
+
+        parts = parallel.map_chunks(run, parallel.chunks(max(len(xf), 1), EVAL_CHUNK), threads)
+        out = {
+            k: np.concatenate([p[k] for p in parts]) if len(parts) > 1 else parts[0][k]
+            for k in keys
+        }
+        V = out["V"].reshape(batch)
+        if value_only:
+            return {"V": V}
 
         def shape(a):
             return m.from_flat(a.reshape(*batch, m.ambient_size))
 
-        return {
-            "f": shape(out["f"]),
-            "V": out["V"].reshape(batch),
-            "grad_V": shape(out["G"]),
-            "g": shape(out["g"]),
-        }
+        return {"f": shape(out["f"]), "V": V, "grad_V": shape(out["G"]), "g": shape(out["g"])}
 
-    def f(self, x) -> np.ndarray:
+    def f(self, x, *, threads: int | None = None) -> np.ndarray:
         """The stable field (tangent vectors, same shape as ``x``)."""
-        return self.evaluate(x)["f"]
+        return self.evaluate(x, threads=threads)["f"]
 
     def f_single(self, x: np.ndarray) -> np.ndarray:
         """``f`` at one point, the control-loop entry: one point of ``point_shape`` in (for
@@ -258,9 +271,9 @@ class Model:
             x = np.ascontiguousarray(a, dtype=np.float64)
         return x
 
-    def V(self, x) -> np.ndarray:
-        """The Lyapunov function (batch shape)."""
-        return self.evaluate(x)["V"]
+    def V(self, x, *, threads: int | None = None) -> np.ndarray:
+        """The Lyapunov function (batch shape), without computing ``f`` (see `evaluate`)."""
+        return self._batched(x, threads, value_only=True)["V"]
 
     def grad_V(self, x) -> np.ndarray:
         """The Riemannian gradient of ``V`` (same shape as ``x``)."""

@@ -297,14 +297,38 @@ class _Generic:
         return self.m.inner(self.X, self.m.from_flat(a), self.m.from_flat(b))
 
 
-def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=None):
+def _lyapunov_value(xp, kinds, geo, sp, x, x_e, X, A1, c1, W, bW, u, Us, info):
+    """``V`` of `stable_field_forward` (the same operations, without what only ``f`` needs)."""
+    _, _, eps, dr, _, width, _, _ = info
+    N = x.shape[0]
+    aH = xp.tanh(X @ A1.T + c1)
+    P = xp.concat([aH, X], axis=-1) @ W.T + bW
+    z = xp.softplus_sigmoid(P[:, :width])[0]
+    for l in range(1, len(Us) + 1):
+        z = xp.softplus_sigmoid(P[:, l * width : (l + 1) * width] + z @ Us[l - 1].T)[0]
+    cval = z @ u + P[:, -1]
+    zc = cval[:N] - cval[N:]
+    zcl = xp.clip(zc, 0.0, dr)
+    s = zcl * zcl / (2 * dr) + xp.relu(zc - dr)
+    if geo is None:
+        d2 = _log_sqdist(xp, kinds, x, x_e, sp)[1]
+    else:
+        d2 = geo.log_sqdist()[1]
+    return s + eps * d2
+
+
+def stable_field_forward(
+    xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=None, value_only: bool = False
+):
     """``(f, cache)``: the stable field on a flat batch ``x (N, m)``; ``cache`` also holds
     ``V`` and ``G`` (= grad V) and what `stable_field_backward` needs.
 
     ``info = (kinds, alpha, eps, rehu_d, manek_kolter, icnn_width, tiny, chart)`` with
     ``kinds`` from `component_kinds`, or None together with ``manifold`` for the generic path
     (forward only); ``chart``: the networks read SPD(2) components in the log chart at the goal
-    (`snmode_drake.runtime.chart`), else the flat ambient coordinates.
+    (`snmode_drake.runtime.chart`), else the flat ambient coordinates. ``value_only``: ``V``
+    alone, as ``(None, {"V": V})``, without the base network and the gradient (about a third
+    of the work).
     """
     kinds, alpha, eps, dr, mk, width, tiny, chart = info
     N, m = x.shape
@@ -325,6 +349,10 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
     if chart:  # kinds: a chart model has an SPD(2) component (`chart.require_blocks`)
         X, blocks = _chart.chart_inputs(xp, kinds, X, x_e)
         blocks = _chart.head(blocks, N)
+    if value_only:
+        return None, {
+            "V": _lyapunov_value(xp, kinds, geo, sp, x, x_e, X, A1, bt[h1:], W, bW, u, Us, info)
+        }
     T = xp.tanh(X @ Wt.T + bt)  # first hidden layers of h and H in one matmul
     aH = T[:, h1:]
     # base network h on all rows
@@ -340,12 +368,14 @@ def stable_field_forward(xp, info, x, x_e, W, bW, u, Us, Wt, bt, hp, manifold=No
     yv = xp.concat([aH, X], axis=-1)
     P = yv @ W.T + bW
     pre = [P[:, :width]]
-    zs = [xp.softplus(pre[0])]
-    for l in range(1, len(Us) + 1):
-        pre.append(P[:, l * width : (l + 1) * width] + zs[-1] @ Us[l - 1].T)
-        zs.append(xp.softplus(pre[-1]))
+    zs, sig = [], []  # softplus of the pre-activations and its derivative, the sigmoid
+    for l in range(len(Us) + 1):
+        if l:
+            pre.append(P[:, l * width : (l + 1) * width] + zs[-1] @ Us[l - 1].T)
+        z_, s_ = xp.softplus_sigmoid(pre[-1])
+        zs.append(z_)
+        sig.append(s_)
     L = len(Us) + 1
-    sig = [xp.exp(p_ - z_) for p_, z_ in zip(pre, zs, strict=True)]  # sigmoid = e^(p - softplus p)
     cval = zs[-1] @ u + P[:, -1]
     deltas = [None] * L
     ms = [None] * L

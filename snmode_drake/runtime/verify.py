@@ -24,11 +24,12 @@ locus). A wrong gradient, i.e. an f that does not decrease V, fails both.
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 from tqdm import tqdm
 
-from snmode_drake.runtime import Model
+from snmode_drake.runtime import Model, parallel
 from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS, certificate_points
 
 TOL = 1e-9
@@ -48,8 +49,11 @@ def verify(
     box: float = BOX_HALF_WIDTH,
     spd_radius: float = SPD_RADIUS,
     progress: bool = False,
+    threads: int | None = None,
 ) -> dict:
-    """Evaluate the certificate; returns a JSON-ready report with ``"passed"``."""
+    """Evaluate the certificate; returns a JSON-ready report with ``"passed"``. The points
+    run in chunks on ``threads`` workers (default `parallel.threads`); the report does not
+    depend on their number."""
     m = model.manifold
     groups = certificate_points(m, model.x_e, points, box=box, spd_radius=spd_radius, rng=seed)
     if model.demos is not None:
@@ -58,26 +62,36 @@ def verify(
     x = np.concatenate(list(groups.values()))
     xe = np.broadcast_to(model.x_e, x.shape[1:])
     tiny = math.sqrt(float(np.finfo(np.float64).tiny))
-    cols = {k: [] for k in ("V", "lf", "lg", "d2", "cut", "fd", "nf2", "ng2")}
-    with tqdm(total=len(x), desc="verify", unit="pt", disable=not progress, mininterval=0.5) as bar:
-        for i in range(0, len(x), CHUNK):
-            xc = x[i : i + CHUNK]
-            ev = model.evaluate(xc)
-            f, G, g, V = ev["f"], ev["grad_V"], ev["g"], ev["V"]
-            Vh = model.V(m.exp(xc, FD_STEP * f))
-            Vh2 = model.V(m.exp(xc, (FD_STEP / 2) * f))
-            cut = m.near_cut(xe, xc, float(np.finfo(np.float64).eps) ** 0.5)
-            cols["V"].append(V)
-            cols["lf"].append(m.inner(xc, G, f))
-            cols["lg"].append(m.inner(xc, G, g))
-            cols["d2"].append(m.sqdist(xc, np.broadcast_to(xe, xc.shape)))
-            cols["cut"].append(np.zeros(len(xc), bool) if cut is None else cut)
-            D1 = (Vh - V) / FD_STEP
-            D = np.minimum(D1, 2 * (Vh2 - V) / (FD_STEP / 2) - D1)
-            cols["fd"].append(D + model.alpha * V)
-            cols["nf2"].append(m.inner(xc, f, f))
-            cols["ng2"].append(m.inner(xc, G, G))
+    eps_cut = float(np.finfo(np.float64).eps) ** 0.5
+    lock = threading.Lock()
+
+    def columns(s: slice) -> dict[str, np.ndarray]:
+        # one chunk, on one worker (`parallel.map_chunks`): what the checks below read
+        xc = x[s]
+        ev = model.evaluate(xc, threads=1)
+        f, G, g, V = ev["f"], ev["grad_V"], ev["g"], ev["V"]
+        Vh = model.V(m.exp(xc, FD_STEP * f), threads=1)
+        Vh2 = model.V(m.exp(xc, (FD_STEP / 2) * f), threads=1)
+        cut = m.near_cut(xe, xc, eps_cut)
+        D1 = (Vh - V) / FD_STEP
+        D = np.minimum(D1, 2 * (Vh2 - V) / (FD_STEP / 2) - D1)
+        out = {
+            "V": V,
+            "lf": m.inner(xc, G, f),
+            "lg": m.inner(xc, G, g),
+            "d2": m.sqdist(xc, np.broadcast_to(xe, xc.shape)),
+            "cut": np.zeros(len(xc), bool) if cut is None else cut,
+            "fd": D + model.alpha * V,
+            "nf2": m.inner(xc, f, f),
+            "ng2": m.inner(xc, G, G),
+        }
+        with lock:
             bar.update(len(xc))
+        return out
+
+    with tqdm(total=len(x), desc="verify", unit="pt", disable=not progress, mininterval=0.5) as bar:
+        parts = parallel.map_chunks(columns, parallel.chunks(len(x), CHUNK), threads)
+    cols = {k: [p[k] for p in parts] for k in parts[0]}
     c = {k: np.concatenate(v) for k, v in cols.items()}
     off = ~c["cut"]
     away = off & (c["d2"] > 0)

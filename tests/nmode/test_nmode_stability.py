@@ -128,9 +128,15 @@ def test_lie_derivative_identity(model, which):
         lie = model.lie_derivative(x, which)
         V0 = model.V(x)
         errs = []
-        for t in (1e-3, 1e-4, 1e-5):
-            fd = (model.V(m.exp(x, t * v)) - V0) / t
+        quotients = {}
+        for t in (1e-3, 1e-4, 1e-5, 5e-6):
+            quotients[t] = fd = (model.V(m.exp(x, t * v)) - V0) / t
             errs.append(((fd - lie).abs() / (1 + lie.abs())).max().item())
+        # the plain quotient's error is (t / 2) d^2V/dt^2 along v: on a trained model where
+        # the ReHU is steep (V'' ~ 5e4 at a point of the S^3 model) that alone is 1e-2 at
+        # t = 1e-5; the Richardson combination removes it and leaves O(t^2)
+        rich = 2 * quotients[5e-6] - quotients[1e-5]
+        rich_err = ((rich - lie).abs() / (1 + lie.abs())).max().item()
         # the symmetric quotient converges at O(t^2): a sharp check of the value itself (at
         # h = 1e-4). The order is read between 3e-3 and 3e-4, where truncation dominates: at
         # 1e-4 V's rounding noise (~1e-13 at V ~ 2, over 2h) was 3e-10 of a 4.8e-10 error on
@@ -148,7 +154,7 @@ def test_lie_derivative_identity(model, which):
             central = (model.V(m.exp(x, h * v)) - model.V(m.exp(x, -h * v))) / (2 * h)
             rel = (central - lie).abs() / (1 + lie.abs())
             central_errs.append(rel[smooth].max().item())
-    assert errs[-1] < 1e-3, errs
+    assert rich_err < 1e-3, (rich_err, errs)
     assert errs[0] / errs[1] > 5 and errs[1] / errs[2] > 5, errs  # O(t) convergence
     assert central_errs[2] < 1e-5 and central_errs[0] / central_errs[1] > 30, central_errs
 
