@@ -34,79 +34,106 @@ def available() -> bool:
     return _numba is not None
 
 
-def _softplus(p):
-    return np.where(p > 40.0, p, np.log1p(np.exp(np.minimum(p, 40.0))))
+def _tanh(z):
+    # sign(z) (1 - E) / (1 + E), E = exp(-2|z|), as `snmode_drake.elementwise.tanh`: one
+    # exponential instead of a tanh call per entry
+    E = np.exp(-2.0 * np.abs(z))
+    return np.copysign((1.0 - E) / (1.0 + E), z)
 
 
-def _sigmoid(p):
-    return 0.5 * (1.0 + np.tanh(0.5 * p))
+def _softplus_sigmoid(p):
+    # softplus and sigmoid from one exponential, as `snmode_drake.elementwise`
+    e = np.exp(-np.abs(p))
+    return np.maximum(p, 0.0) + np.log1p(e), np.where(p >= 0.0, 1.0, e) / (1.0 + e)
 
 
-def convex_at(x, Wt, bt, h1, Wf, bf, U, u, width):
-    """``C(F(x))`` at one point and what its gradient needs: ``(c, t, p0, p1)`` with ``t`` the
-    first layers' activations of ``h`` and ``H`` stacked, ``p0``, ``p1`` the ICNN's
-    pre-activations."""
-    t = np.tanh(Wt @ x + bt)
-    P = Wf @ np.concatenate((t[h1:], x)) + bf
-    p0 = P[:width].copy()
-    p1 = P[width : 2 * width] + U @ _softplus(p0)
-    return float(u @ _softplus(p1) + P[-1]), t, p0, p1
+def _tanh_loop(z):
+    # `_tanh` entry by entry: the compiled kernel's version (one allocation, no temporaries)
+    out = np.empty(z.shape[0])
+    for i in range(z.shape[0]):
+        E = math.exp(-2.0 * abs(z[i]))
+        out[i] = math.copysign((1.0 - E) / (1.0 + E), z[i])
+    return out
 
 
-def base_at(t, h1, hw, hb, Bo, bo):
-    """``h(x)`` from the first layer's activations ``t`` (`convex_at`); the hidden layers of
-    ``h`` (``hw`` ``(layers, width, width)``, ``hb``) are equally wide."""
-    a = t[:h1].copy()
-    for layer in range(hw.shape[0]):
-        a = np.tanh(hw[layer] @ a + hb[layer])
-    return Bo @ a + bo
+def _softplus_sigmoid_loop(p):
+    # `_softplus_sigmoid` entry by entry: the compiled kernel's version
+    z = np.empty(p.shape[0])
+    s = np.empty(p.shape[0])
+    for i in range(p.shape[0]):
+        v = p[i]
+        e = math.exp(-abs(v))
+        z[i] = max(v, 0.0) + math.log1p(e)
+        s[i] = (1.0 if v >= 0.0 else e) / (1.0 + e)
+    return z, s
 
 
-def field_at(
-    x,
-    Wt,
-    bt,
-    h1,
-    hw,
-    hb,
-    Bo,
-    bo,
-    h_e,
-    Wf,
-    bf,
-    U,
-    u,
-    C_e,
-    A1,
-    width,
-    alpha,
-    eps,
-    dr,
-    tiny,
-    xe,
-    sph,
-    euc,
-    cut_tol2,
-):
+#: positions in the layout vector ``ix`` of `SinglePoint` (sizes, then offsets into ``w``)
+_M, _H1, _NH, _WIDTH, _LAYERS = 0, 1, 2, 3, 4
+_O_WT, _O_BT, _O_HW, _O_HB, _O_BO, _O_BOB, _O_HE, _O_WF, _O_BF, _O_U, _O_UV, _O_XE, _O_SC = range(
+    5, 18
+)
+_N_SPH, _N_EUC, _SPANS = 18, 19, 20
+
+
+def field_at(x, w, ix):
     """``f(x)`` at one point ``x`` (ambient vector, float64, C-contiguous): the projection of
     ``g = proj(h(x) - h(x_e))`` that makes ``grad V . f <= -alpha V``; zero on the cut locus
-    of ``x_e`` on a sphere part. ``sph`` / ``euc`` ``(k, 2)`` int64 arrays: the ``[start,
-    stop)`` columns of the sphere and Euclidean parts. ValueError for a width other than
-    ``x_e``'s or a non-finite entry."""
-    m = x.shape[0]
-    if m != xe.shape[0]:
+    of ``x_e`` on a sphere part. ``w``: every weight and constant in one float64 vector,
+    ``ix``: the layout (`SinglePoint`). ValueError for a width other than ``x_e``'s or a
+    non-finite entry."""
+    m, h1, nH, width = ix[_M], ix[_H1], ix[_NH], ix[_WIDTH]
+    if x.shape[0] != m:
         raise ValueError(WIDTH_MESSAGE)
     if not np.isfinite(x).all():
         raise ValueError(NON_FINITE_MESSAGE)
-    c, t, p0, p1 = convex_at(x, Wt, bt, h1, Wf, bf, U, u, width)
-    r = base_at(t, h1, hw, hb, Bo, bo) - h_e
+    nt = h1 + nH
+    ny = nH + m
+    o = ix[_O_WT]
+    Wt = w[o : o + nt * m].reshape(nt, m)
+    o = ix[_O_BT]
+    t = _tanh(np.dot(Wt, x) + w[o : o + nt])
+    # the base network h
+    a = t[:h1].copy()
+    for layer in range(ix[_LAYERS]):
+        o, ob = ix[_O_HW] + layer * h1 * h1, ix[_O_HB] + layer * h1
+        a = _tanh(np.dot(w[o : o + h1 * h1].reshape(h1, h1), a) + w[ob : ob + h1])
+    o, ob = ix[_O_BO], ix[_O_BOB]
+    r = np.dot(w[o : o + m * h1].reshape(m, h1), a) + w[ob : ob + m] - w[ix[_O_HE] : ix[_O_HE] + m]
+    # the convex part C(F(x)) on y = [tanh(A_1 x + c_1), x] and its gradient
+    y = np.empty(ny)
+    y[:nH] = t[h1:]
+    y[nH:] = x
+    o, ob = ix[_O_WF], ix[_O_BF]
+    nP = 2 * width + 1
+    Wf = w[o : o + nP * ny].reshape(nP, ny)
+    P = np.dot(Wf, y) + w[ob : ob + nP]
+    o = ix[_O_U]
+    U = w[o : o + width * width].reshape(width, width)
+    u = w[ix[_O_UV] : ix[_O_UV] + width]
+    z0, s0 = _softplus_sigmoid(P[:width])
+    p1 = P[width : 2 * width] + np.dot(U, z0)
+    z1, s1 = _softplus_sigmoid(p1)
+    sc = ix[_O_SC]
+    C_e, alpha, eps, dr, tiny, cut_tol2 = (
+        w[sc],
+        w[sc + 1],
+        w[sc + 2],
+        w[sc + 3],
+        w[sc + 4],
+        w[sc + 5],
+    )
+    c = float(np.dot(u, z1)) + P[nP - 1]
+    d1 = u * s1
+    d0 = np.dot(d1, U) * s0
+    dd = np.empty(2 * width)
+    dd[:width] = d0
+    dd[width:] = d1
+    gy = np.dot(dd, Wf[: nP - 1]) + Wf[nP - 1]
     aH = t[h1:]
-    nH = aH.shape[0]
-    # grad of C(F(x)): the hand-written backward, on vectors
-    d1 = u * _sigmoid(p1)
-    d0 = (d1 @ U) * _sigmoid(p0)
-    gy = np.concatenate((d0, d1)) @ Wf[:-1] + Wf[-1]
-    e = gy[nH:] + (gy[:nH] * (1.0 - aH * aH)) @ A1
+    A1 = Wt[h1:]
+    e = gy[nH:] + np.dot(gy[:nH] * (1.0 - aH * aH), A1)
+    xe = w[ix[_O_XE] : ix[_O_XE] + m]
     zc = c - C_e
     zcl = min(max(zc, 0.0), dr)
     V = zcl * zcl / (2.0 * dr) + max(zc - dr, 0.0)
@@ -114,30 +141,64 @@ def field_at(
     g = r.copy()
     G = q.copy()
     two_eps = 2.0 * eps
-    for k in range(euc.shape[0]):
-        lo, hi = euc[k, 0], euc[k, 1]
+    n_sph = ix[_N_SPH]
+    for k in range(ix[_N_EUC]):
+        lo, hi = ix[_SPANS + 2 * (n_sph + k)], ix[_SPANS + 2 * (n_sph + k) + 1]
         dlt = xe[lo:hi] - x[lo:hi]
-        V += eps * float(dlt @ dlt)
+        V += eps * float(np.dot(dlt, dlt))
         G[lo:hi] = q[lo:hi] - two_eps * dlt
-    for k in range(sph.shape[0]):
-        lo, hi = sph[k, 0], sph[k, 1]
+    for k in range(n_sph):
+        lo, hi = ix[_SPANS + 2 * k], ix[_SPANS + 2 * k + 1]
         xs = x[lo:hi]
         sm = xs + xe[lo:hi]
-        if float(sm @ sm) < cut_tol2:  # on the cut locus of x_e: f = 0
+        if float(np.dot(sm, sm)) < cut_tol2:  # on the cut locus of x_e: f = 0
             return np.zeros(m)
         rs, qs = r[lo:hi], q[lo:hi]
-        g[lo:hi] = rs - float(xs @ rs) * xs
+        g[lo:hi] = rs - float(np.dot(xs, rs)) * xs
         dlt = xe[lo:hi] - xs
-        xd = float(xs @ dlt)
+        xd = float(np.dot(xs, dlt))
         v = dlt - xd * xs
-        rr = math.sqrt(float(v @ v) + 1e-300)
+        rr = math.sqrt(float(np.dot(v, v)) + 1e-300)
         cc = 1.0 + xd
         theta = math.atan2(rr, cc)
         V += eps * max(theta * theta - 1e-300, 0.0)
         ratio = theta / (rr if cc > 0 else max(rr, 1e-12))
-        G[lo:hi] = (qs - float(xs @ qs) * xs) - (two_eps * ratio) * v
-    kk = max(float(G @ g) + alpha * V, 0.0) / (float(G @ G) + tiny)
+        G[lo:hi] = (qs - float(np.dot(xs, qs)) * xs) - (two_eps * ratio) * v
+    kk = max(float(np.dot(G, g)) + alpha * V, 0.0) / (float(np.dot(G, G)) + tiny)
     return g - kk * G
+
+
+def convex_at(x, w, ix):
+    """``C(F(x))`` at one point: what `SinglePoint` needs at ``x_e`` (``C(F(x_e))``)."""
+    m, h1, nH, width = ix[_M], ix[_H1], ix[_NH], ix[_WIDTH]
+    nt, ny, nP = h1 + nH, nH + m, 2 * width + 1
+    o = ix[_O_WT]
+    t = _tanh(np.dot(w[o : o + nt * m].reshape(nt, m), x) + w[ix[_O_BT] : ix[_O_BT] + nt])
+    y = np.empty(ny)
+    y[:nH] = t[h1:]
+    y[nH:] = x
+    o = ix[_O_WF]
+    P = np.dot(w[o : o + nP * ny].reshape(nP, ny), y) + w[ix[_O_BF] : ix[_O_BF] + nP]
+    o = ix[_O_U]
+    z0 = _softplus_sigmoid(P[:width])[0]
+    z1 = _softplus_sigmoid(
+        P[width : 2 * width] + np.dot(w[o : o + width * width].reshape(width, width), z0)
+    )[0]
+    return float(np.dot(w[ix[_O_UV] : ix[_O_UV] + width], z1)) + P[nP - 1]
+
+
+def base_at(x, w, ix):
+    """``h(x)`` at one point: what `SinglePoint` needs at ``x_e`` (``h(x_e)``)."""
+    m, h1, nH = ix[_M], ix[_H1], ix[_NH]
+    nt = h1 + nH
+    o = ix[_O_WT]
+    t = _tanh(np.dot(w[o : o + nt * m].reshape(nt, m), x) + w[ix[_O_BT] : ix[_O_BT] + nt])
+    a = t[:h1].copy()
+    for layer in range(ix[_LAYERS]):
+        o, ob = ix[_O_HW] + layer * h1 * h1, ix[_O_HB] + layer * h1
+        a = _tanh(np.dot(w[o : o + h1 * h1].reshape(h1, h1), a) + w[ob : ob + h1])
+    o, ob = ix[_O_BO], ix[_O_BOB]
+    return np.dot(w[o : o + m * h1].reshape(m, h1), a) + w[ob : ob + m]
 
 
 def exp_at(x, u, spheres):
@@ -156,7 +217,10 @@ def exp_at(x, u, spheres):
 
 _COMPILED: dict | None = None
 #: the functions of this module that `field_at` calls, compiled together with it
-_KERNEL = ("_softplus", "_sigmoid", "convex_at", "base_at", "field_at")
+_KERNEL = ("_tanh", "_softplus_sigmoid", "convex_at", "base_at", "field_at")
+#: the compiled kernel's elementwise helpers: the same formulas as loops (numba allocates an
+#: array per vector operation; numpy runs loops in Python)
+_LOOPS = {"_tanh": "_tanh_loop", "_softplus_sigmoid": "_softplus_sigmoid_loop"}
 
 
 def compiled_kernel() -> dict:
@@ -167,7 +231,7 @@ def compiled_kernel() -> dict:
     if _COMPILED is None:
         ns = dict(globals())
         for name in _KERNEL:
-            f = globals()[name]
+            f = globals()[_LOOPS.get(name, name)]
             copy = types.FunctionType(f.__code__, ns, name, f.__defaults__, f.__closure__)
             copy.__qualname__ = f.__qualname__
             ns[name] = _numba.njit(cache=True)(copy)
@@ -188,55 +252,65 @@ def supports(model) -> bool:
 
 class SinglePoint:
     """``x -> f(x)`` at one point of ``model`` (see `supports`) through `field_at`, compiled
-    (``compiled=True``, needs `available`) or plain numpy. Everything that does not depend on
-    the point (``h(x_e)``, ``C(F(x_e))``, contiguous weight blocks) is computed once, by the
-    same path as every later call, so ``f(x_e) = 0`` exactly."""
+    (``compiled=True``, needs `available`) or plain numpy. Every weight and constant is packed
+    once into one float64 vector ``w`` with an int64 layout ``ix`` (three arguments per call);
+    ``h(x_e)`` and ``C(F(x_e))`` are computed by the same path as every later call, so
+    ``f(x_e) = 0`` exactly."""
 
     def __init__(self, model, compiled: bool = False):
         if compiled and not available():
             raise RuntimeError("the compiled single-point path needs numba")
         Wf, bf, u, Us, Wt, bt, hp = model._weights
         kinds, alpha, eps, dr, mk, width, tiny, _ = model._info
-        nH = Wf.shape[1] - model.manifold.ambient_size
+        m = model.manifold.ambient_size
+        nH = Wf.shape[1] - m
         h1 = Wt.shape[0] - nH
         hidden = [(hp[2 * i], hp[2 * i + 1]) for i in range(len(hp) // 2 - 1)]
-        c = np.ascontiguousarray
-        hw = c(np.array([B for B, _ in hidden]).reshape(len(hidden), h1, h1))
-        hb = c(np.array([b for _, b in hidden]).reshape(len(hidden), h1))
-        Wt, bt, Bo, bo = c(Wt), c(bt), c(hp[-2]), c(hp[-1])
-        Wf, bf, U, u = c(Wf), c(bf), c(Us[0]), c(u)
-        xe = c(model._xe_flat)
+        xe = np.asarray(model._xe_flat, dtype=np.float64)
+        blocks = {
+            _O_WT: Wt,
+            _O_BT: bt,
+            _O_HW: np.array([B for B, _ in hidden]).reshape(-1),
+            _O_HB: np.array([b for _, b in hidden]).reshape(-1),
+            _O_BO: hp[-2],
+            _O_BOB: hp[-1],
+            _O_HE: np.zeros(m),  # h(x_e), below
+            _O_WF: Wf,
+            _O_BF: bf,
+            _O_U: Us[0],
+            _O_UV: u,
+            _O_XE: xe,
+            _O_SC: np.zeros(6),  # C(F(x_e)), alpha, eps, rehu_d, tiny, cut tolerance^2
+        }
+        spans = [(k, s.start, s.stop) for k, s in kinds]
+        sph = [(a, b) for k, a, b in spans if k == "S"]
+        euc = [(a, b) for k, a, b in spans if k == "R"]
+        ix = np.zeros(_SPANS + 2 * len(spans), dtype=np.int64)
+        ix[[_M, _H1, _NH, _WIDTH, _LAYERS]] = (m, h1, nH, int(width), len(hidden))
+        ix[_N_SPH], ix[_N_EUC] = len(sph), len(euc)
+        ix[_SPANS:] = np.array(sph + euc, dtype=np.int64).reshape(-1)
+        pieces, at = [], 0
+        for key, arr in blocks.items():
+            a = np.ascontiguousarray(arr, dtype=np.float64).reshape(-1)
+            ix[key] = at
+            pieces.append(a)
+            at += a.size
+        w = np.concatenate(pieces)
         self.compiled = compiled
         fns = compiled_kernel() if compiled else globals()
-        c_e, t_e, _, _ = fns["convex_at"](xe, Wt, bt, h1, Wf, bf, U, u, int(width))
-        h_e = np.zeros(Bo.shape[0]) if mk else fns["base_at"](t_e, h1, hw, hb, Bo, bo)
-        spans = [(k, s.start, s.stop) for k, s in kinds]
-        self._fn = fns["field_at"]
-        self._args = (
-            Wt,
-            bt,
-            h1,
-            hw,
-            hb,
-            Bo,
-            bo,
-            c(h_e),
-            Wf,
-            bf,
-            U,
-            u,
-            float(c_e),
-            c(Wt[h1:]),
-            int(width),
-            float(alpha),
-            float(eps),
-            float(dr),
-            float(tiny),
-            xe,
-            np.array([[a, b] for k, a, b in spans if k == "S"], dtype=np.int64).reshape(-1, 2),
-            np.array([[a, b] for k, a, b in spans if k == "R"], dtype=np.int64).reshape(-1, 2),
+        sc = ix[_O_SC]
+        w[sc + 1 : sc + 6] = (
+            alpha,
+            eps,
+            dr,
+            tiny,
             (float(np.finfo(np.float64).eps) ** 0.5) ** 2,
         )
+        w[sc] = fns["convex_at"](xe, w, ix)
+        if not mk:
+            w[ix[_O_HE] : ix[_O_HE] + m] = fns["base_at"](xe, w, ix)
+        self._fn = fns["field_at"]
+        self._w, self._ix = w, ix
 
     def __call__(self, x):
-        return self._fn(x, *self._args)
+        return self._fn(x, self._w, self._ix)
