@@ -6,7 +6,8 @@ fused code (the stable field as one autograd node, `snmode_drake.model.fused`; `
 ``SPD.dexpinv`` as one node each, `snmode_drake.backend`) and once with plain torch autograd
 through the same formulas (the field through `SNMODE.evaluate`, the maps through Cholesky
 whitening, the polynomial and the spectral functions), as before commit 0c04d9f. Medians of
-``--reps`` repetitions and their ratio.
+``--reps`` repetitions and their ratio; then the fused SPD(2) step against the same step on S^3
+with the same architecture (TS and Exp; issue 28's target: at most 1.2x).
 
     python benchmarks/spd_training_step.py [--reps 20] [--steps 20] [--trajectories 40]
 """
@@ -71,6 +72,31 @@ def main() -> None:
             f"{solver:>6} {med['fused']:>9.4f} {med['autograd']:>11.4f} "
             f"{med['autograd'] / med['fused']:>5.2f}x"
         )
+    # the same step on S^3 with the same architecture (issue 28: SPD at most 1.2x S^3)
+    from snmode_drake.manifolds import Sphere
+
+    s3 = Sphere(3)
+    s3_model = SNMODE(s3, s3.random_point(rng=0, scale=0.5), seed=1)
+    y0 = torch.tensor(s3.random_point(args.trajectories, rng=2, scale=0.5))
+    y_target = torch.tensor(s3.random_point(args.trajectories, rng=3, scale=0.5))
+
+    def s3_step(solver: str) -> float:
+        t0 = time.perf_counter()
+        sol = odeint(s3_model.f, y0, t, s3, solver=solver, method="euler", x_ref=s3_model.x_e,
+                     check=False)  # fmt: skip
+        loss = s3.sqdist(sol[-1], y_target).mean()
+        s3_model.zero_grad(set_to_none=True)
+        loss.backward()
+        return time.perf_counter() - t0
+
+    head = f"{'solver':>6} {'SPD(2) s':>9} {'S^3 s':>9} {'SPD / S^3':>10}"
+    print(f"\n{head}  (fused, same architecture)")
+    for solver in ("ts", "exp"):
+        step("fused", solver)
+        s3_step(solver)
+        spd_t = statistics.median(step("fused", solver) for _ in range(args.reps))
+        s3_t = statistics.median(s3_step(solver) for _ in range(args.reps))
+        print(f"{solver:>6} {spd_t:>9.4f} {s3_t:>9.4f} {spd_t / s3_t:>9.2f}x")
     # the two paths compute the same numbers
     with torch.no_grad():
         a = odeint(model.f, x0, t, fused_m, solver="dc", method="euler", check=False)
