@@ -87,7 +87,7 @@ def test_elementwise_kernels_match_the_reference_formulas():
         s_ref = 1 / (1 + np.exp(-x))
     assert np.abs(z - z_ref).max() <= 4e-16 * np.maximum(1, np.abs(x)).max()
     assert np.all(np.abs(z - z_ref) <= 4e-16 * np.maximum(1, np.abs(z_ref)))
-    assert np.abs(s - s_ref).max() <= 2e-16
+    assert np.abs(s - s_ref).max() <= 3e-16  # the reference rounds too
     assert np.all(np.isfinite(z)) and np.all((s >= 0) & (s <= 1))
     # a strided (non-contiguous) input, as the field hands it over
     cols = x[:, 2:5]

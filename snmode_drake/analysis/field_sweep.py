@@ -108,8 +108,9 @@ INCREASE_RTOL = 1e-6
 INCREASE_ATOL = 1e-12
 #: the bound V <= V0 exp(-alpha t) counts as broken when exceeded by this factor (log)
 BOUND_TOL = 1e-2
-#: starts integrated together, and starts whose V(t) is kept for the picture
-CHUNK = 2048
+#: starts integrated together (two of `snmode_drake.runtime.EVAL_CHUNK`'s chunks: one per worker
+#: on two cores), and starts whose V(t) is kept for the picture
+CHUNK = 4096
 TRACES = 40
 #: samples kept per trace at most (longer traces are thinned)
 TRACE_POINTS = 4000

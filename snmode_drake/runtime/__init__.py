@@ -36,7 +36,7 @@ SPD_SYMMETRY_TOLERANCE = 1e-8
 
 #: rows per pass in `Model.evaluate`: a chunk's intermediate arrays stay in cache, and the
 #: chunks are what `parallel.map_chunks` spreads over the worker threads
-EVAL_CHUNK = 1024
+EVAL_CHUNK = 2048
 
 _CONFIG_KEYS = (
     "hidden",
