@@ -13,6 +13,10 @@ rounding:
 - ``softplus x = max(x, 0) + log1p(e)`` and ``sigmoid x = (1 or e) / (1 + e)``, ``e =
   exp(-|x|)``: one exponential for both, no overflow.
 
+The compiled loops compute ``exp`` and ``log1p`` without calling the C library (see
+`_exp_nonpositive` and `_softplus_sigmoid_loop`), so that the compiler vectorises them; NaN
+stays NaN.
+
 Inputs are float arrays of any shape; the results are new C-contiguous arrays of the same shape.
 """
 
@@ -32,8 +36,8 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
 # exp on (-inf, 0] without a libm call, so that the compiler vectorises the loops: 2^k e^r with
 # k = round(a / ln 2) (the 1.5 * 2^52 rounding trick), r = a - k ln 2 (Cody-Waite, two parts),
 # e^r by its Taylor polynomial to degree 13 (|r| <= ln 2 / 2: truncation ~4e-18 relative), 2^k
-# from its bits; below -708 the argument is clamped (e^-708 ~ 3e-308 for 0). Within one unit in
-# the last place of numpy's exp; NaN stays NaN.
+# from its bits; 0 below -708 (e^-708 ~ 3e-308). Within one unit in the last place of numpy's
+# exp; NaN stays NaN.
 _LOG2E = 1.4426950408889634
 _LN2_HI = 6.93147180369123816490e-01
 _LN2_LO = 1.90821492927058770002e-10
@@ -66,7 +70,8 @@ def _exp_nonpositive(a, out, work):
     for j in range(n):
         bits[j] = bits[j] << 52  # the float 2^k
     for j in range(n):
-        out[j] = out[j] * work[j] if a[j] == a[j] else a[j]
+        # below -708 (e^-708 ~ 3e-308): 0; NaN stays NaN
+        out[j] = out[j] * work[j] if a[j] >= _EXP_MIN else (0.0 if a[j] == a[j] else a[j])
 
 
 #: entries per block of the loops below: rows are gathered into contiguous blocks of about this
@@ -152,11 +157,12 @@ def _loops() -> dict:
         jit = _numba.njit(nogil=True, cache=True, error_model="numpy")
         ns = dict(globals())  # the loops call the compiled _exp_nonpositive
         ns["_exp_nonpositive"] = jit(_exp_nonpositive)
-        _LOOPS = {}
+        loops = {}
         for name, f in (("tanh", _tanh_loop), ("softplus_sigmoid", _softplus_sigmoid_loop)):
             copy = types.FunctionType(f.__code__, ns, f.__name__)
             copy.__qualname__ = f.__qualname__
-            _LOOPS[name] = jit(copy)
+            loops[name] = jit(copy)
+        _LOOPS = loops  # complete before any worker thread can see it
     return _LOOPS
 
 
@@ -166,7 +172,7 @@ def _as_2d(x: np.ndarray) -> np.ndarray:
 
 def tanh(x: np.ndarray) -> np.ndarray:
     """``tanh`` elementwise (module docstring)."""
-    if _numba is None:
+    if _numba is None or x.size == 0:
         E = np.abs(x)
         E *= -2.0
         np.exp(E, out=E)
@@ -181,7 +187,7 @@ def tanh(x: np.ndarray) -> np.ndarray:
 
 def softplus_sigmoid(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(softplus(x), sigmoid(x))`` elementwise (module docstring)."""
-    if _numba is None:
+    if _numba is None or x.size == 0:
         e = np.abs(x)
         np.negative(e, out=e)
         np.exp(e, out=e)

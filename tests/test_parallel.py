@@ -89,6 +89,15 @@ def test_elementwise_kernels_match_the_reference_formulas():
     assert np.all(np.abs(z - z_ref) <= 4e-16 * np.maximum(1, np.abs(z_ref)))
     assert np.abs(s - s_ref).max() <= 3e-16  # the reference rounds too
     assert np.all(np.isfinite(z)) and np.all((s >= 0) & (s <= 1))
+    # NaN stays NaN, the infinities and the far tail give the limits, empty stays empty
+    edge = np.array([np.nan, np.inf, -np.inf, -709.0, 709.0])
+    ze, se = elementwise.softplus_sigmoid(edge)
+    assert np.isnan(ze[0]) and np.isnan(se[0]) and np.isnan(elementwise.tanh(edge)[0])
+    np.testing.assert_array_equal(ze[1:], [np.inf, 0.0, 0.0, 709.0])
+    np.testing.assert_array_equal(se[1:], [1.0, 0.0, 0.0, 1.0])
+    np.testing.assert_array_equal(elementwise.tanh(edge)[1:], [1.0, -1.0, -1.0, 1.0])
+    assert elementwise.tanh(np.zeros((0, 3))).shape == (0, 3)
+    assert elementwise.softplus_sigmoid(np.zeros(0))[1].shape == (0,)
     # a strided (non-contiguous) input, as the field hands it over
     cols = x[:, 2:5]
     assert np.array_equal(elementwise.tanh(cols), t[:, 2:5])
