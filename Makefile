@@ -11,7 +11,7 @@ venv: $(STAMP)
 # Re-installs only when the packaging files change. No pip self-upgrade: nothing network-heavy.
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/python -m pip install -c constraints.txt -e '.[torch,drake,dev,fast]'
+	$(VENV)/bin/python -m pip install -c constraints.txt -e '.[torch,drake,dev,fast,cluster]'
 	touch $(STAMP)
 
 test: venv

@@ -105,7 +105,7 @@ def classify(filename: str, name: str) -> str | None:
 SECTION_MARKERS = {
     "stable_field_forward": [
         (r"^\s*X = xp\.concat\(\[x, x_e", "networks"),  # first layers of h and H, h, C(F(x))
-        (r"^\s*sig = ", "lyapunov"),  # grad C, ReHU, V, grad V, the stability projection
+        (r"^\s*L = len\(Us\) \+ 1", "lyapunov"),  # grad C, ReHU, V, grad V, the projection
         (r"^\s*cache = dict\(", "other"),
     ],
     "stable_field_backward": [

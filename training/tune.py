@@ -80,6 +80,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import re
 import shlex
 import sys
@@ -259,7 +260,8 @@ class TuneRequest:
     them and ``max_time`` for each; ``seed`` the training seed, ``sampler_seed`` TPE's (None:
     ``seed``); ``study`` its name and ``storage`` an Optuna RDB URL (None: SQLite beside
     ``out``); ``out`` the best config's YAML and ``record`` its JSON record (None: beside
-    ``out``), replaced only when they are this study's own or with ``force``.
+    ``out``), replaced only when they are this study's own or with ``force``. ``jobs``: worker
+    processes sharing the ``trials`` (`_run`).
     """
 
     dataset: str
@@ -279,6 +281,7 @@ class TuneRequest:
     force: bool = False
     root: str | None = None
     manifold: str | None = None
+    jobs: int = 1
 
 
 def prepare_tune(req: TuneRequest) -> TuneJob:
@@ -290,6 +293,8 @@ def prepare_tune(req: TuneRequest) -> TuneJob:
 
     if req.trials < 0:  # 0: write what the study holds, run nothing
         raise ValueError(f"--trials: must be a positive integer or 0, got {req.trials}")
+    if isinstance(req.jobs, bool) or not isinstance(req.jobs, int) or req.jobs < 1:
+        raise ValueError(f"--jobs: must be a positive integer, got {req.jobs!r}")
     for flag, value in (("--timeout", req.timeout), ("--max-time-per-trial", req.max_time)):
         if value is not None:
             _positive(flag, value)
@@ -380,6 +385,7 @@ def _command(req: TuneRequest) -> str:
         ("--out", req.out),
         ("--root", req.root),
         ("--manifold", req.manifold),
+        ("--jobs", req.jobs if req.jobs != 1 else None),
     ):
         if value is not None:
             parts += [flag, str(value)]
@@ -480,6 +486,7 @@ class Objective:
         trial.set_user_attr("seed", job.seed)
         trial.set_user_attr("commit", self.commit)
         trial.set_user_attr("machine", self.machine)
+        trial.set_user_attr("pid", os.getpid())  # which process of --jobs ran it
         try:
             trainer = Trainer(
                 job.dataset, cfg, seed=job.seed, max_time=job.max_time_per_trial, progress=False
@@ -646,6 +653,81 @@ class _Progress:
         )
 
 
+def _start_workers(req: TuneRequest, job: TuneJob, shares: list[int]) -> list:
+    """``--jobs``: one process per share after the first (this process runs the first), each
+    with its own TPE seed, running its trials into the same study; every process trains on
+    ``1 / jobs`` of the CPUs' torch threads."""
+    import multiprocessing
+
+    import torch
+
+    if req.jobs <= 1:
+        return []
+    torch.set_num_threads(max(1, torch.get_num_threads() // req.jobs))
+    ctx = multiprocessing.get_context("spawn")
+    base = req.sampler_seed if req.sampler_seed is not None else req.seed
+    workers = []
+    for i, n in enumerate(shares[1:], start=1):
+        if n <= 0:
+            continue
+        w = ctx.Process(
+            target=_tune_worker,
+            args=(req, job.storage, job.study_name, base + i, n, torch.get_num_threads()),
+            daemon=True,
+        )
+        w.start()
+        workers.append(w)
+    return workers
+
+
+def _tune_worker(
+    req: TuneRequest, storage: str, study_name: str, sampler_seed: int, trials: int, threads: int
+) -> None:
+    """A ``--jobs`` worker process: ``trials`` trials into ``study_name`` in ``storage``, a line
+    per trial on stderr; the best config is the first process's to write."""
+    import tempfile
+
+    import torch
+
+    torch.set_num_threads(threads)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    with tempfile.TemporaryDirectory() as d:
+        mine = dataclasses.replace(
+            req,
+            storage=storage,
+            study=study_name,
+            sampler_seed=sampler_seed,
+            trials=trials,
+            jobs=1,
+            out=str(Path(d) / "worker.yaml"),
+            record=None,
+            force=True,
+        )
+        job = prepare_tune(mine)
+        study = open_study(job)
+
+        def line(study: optuna.Study, trial: optuna.trial.FrozenTrial) -> None:
+            value = f"rmse {trial.value:.4g}" if trial.value is not None else trial.state.name
+            print(f"trial {trial.number} (worker {os.getpid()}): {value}", file=sys.stderr)
+
+        try:
+            study.optimize(
+                Objective(job), n_trials=trials, timeout=job.timeout, callbacks=[line],
+                catch=TRIAL_ERRORS,
+            )  # fmt: skip
+        except KeyboardInterrupt:
+            pass
+
+
+def _done_by(study: optuna.Study, pid: int | None) -> int:
+    """Trials of this study that process ``pid`` finished (complete, pruned or failed)."""
+    running = optuna.trial.TrialState.RUNNING
+    return sum(
+        t.user_attrs.get("pid") == pid and t.state != running
+        for t in study.get_trials(deepcopy=False)
+    )
+
+
 def _summary(study: optuna.Study, job: TuneJob, best, this_run: int, elapsed: float) -> str:
     c = _counts(study)
     lines = [
@@ -709,23 +791,32 @@ def _run(req: TuneRequest) -> int:
         else f"writing the best config of study {where}; no trial run (--trials 0)",
         file=sys.stderr,
     )
-    progress = _Progress(job)
+    shares = [job.trials // req.jobs + (i < job.trials % req.jobs) for i in range(req.jobs)]
+    workers = _start_workers(req, job, shares) if job.trials > 0 else []
+    own = dataclasses.replace(job, trials=shares[0]) if workers else job
+    progress = _Progress(own)
     interrupted = False
     t0 = time.perf_counter()
     try:
         with sigterm_as_interrupt():
-            if job.trials > 0:  # 0: only the config and record below
+            if own.trials > 0:  # 0: only the config and record below
                 study.optimize(
-                    Objective(job),
-                    n_trials=job.trials,
+                    Objective(own),
+                    n_trials=own.trials,
                     timeout=job.timeout,
                     callbacks=[progress],
                     catch=TRIAL_ERRORS,
                 )
+            for w in workers:
+                w.join()
     except KeyboardInterrupt:
         interrupted = True
-    best = write_best(study, job, this_run=progress.done, interrupted=interrupted)
-    print(_summary(study, job, best, progress.done, time.perf_counter() - t0))
+        for w in workers:
+            w.terminate()
+            w.join()
+    done = progress.done + sum(_done_by(study, w.pid) for w in workers)
+    best = write_best(study, job, this_run=done, interrupted=interrupted)
+    print(_summary(study, job, best, done, time.perf_counter() - t0))
     if interrupted:
         print("snmode tune: interrupted; the best config so far was written", file=sys.stderr)
         return 130

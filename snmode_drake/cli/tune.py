@@ -97,6 +97,14 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         metavar="S",
         help="start no new trial after S seconds (default: no limit)",
     )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        metavar="N",
+        help="run the trials in N processes sharing the study (this one and N - 1 workers, "
+        "each with its own sampler seed and 1/N of the torch threads; default: 1)",
+    )
     p.add_argument("--root", default=None, help=ROOT_HELP)
     p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")
     p.set_defaults(handler=_run_tune)

@@ -27,14 +27,28 @@ def _run_verify(args: argparse.Namespace) -> int:
     except (FileNotFoundError, ModelFileError) as e:
         print(f"snmode verify: {e}", file=sys.stderr)
         return 2
-    report = verify(
-        model,
-        points=args.points,
-        seed=args.seed,
-        box=args.box,
-        spd_radius=args.spd_radius,
-        progress=not args.json,
-    )
+    client = None
+    if args.cluster is not None:
+        from snmode_drake.runtime import cluster
+
+        try:
+            client = cluster.connect(args.cluster)
+        except (ValueError, ImportError, OSError) as e:
+            print(f"snmode verify: {e}", file=sys.stderr)
+            return 2
+    try:
+        report = verify(
+            model,
+            points=args.points,
+            seed=args.seed,
+            box=args.box,
+            spd_radius=args.spd_radius,
+            progress=not args.json,
+            client=client,
+        )
+    finally:
+        if client is not None:
+            cluster.close(client)
     print(json.dumps(report, indent=1) if args.json else format_report(report))
     return 0 if report["passed"] else 1
 
@@ -76,4 +90,12 @@ def _add_verify(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     add_threads(p)
+    p.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        default=None,
+        help="split the points across the workers of a Dask cluster: its scheduler's address "
+        "(tcp://host:8786), or 'local' / 'local:N' to start N worker processes here (needs "
+        "pip install 'snmode-drake[cluster]'); the report is the single-machine one",
+    )
     p.set_defaults(handler=_run_verify)

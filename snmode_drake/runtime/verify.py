@@ -41,6 +41,31 @@ CHUNK = 20_000
 MAX_POINTS = 5_000_000
 
 
+def chunk_columns(model: Model, xc: np.ndarray) -> dict[str, np.ndarray]:
+    """What the certificate's checks read at the points ``xc``, on one thread: ``V``, ``L_f V``,
+    ``L_g V``, ``d^2``, the cut-locus mask, the finite-difference quotient, ``|f|^2``,
+    ``|grad V|^2``. `verify` maps it over chunks of its points (threads or a cluster)."""
+    m = model.manifold
+    xe = np.broadcast_to(model.x_e, xc.shape[1:])
+    ev = model.evaluate(xc, threads=1)
+    f, G, g, V = ev["f"], ev["grad_V"], ev["g"], ev["V"]
+    Vh = model.V(m.exp(xc, FD_STEP * f), threads=1)
+    Vh2 = model.V(m.exp(xc, (FD_STEP / 2) * f), threads=1)
+    cut = m.near_cut(xe, xc, float(np.finfo(np.float64).eps) ** 0.5)
+    D1 = (Vh - V) / FD_STEP
+    D = np.minimum(D1, 2 * (Vh2 - V) / (FD_STEP / 2) - D1)
+    return {
+        "V": V,
+        "lf": m.inner(xc, G, f),
+        "lg": m.inner(xc, G, g),
+        "d2": m.sqdist(xc, np.broadcast_to(xe, xc.shape)),
+        "cut": np.zeros(len(xc), bool) if cut is None else cut,
+        "fd": D + model.alpha * V,
+        "nf2": m.inner(xc, f, f),
+        "ng2": m.inner(xc, G, G),
+    }
+
+
 def verify(
     model: Model,
     *,
@@ -50,47 +75,35 @@ def verify(
     spd_radius: float = SPD_RADIUS,
     progress: bool = False,
     threads: int | None = None,
+    client=None,
 ) -> dict:
     """Evaluate the certificate; returns a JSON-ready report with ``"passed"``. The points
-    run in chunks on ``threads`` workers (default `parallel.threads`); the report does not
-    depend on their number."""
+    run in chunks on ``threads`` workers (default `parallel.threads`), or with ``client`` (a
+    ``distributed.Client``, `snmode_drake.runtime.cluster.connect`) on the cluster's workers;
+    the report does not depend on where they ran."""
     m = model.manifold
     groups = certificate_points(m, model.x_e, points, box=box, spd_radius=spd_radius, rng=seed)
     if model.demos is not None:
         groups["demos"] = model.demos.reshape(-1, *m.point_shape)
     names = np.concatenate([[g] * len(v) for g, v in groups.items()])
     x = np.concatenate(list(groups.values()))
-    xe = np.broadcast_to(model.x_e, x.shape[1:])
     tiny = math.sqrt(float(np.finfo(np.float64).tiny))
-    eps_cut = float(np.finfo(np.float64).eps) ** 0.5
     lock = threading.Lock()
-
-    def columns(s: slice) -> dict[str, np.ndarray]:
-        # one chunk, on one worker (`parallel.map_chunks`): what the checks below read
-        xc = x[s]
-        ev = model.evaluate(xc, threads=1)
-        f, G, g, V = ev["f"], ev["grad_V"], ev["g"], ev["V"]
-        Vh = model.V(m.exp(xc, FD_STEP * f), threads=1)
-        Vh2 = model.V(m.exp(xc, (FD_STEP / 2) * f), threads=1)
-        cut = m.near_cut(xe, xc, eps_cut)
-        D1 = (Vh - V) / FD_STEP
-        D = np.minimum(D1, 2 * (Vh2 - V) / (FD_STEP / 2) - D1)
-        out = {
-            "V": V,
-            "lf": m.inner(xc, G, f),
-            "lg": m.inner(xc, G, g),
-            "d2": m.sqdist(xc, np.broadcast_to(xe, xc.shape)),
-            "cut": np.zeros(len(xc), bool) if cut is None else cut,
-            "fd": D + model.alpha * V,
-            "nf2": m.inner(xc, f, f),
-            "ng2": m.inner(xc, G, G),
-        }
-        with lock:
-            bar.update(len(xc))
-        return out
-
+    parts_of = parallel.chunks(len(x), CHUNK)
     with tqdm(total=len(x), desc="verify", unit="pt", disable=not progress, mininterval=0.5) as bar:
-        parts = parallel.map_chunks(columns, parallel.chunks(len(x), CHUNK), threads)
+        if client is not None:
+            from snmode_drake.runtime import cluster
+
+            parts = cluster.map_model(client, model, chunk_columns, [x[s] for s in parts_of], bar)
+        else:
+
+            def columns(s: slice) -> dict[str, np.ndarray]:
+                out = chunk_columns(model, x[s])
+                with lock:
+                    bar.update(s.stop - s.start)
+                return out
+
+            parts = parallel.map_chunks(columns, parts_of, threads)
     cols = {k: [p[k] for p in parts] for k in parts[0]}
     c = {k: np.concatenate(v) for k, v in cols.items()}
     off = ~c["cut"]

@@ -467,3 +467,23 @@ def test_an_existing_out_is_replaced_only_for_its_own_study_or_with_force(
     assert rc == 0
     rc, _, _ = _tune(files, tmp, "--trials", "0", "--study", "t")  # another study's name
     assert rc == 2 and "exists" in capsys.readouterr().err
+
+
+def test_jobs_run_trials_from_several_processes_into_one_study(files, tmp, capfd):
+    data, cfg = files
+    best = tmp / "best.yaml"
+    args = ["tune", "--dataset", str(data), "--config", str(cfg), "--out", str(best)]
+    assert main([*args, "--trials", "2", "--jobs", "2"]) == 0
+    err = capfd.readouterr().err  # the worker writes to the process's stderr
+    study = _study(f"sqlite:///{tmp / 'best.db'}", "small-S3-exp")
+    trials = study.get_trials(deepcopy=False)
+    assert len(trials) == 2 and all(math.isfinite(t.value) for t in trials)
+    pids = {t.user_attrs["pid"] for t in trials}
+    assert len(pids) == 2 and os.getpid() in pids  # this process and one worker, one each
+    assert "(worker " in err
+    side = json.loads((tmp / "best.tune.json").read_text())
+    assert side["trials"] == side["complete"] == 2
+    assert side["best_rmse"] == min(t.value for t in trials)
+    assert "--jobs 2" in side["command"]
+    assert main([*args, "--trials", "1", "--jobs", "0"]) == 2
+    assert "--jobs" in capfd.readouterr().err
