@@ -146,3 +146,6 @@ def test_verify_threads_option(tmp_path, runtime_model, capsys, monkeypatch, res
     monkeypatch.delenv(parallel.ENV)
     assert main(["verify", path, "--points", "500", "--threads", "2", "--json"]) in (0, 1)
     assert parallel.threads() == 2
+    for command in (["sweep", path, "--starts", "5"], ["eval", path]):
+        assert main([*command, "--threads", "0"]) == 2  # refused before any work
+        assert "--threads: must be a positive integer" in capsys.readouterr().err

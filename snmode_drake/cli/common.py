@@ -70,12 +70,15 @@ def apply_threads(args: argparse.Namespace, command: str) -> bool:
     from snmode_drake.runtime import parallel
 
     n = getattr(args, "threads", None)
+    if n is not None and n < 1:
+        print(f"snmode {command}: --threads: must be a positive integer, got {n}", file=sys.stderr)
+        return False
     try:
         if n is not None:
             parallel.set_threads(n)
         parallel.threads()  # a bad $SNMODE_THREADS is named before any work
     except ValueError as e:
-        print(f"snmode {command}: --threads: {e}", file=sys.stderr)
+        print(f"snmode {command}: {e}", file=sys.stderr)
         return False
     return True
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from snmode_drake.cli.common import DATASET_HELP, FORCE_HELP, ROOT_HELP
+from snmode_drake.cli.common import DATASET_HELP, FORCE_HELP, ROOT_HELP, add_threads
 
 
 def _run_eval(args: argparse.Namespace) -> int:
@@ -14,6 +14,11 @@ def _run_eval(args: argparse.Namespace) -> int:
     import sys
 
     import numpy as np
+
+    from snmode_drake.cli.common import apply_threads
+
+    if not apply_threads(args, "eval"):
+        return 2
 
     from snmode_drake.analysis.evaluate import (
         eval_dataset,
@@ -140,4 +145,5 @@ def _add_eval(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--root", default=None, help=ROOT_HELP)
     p.add_argument("--manifold", default=None, help="manifold of a .csv dataset (e.g. R3xS3)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    add_threads(p)
     p.set_defaults(handler=_run_eval)

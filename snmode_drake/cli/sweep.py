@@ -7,10 +7,12 @@ import json
 import math
 import sys
 
-from snmode_drake.cli.common import FORCE_HELP, add_payload
+from snmode_drake.cli.common import FORCE_HELP, add_payload, add_threads, apply_threads
 
 
 def _run_sweep(args: argparse.Namespace) -> int:
+    if not apply_threads(args, "sweep"):
+        return 2
     if args.level == "robot":
         try:
             from snmode_drake.cli.sweep_robot import run_sweep_robot
@@ -124,6 +126,7 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
         help="step attempts per start before it is given up (default: %(default)s)",
     )
     f.add_argument("--plot", default=None, help="also draw the basin to this picture (PNG)")
+    add_threads(f)
     p.add_argument(
         "--force",
         action="store_true",
