@@ -37,6 +37,9 @@ SPD_SYMMETRY_TOLERANCE = 1e-8
 #: rows per pass in `Model.evaluate`: a chunk's intermediate arrays stay in cache, and the
 #: chunks are what `parallel.map_chunks` spreads over the worker threads
 EVAL_CHUNK = 2048
+#: batches of at most this many points are evaluated in the caller's thread, without the pool
+#: and the BLAS pin (~20 us of a one-point call): BLAS does not split products this small
+DIRECT_ROWS = 8
 
 _CONFIG_KEYS = (
     "hidden",
@@ -211,7 +214,10 @@ class Model:
             )
             return {"f": f, **{k: cache[k] for k in keys if k != "f"}}
 
-        parts = parallel.map_chunks(run, parallel.chunks(max(len(xf), 1), EVAL_CHUNK), threads)
+        if len(xf) <= DIRECT_ROWS:  # BLAS runs products this small on one thread anyway
+            parts = [run(slice(0, len(xf)))]
+        else:
+            parts = parallel.map_chunks(run, parallel.chunks(len(xf), EVAL_CHUNK), threads)
         out = {
             k: np.concatenate([p[k] for p in parts]) if len(parts) > 1 else parts[0][k]
             for k in keys
