@@ -68,8 +68,8 @@ def classify(filename: str, name: str) -> str | None:
             return "manifold"
         if rel == "snmode_drake/solvers.py":
             return "solver"
-        if rel == "snmode_drake/backend.py":
-            return None
+        if rel in ("snmode_drake/backend.py", "snmode_drake/elementwise.py"):
+            return None  # array operations: their caller's time
         if rel == "snmode_drake/runtime/field.py":
             if name in FUSED:
                 return FUSED[name]

@@ -297,24 +297,27 @@ class _Generic:
         return self.m.inner(self.X, self.m.from_flat(a), self.m.from_flat(b))
 
 
-def _lyapunov_value(xp, kinds, geo, sp, x, x_e, X, A1, c1, W, bW, u, Us, info):
-    """``V`` of `stable_field_forward` (the same operations, without what only ``f`` needs)."""
-    _, _, eps, dr, _, width, _, _ = info
-    N = x.shape[0]
-    aH = xp.tanh(X @ A1.T + c1)
-    P = xp.concat([aH, X], axis=-1) @ W.T + bW
-    z = xp.softplus_sigmoid(P[:, :width])[0]
-    for l in range(1, len(Us) + 1):
-        z = xp.softplus_sigmoid(P[:, l * width : (l + 1) * width] + z @ Us[l - 1].T)[0]
-    cval = z @ u + P[:, -1]
-    zc = cval[:N] - cval[N:]
+def _convex(xp, aH, X, W, bW, u, Us, width):
+    """The ICNN ``C`` on ``F = [aH, X]`` with the folded weights: ``(yv, pre, zs, sig, cval)``,
+    its input, per layer the pre-activations, their softplus and sigmoid, and its value per
+    row."""
+    yv = xp.concat([aH, X], axis=-1)
+    P = yv @ W.T + bW
+    pre = [P[:, :width]]
+    zs, sig = [], []
+    for l in range(len(Us) + 1):
+        if l:
+            pre.append(P[:, l * width : (l + 1) * width] + zs[-1] @ Us[l - 1].T)
+        z_, s_ = xp.softplus_sigmoid(pre[-1])
+        zs.append(z_)
+        sig.append(s_)
+    return yv, pre, zs, sig, zs[-1] @ u + P[:, -1]
+
+
+def _rehu(xp, zc, dr):
+    """The ReHU of width ``dr`` at ``zc`` and its derivative."""
     zcl = xp.clip(zc, 0.0, dr)
-    s = zcl * zcl / (2 * dr) + xp.relu(zc - dr)
-    if geo is None:
-        d2 = _log_sqdist(xp, kinds, x, x_e, sp)[1]
-    else:
-        d2 = geo.log_sqdist()[1]
-    return s + eps * d2
+    return zcl * zcl / (2 * dr) + xp.relu(zc - dr), zcl / dr
 
 
 def stable_field_forward(
@@ -327,8 +330,7 @@ def stable_field_forward(
     ``kinds`` from `component_kinds`, or None together with ``manifold`` for the generic path
     (forward only); ``chart``: the networks read SPD(2) components in the log chart at the goal
     (`snmode_drake.runtime.chart`), else the flat ambient coordinates. ``value_only``: ``V``
-    alone, as ``(None, {"V": V})``, without the base network and the gradient (about a third
-    of the work).
+    alone, as ``(None, {"V": V})``, without the base network and the gradient.
     """
     kinds, alpha, eps, dr, mk, width, tiny, chart = info
     N, m = x.shape
@@ -349,10 +351,11 @@ def stable_field_forward(
     if chart:  # kinds: a chart model has an SPD(2) component (`chart.require_blocks`)
         X, blocks = _chart.chart_inputs(xp, kinds, X, x_e)
         blocks = _chart.head(blocks, N)
-    if value_only:
-        return None, {
-            "V": _lyapunov_value(xp, kinds, geo, sp, x, x_e, X, A1, bt[h1:], W, bW, u, Us, info)
-        }
+    if value_only:  # C(F(x)) from H alone, the ReHU and eps d^2
+        cval = _convex(xp, xp.tanh(X @ A1.T + bt[h1:]), X, W, bW, u, Us, width)[-1]
+        s = _rehu(xp, cval[:N] - cval[N:], dr)[0]
+        d2 = _log_sqdist(xp, kinds, x, x_e, sp)[1] if geo is None else geo.log_sqdist()[1]
+        return None, {"V": s + eps * d2}
     T = xp.tanh(X @ Wt.T + bt)  # first hidden layers of h and H in one matmul
     aH = T[:, h1:]
     # base network h on all rows
@@ -365,18 +368,8 @@ def stable_field_forward(
     r = hout[:N] - hout[N:] if not mk else hout[:N]
     g = _proj(xp, kinds, x, r) if geo is None else geo.proj(r)
     # convex part C(F(x)) (folded weights) and its Euclidean gradient, on all rows
-    yv = xp.concat([aH, X], axis=-1)
-    P = yv @ W.T + bW
-    pre = [P[:, :width]]
-    zs, sig = [], []  # softplus of the pre-activations and its derivative, the sigmoid
-    for l in range(len(Us) + 1):
-        if l:
-            pre.append(P[:, l * width : (l + 1) * width] + zs[-1] @ Us[l - 1].T)
-        z_, s_ = xp.softplus_sigmoid(pre[-1])
-        zs.append(z_)
-        sig.append(s_)
+    yv, pre, zs, sig, cval = _convex(xp, aH, X, W, bW, u, Us, width)
     L = len(Us) + 1
-    cval = zs[-1] @ u + P[:, -1]
     deltas = [None] * L
     ms = [None] * L
     deltas[L - 1] = u * sig[L - 1][:N]
@@ -393,9 +386,7 @@ def stable_field_forward(
     if blocks:  # the Euclidean gradient in x from the one in the networks' inputs
         e = _chart.chart_inputs_vjp(xp, blocks, e_in)
     zc = cval[:N] - cval[N:]
-    zcl = xp.clip(zc, 0.0, dr)
-    s = zcl * zcl / (2 * dr) + xp.relu(zc - dr)
-    ds = zcl / dr
+    s, ds = _rehu(xp, zc, dr)
     if geo is None:
         log_e, d2, lcache = _log_sqdist(xp, kinds, x, x_e, sp)
     else:
