@@ -25,7 +25,7 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Search the learning rates, steps and shot lengths of the training stages and the "
             "loss weights of the shooting and Lyapunov stages (see "
-            "training/tune.py) with Optuna's TPE sampler, minimising the final reproduction "
+            "training/search_space.py) with Optuna's TPE sampler, minimising the final reproduction "
             "RMSE, and write the best config as YAML for `snmode train --config`. The study "
             "lives in SQLite beside --out by default; any Optuna RDB URL works, and running the "
             "same command with the same --storage and --study on several machines shares one "

@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 import optuna
 import pytest
+import torch
 from training_data import small_dataset, tiny_config
 
 from snmode_drake.cli import main
-from training import tune
+from training import search_space, tune
 from training.config import StageConfig, default_config, dump_config, load_config
 from training.trainer import Trainer, TrainResult
 
@@ -55,7 +56,7 @@ def _sampled(base, n=40, seed=0, max_shot=None):
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=seed))
     for _ in range(n):
         trial = study.ask()
-        yield trial, tune.suggest(trial, base, max_shot=max_shot)
+        yield trial, search_space.suggest(trial, base, max_shot=max_shot)
 
 
 def test_search_space_stays_valid_and_around_the_base():
@@ -78,7 +79,7 @@ def test_search_space_stays_valid_and_around_the_base():
         for name in ("shoot_g", "shoot_f"):
             assert d[f"{name}.shot_min"].high <= d[f"{name}.shot_max"].low
         # the parameters alone rebuild the config (how a best trial is replayed)
-        assert tune.suggest(optuna.trial.FixedTrial(trial.params), base, max_shot=60) == cfg
+        assert search_space.suggest(optuna.trial.FixedTrial(trial.params), base, max_shot=60) == cfg
         # untouched: architecture, solver, stride, tangent shots
         assert (cfg.model, cfg.solver, cfg.stride) == (base.model, base.solver, base.stride)
         assert cfg.tangent.shot_max == base.tangent.shot_max == 1
@@ -88,7 +89,7 @@ def test_the_weight_of_stage_2s_projection_term_is_searched_when_stage_2_runs():
     base = default_config("SPD2").replace(lyapunov_projection=2.0)
     weights = [cfg.lyapunov_projection for _, cfg in _sampled(base, n=30)]
     assert all(0.2 <= w <= 20 for w in weights) and len(set(weights)) == 30
-    assert tune.base_params(base)["lyapunov_projection"] == 2.0  # trial 0: the base's own
+    assert search_space.base_params(base)["lyapunov_projection"] == 2.0  # trial 0: the base's own
     off = base.replace(lyapunov_projection=0.0)  # a term switched off stays off
     for trial, cfg in _sampled(off, n=5):
         assert "lyapunov_projection" not in trial.params and cfg.lyapunov_projection == 0.0
@@ -106,7 +107,7 @@ def test_search_space_of_direct_training():
         }
         assert 20 <= cfg.direct_steps <= 80 and cfg.shoot_f.steps == base.shoot_f.steps
         assert cfg.shoot_g == base.shoot_g
-    assert tune.max_shot_length(42, 5) == 9 and tune.max_shot_length(42, 1) == 41
+    assert search_space.max_shot_length(42, 5) == 9 and search_space.max_shot_length(42, 1) == 41
 
 
 # --- a real search ----------------------------------------------------------------------
@@ -362,7 +363,7 @@ def test_a_new_study_tries_the_base_config_first(files, tmp, monkeypatch):
     assert rc == 0
     base = load_config(cfg, "S3")
     first = _study(url, "s").trials[0]
-    assert first.params == tune.base_params(base, max_shot=41)
+    assert first.params == search_space.base_params(base, max_shot=41)
     assert first.user_attrs["config"] == base.to_dict()
     # a resumed study does not try it again
     rc, url, _ = _tune(files, tmp, "--trials", "1")
@@ -389,10 +390,10 @@ def test_set_changes_the_base_config_and_the_header_says_so(files, tmp, monkeypa
 
 def test_base_params_are_clipped_into_the_ranges():
     base = default_config("S3").replace(shoot_f=StageConfig(shot_min=10, shot_max=100))
-    params = tune.base_params(base, max_shot=60)
+    params = search_space.base_params(base, max_shot=60)
     assert params["shoot_f.shot_max"] == 60 and params["shoot_f.shot_min"] == 10
     assert params["shoot_f.lr"] == base.shoot_f.lr and params["tangent.steps"] == 400
-    cfg = tune.suggest(optuna.trial.FixedTrial(params), base, max_shot=60)
+    cfg = search_space.suggest(optuna.trial.FixedTrial(params), base, max_shot=60)
     assert cfg.shoot_f.shot_max == 60 and cfg.replace(shoot_f=base.shoot_f) == base
 
 
@@ -473,7 +474,9 @@ def test_jobs_run_trials_from_several_processes_into_one_study(files, tmp, capfd
     data, cfg = files
     best = tmp / "best.yaml"
     args = ["tune", "--dataset", str(data), "--config", str(cfg), "--out", str(best)]
+    threads = torch.get_num_threads()
     assert main([*args, "--trials", "2", "--jobs", "2"]) == 0
+    assert torch.get_num_threads() == threads  # this process's threads given back
     err = capfd.readouterr().err  # the worker writes to the process's stderr
     study = _study(f"sqlite:///{tmp / 'best.db'}", "small-S3-exp")
     trials = study.get_trials(deepcopy=False)
