@@ -50,8 +50,8 @@ class NumpyOps:
 
     @staticmethod
     def tanh(x):
-        # numpy's tanh is scalar code: on large arrays `snmode_drake.elementwise.tanh`, ~2.5x
-        # faster (one compiled loop with numba)
+        # numpy's tanh is scalar code: on large arrays `snmode_drake.elementwise.tanh` (one
+        # vectorised loop with numba; benchmarks/batch_field.py measures the field)
         if x.size < 4096:
             return np.tanh(x)
         return elementwise.tanh(x)

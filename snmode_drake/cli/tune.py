@@ -24,9 +24,9 @@ def _add_tune(subparsers: argparse._SubParsersAction) -> None:
         help="Optuna search over learning rates, steps and shot lengths; best config as YAML",
         description=(
             "Search the learning rates, steps and shot lengths of the training stages and the "
-            "loss weights of the shooting and Lyapunov stages (see "
-            "training/search_space.py) with Optuna's TPE sampler, minimising the final reproduction "
-            "RMSE, and write the best config as YAML for `snmode train --config`. The study "
+            "loss weights of the shooting and Lyapunov stages (see training/search_space.py) "
+            "with Optuna's TPE sampler, minimising the final reproduction RMSE, and write the "
+            "best config as YAML for `snmode train --config`. The study "
             "lives in SQLite beside --out by default; any Optuna RDB URL works, and running the "
             "same command with the same --storage and --study on several machines shares one "
             "study (give each its own --sampler-seed). One line per trial goes to stderr. "

@@ -38,7 +38,7 @@ SPD_SYMMETRY_TOLERANCE = 1e-8
 #: chunks are what `parallel.map_chunks` spreads over the worker threads
 EVAL_CHUNK = 2048
 #: batches of at most this many points are evaluated in the caller's thread, without the pool
-#: and the BLAS pin (~20 us of a one-point call): BLAS does not split products this small
+#: and the BLAS pin: BLAS does not split products this small, so the values are the same
 DIRECT_ROWS = 8
 
 _CONFIG_KEYS = (
