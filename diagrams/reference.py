@@ -71,6 +71,8 @@ from pydrake.multibody.inverse_kinematics import (
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from snmode_drake.checks import check_positive
+
 #: the Panda's published joint acceleration limits (rad/s^2), joints 1..7 (Franka Emika's
 #: "Robot and interface specifications"; position and velocity limits are the URDF's)
 PANDA_ACCELERATION_LIMITS = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)
@@ -123,18 +125,14 @@ class ReferenceLimits:
     def check(self, n: int) -> None:
         """ValueError naming the first bad value."""
         for name in ("joint_margin", "velocity_fraction", "ee_speed", "ee_angular_speed"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ValueError(f"ReferenceLimits.{name} must be a finite number > 0, got {v!r}")
+            check_positive(f"ReferenceLimits.{name}", getattr(self, name))
         if self.compensation not in COMPENSATIONS:
             raise ValueError(
                 f"ReferenceLimits.compensation must be one of {', '.join(COMPENSATIONS)}, "
                 f"got {self.compensation!r}"
             )
         for name in ("centering_gain", "integral_gain", "observer_time"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"ReferenceLimits.{name} must be a finite number >= 0, got {v!r}")
+            check_positive(f"ReferenceLimits.{name}", getattr(self, name), zero_ok=True)
         if self.velocity_fraction > 1:
             raise ValueError("ReferenceLimits.velocity_fraction must be <= 1")
         a = np.asarray(self.acceleration, dtype=np.float64)
@@ -182,8 +180,7 @@ class JointReference(LeafSystem):
             if not (np.all(kp > 0) and np.all(kd >= 0)):
                 raise ValueError("JointReference: tracking_gains need kp > 0 and kd >= 0")
             self._gains = (kp.copy(), kd.copy())
-        if not (math.isfinite(control_period) and control_period > 0):
-            raise ValueError(f"control_period must be a finite number > 0, got {control_period!r}")
+        check_positive("control_period", control_period)
         self._plant, self._frame = plant, frame_E
         self._world = plant.world_frame()
         self._ctx = plant.CreateDefaultContext()

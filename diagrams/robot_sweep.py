@@ -86,6 +86,7 @@ from diagrams.rollout import (
 )
 from diagrams.task import CSV_FIELDS as TASK_CSV_FIELDS
 from diagrams.task import csv_cells as task_csv_cells
+from snmode_drake.checks import check_positive
 from snmode_drake.fileio import write_csv_atomic
 
 KINDS = ("joint", "pose")
@@ -420,10 +421,8 @@ def robot_sweep(
     except (TypeError, ValueError):
         raise ValueError(f"pose_range must be (metres, degrees), got {pose_range!r}") from None
     for name, v in (("joint_range", joint_range), ("pose_range metres", pm), ("degrees", pdeg)):
-        if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-            raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-    if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration must be a finite number of seconds > 0, got {duration!r}")
+        check_positive(name, v, zero_ok=True)
+    check_positive("duration", duration, unit="seconds")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     if workers is not None and workers < 1:

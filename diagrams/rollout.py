@@ -48,6 +48,7 @@ from pydrake.systems.analysis import Simulator
 from diagrams.builder import ClosedLoop, as_model, build_closed_loop
 from diagrams.ik import IKError, solve_pose_ik
 from diagrams.scenario import Scenario
+from snmode_drake.checks import check_positive
 from snmode_drake.quaternion import quat_mul, sign_continuous
 from snmode_drake.runtime import Model
 from snmode_drake.runtime.field import component_kinds
@@ -336,8 +337,7 @@ class RolloutRunner:
             msg = f"perturb_pose must be (metres, degrees), got {perturb_pose!r}"
             raise ValueError(msg) from None
         for name, v in (("perturb_joints", pj), ("perturb_pose metres", pm), ("degrees", pdeg)):
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+            check_positive(name, v, zero_ok=True)
         if q0 is None:
             q = self.default_start() if X_WE0 is None else panda.q_ready.copy()
         else:
@@ -409,9 +409,7 @@ class RolloutRunner:
         """Simulate one rollout of ``duration`` seconds from `start` (same arguments) and
         measure it (`RolloutResult`). ValueError for bad arguments or an unreachable goal (S3:
         at the start's position); RuntimeError when Drake fails inside the run."""
-        duration = float(duration)
-        if not (math.isfinite(duration) and duration > 0):
-            raise ValueError(f"duration must be a finite number of seconds > 0, got {duration!r}")
+        duration = check_positive("duration", float(duration), unit="seconds")
         q_start = self.start(
             q0=q0, X_WE0=X_WE0, seed=seed, perturb_joints=perturb_joints, perturb_pose=perturb_pose
         )

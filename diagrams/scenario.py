@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from diagrams.reference import ReferenceLimits
+from snmode_drake.checks import check_positive, is_number
 
 SCENES = ("empty", "shelving")
 #: the arm's collision geometry
@@ -85,12 +86,12 @@ class WrenchPulse:
         for name in ("force_W", "torque_W", "p_BoBq_B"):
             v = getattr(self, name)
             a = np.asarray(v, dtype=object)
-            if a.shape != (3,) or not all(_is_number(x) and math.isfinite(x) for x in a):
+            if a.shape != (3,) or not all(is_number(x) and math.isfinite(x) for x in a):
                 raise ValueError(f"WrenchPulse.{name} must be 3 finite numbers, got {v!r}")
             object.__setattr__(self, name, tuple(float(x) for x in a))
-        if not (_is_number(self.start) and math.isfinite(self.start)):
+        if not (is_number(self.start) and math.isfinite(self.start)):
             raise ValueError(f"WrenchPulse.start must be a finite number (s), got {self.start!r}")
-        if not (_is_number(self.duration) and self.duration >= 0):
+        if not (is_number(self.duration) and self.duration >= 0):
             raise ValueError(
                 f"WrenchPulse.duration must be a number >= 0 (s), got {self.duration!r}"
             )
@@ -163,7 +164,7 @@ class Scenario:
             if v not in allowed:
                 raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {v!r}")
         for name in ("control_period", "time_step", "speed", "position_scale", "publish_period"):
-            self._set(name, _positive(name, getattr(self, name)))
+            self._set(name, check_positive(name, getattr(self, name)))
         ratio = self.control_period / self.time_step
         if abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ValueError(
@@ -171,7 +172,7 @@ class Scenario:
                 f"steps ({self.time_step:g} s)"
             )
         if self.log_period is not None:
-            self._set("log_period", _positive("log_period", self.log_period))
+            self._set("log_period", check_positive("log_period", self.log_period))
         for name in ("scene_collision", "log_snmode"):
             if not isinstance(getattr(self, name), bool | np.bool_):
                 raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
@@ -310,24 +311,12 @@ def _plain(value):
     return value
 
 
-def _is_number(v) -> bool:
-    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(
-        v, bool | np.bool_
-    )
-
-
-def _positive(name: str, v) -> float:
-    if not (_is_number(v) and math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
-    return float(v)
-
-
 def _fault_window(window) -> tuple[float, float]:
     try:
         t0, t1 = window
     except (TypeError, ValueError):
         raise ValueError(f"measurement_fault must be (t0, t1) in s, got {window!r}") from None
-    if not (_is_number(t0) and _is_number(t1)):
+    if not (is_number(t0) and is_number(t1)):
         raise ValueError(f"measurement_fault must be (t0, t1) in s, got {window!r}")
     t0, t1 = float(t0), float(t1)
     if not (math.isfinite(t0) and math.isfinite(t1) and 0 <= t0 < t1):

@@ -49,6 +49,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
+from snmode_drake.checks import check_positive
 from snmode_drake.quaternion import quat_mul
 from snmode_drake.runtime import Model, load_model
 
@@ -277,8 +278,7 @@ class SNMODESystem(LeafSystem):
             ("speed", speed),
             ("position_scale", position_scale),
         ):
-            if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f"SNMODESystem: {arg} must be a finite number > 0, got {v!r}")
+            check_positive(f"SNMODESystem: {arg}", v)
         if pose_input not in POSE_INPUTS:
             raise ValueError(
                 f"SNMODESystem: pose_input must be one of {POSE_INPUTS}, got {pose_input!r}"

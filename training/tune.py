@@ -62,6 +62,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import optuna
 
+from snmode_drake.checks import check_positive
 from snmode_drake.fileio import check_output, write_atomic
 from snmode_drake.scripting import sigterm_as_interrupt
 from training.config import (
@@ -108,13 +109,6 @@ class TuneJob:
 
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-.") or "study"
-
-
-def _positive(name: str, value, integer: bool = False) -> None:
-    ok = value > 0 and math.isfinite(value)
-    if not ok:
-        kind = "integer" if integer else "number of seconds"
-        raise ValueError(f"{name}: must be a positive {kind}, got {value}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,7 +158,7 @@ def prepare_tune(req: TuneRequest) -> TuneJob:
         raise ValueError(f"--jobs: must be a positive integer, got {req.jobs!r}")
     for flag, value in (("--timeout", req.timeout), ("--max-time-per-trial", req.max_time)):
         if value is not None:
-            _positive(flag, value)
+            check_positive(flag, value, unit="seconds")
     if req.out is not None:
         _check_suffix("--out", req.out, (".yaml", ".yml"), "the best training config")
     record = req.record

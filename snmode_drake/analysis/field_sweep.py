@@ -75,6 +75,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
+from snmode_drake.checks import check_positive
 from snmode_drake.manifolds import SPD, Euclidean, Product, Sphere
 from snmode_drake.runtime import Model
 from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS, region_points
@@ -330,13 +331,13 @@ def field_sweep(
     """
     m = model.manifold
     t_start = time.perf_counter()
-    _check_positive("tol", tol)
-    _check_positive("box", box)
-    _check_positive("spd_radius", spd_radius)
+    check_positive("tol", tol)
+    check_positive("box", box)
+    check_positive("spd_radius", spd_radius)
     if duration is not None:
-        _check_positive("duration", duration)
+        check_positive("duration", duration)
     if dt is not None:
-        _check_positive("dt", dt)
+        check_positive("dt", dt)
     if solver not in SOLVERS:
         raise ValueError(f"solver: unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
     if method not in METHODS:
@@ -729,13 +730,6 @@ def _evaluate_or_nan(model, x) -> dict[str, np.ndarray]:
 
 def _f_or_nan(model, x) -> np.ndarray:
     return _evaluate_or_nan(model, x)["f"]
-
-
-def _check_positive(name: str, v) -> None:
-    if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
-        raise ValueError(f"{name}: must be a number, got {v!r}")
-    if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name}: must be a finite number > 0, got {v!r}")
 
 
 def _region_text(m, box: float, spd_radius: float) -> str:

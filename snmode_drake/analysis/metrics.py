@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from snmode_drake.checks import check_positive
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.solvers import odeint
 
@@ -135,8 +136,7 @@ def separation_floor(
     ``errors`` are the minimisers ``A^T lam / 2``."""
     from scipy.optimize import minimize
 
-    if not (isinstance(growth, int | float) and np.isfinite(growth) and growth >= 0):
-        raise ValueError(f"growth: must be a finite number >= 0, got {growth!r}")
+    check_positive("growth", growth, zero_ok=True)
     m = get_manifold(manifold)
     demos = np.asarray(demos, dtype=np.float64)
     idx = strided_indices(demos.shape[1], stride)
@@ -194,8 +194,7 @@ def least_growth(
     must pull apart the solutions from the demos' starts to reach that loss at all. Bisection to
     ``rel`` (the floor does not increase with the growth); 0 if the floor of ``growth = 0`` is
     already at most ``target``, None if even ``hi`` is not enough."""
-    if not (isinstance(target, int | float) and np.isfinite(target) and target >= 0):
-        raise ValueError(f"target: must be a finite number >= 0, got {target!r}")
+    check_positive("target", target, zero_ok=True)
 
     def floor(g):
         return separation_floor(manifold, demos, times, stride=stride, growth=g).rmse
