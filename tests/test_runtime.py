@@ -204,3 +204,28 @@ def test_single_point_exp_matches_the_manifold(spec):
             np.testing.assert_allclose(
                 exp_at(x, scale * u, spheres), m.exp(x, scale * u), atol=1e-15
             )
+
+
+def test_body_frame_model_round_trips_through_the_numpy_runtime(tmp_path):
+    """A body-frame SPD model (`SNMODEConfig.body_frame`) keeps its base field in the file:
+    the numpy runtime gives the torch model's f, g and V, and L_f V <= -alpha V holds."""
+    from snmode_drake.model.snmode import SNMODEConfig
+
+    m = get_manifold("R2xSPD2")
+    model = SNMODE(m, m.random_point(rng=0, scale=0.3), SNMODEConfig(body_frame=True), seed=1)
+    x = m.random_point(200, rng=2, scale=1.5)
+    path = tmp_path / "body.npz"
+    model.save(path)
+    rt = snmode_drake.load_model(path)
+    assert rt.config["body_frame"] is True
+    ev = rt.evaluate(x)
+    with torch.no_grad():
+        xt = torch.tensor(x)
+        f, g = model.f(xt).numpy(), model.g(xt).numpy()
+        V = model.lyapunov(xt)[0].numpy()
+    np.testing.assert_allclose(ev["f"], f, rtol=1e-9, atol=1e-12 * np.abs(f).max())
+    np.testing.assert_allclose(ev["g"], g, rtol=1e-9, atol=1e-12 * np.abs(g).max())
+    np.testing.assert_allclose(ev["V"], V, rtol=1e-10, atol=1e-14)
+    lf = m.inner(x, ev["grad_V"], ev["f"])
+    assert (lf + rt.alpha * ev["V"] <= 1e-9 * (1 + ev["V"])).all()
+    assert np.abs(rt.f(rt.x_e)).max() == 0.0

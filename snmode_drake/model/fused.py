@@ -43,8 +43,8 @@ class StableField(torch.autograd.Function):
     """``f(x)`` of `SNMODE` as one autograd node (`SNMODE.f_reference` is the same computation
     in plain torch).
 
-    ``apply(info, x (N, m), x_e (m,), packed)``, ``info = (kinds, alpha,
-    eps, rehu_d, manek_kolter, icnn_width, chart, layout, n_U)``; ``packed`` (`pack`) holds
+    ``apply(info, x (N, m), x_e (m,), packed)``, ``info = (kinds, alpha, eps, rehu_d,
+    manek_kolter, icnn_width, chart, body_frame, layout, n_U)``; ``packed`` (`pack`) holds
     ``W, bW, u, U_1..U_n``, the stacked first layers ``[B_1; A_1], [b_1; c_1]`` of ``h`` and
     ``H``, and the later weights and biases of ``h``: the folded / non-negative Lyapunov weights
     of `SNMODE.constants` and the networks' own parameters. One packed input keeps the
@@ -53,7 +53,7 @@ class StableField(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, info, x, x_e, packed):
-        kinds, alpha, eps, dr, mk, width, chart, layout, n_us = info
+        kinds, alpha, eps, dr, mk, width, chart, body, layout, n_us = info
         numpy = x.device.type == "cpu"
         conv = (lambda t: None if t is None else t.detach().numpy()) if numpy else (lambda t: t)
         ts = unpack(conv(packed), layout)
@@ -62,7 +62,7 @@ class StableField(torch.autograd.Function):
         xv = conv(x)
         xp = get_ops(xv)
         tiny = float(torch.finfo(x.dtype).tiny) ** 0.5
-        full = (kinds, alpha, eps, dr, mk, width, tiny, chart)
+        full = (kinds, alpha, eps, dr, mk, width, tiny, chart, body)
         f, cache = stable_field_forward(xp, full, xv, conv(x_e), W, bW, u, Us, Wt, bt, hp)
         ctx.full, ctx.cache, ctx.numpy = full, cache, numpy
         return torch.from_numpy(f) if numpy else f

@@ -32,7 +32,7 @@ from snmode_drake.backend import SOFTPLUS_THRESHOLD, get_ops
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.model.fused import StableField, component_kinds, pack
 from snmode_drake.runtime.chart import chart_inputs, chart_inputs_vjp, require_blocks
-from snmode_drake.runtime.field import stable_field_forward, unpack
+from snmode_drake.runtime.field import base_field, stable_field_forward, unpack
 from snmode_drake.solvers import odeint
 
 
@@ -63,6 +63,12 @@ class SNMODEConfig:
             L^T``), the log chart at the goal (`snmode_drake.runtime.chart`), instead of its
             matrix entries: inputs as large as the distance to the goal, unbounded towards the
             boundary of SPD. Only for manifolds with an SPD(2) component.
+        body_frame: the base field on each SPD component is ``X^1/2 sym(h(x) - h(x_e)) X^1/2``
+            (the network's output read in a body frame at ``X``, so that its affine-invariant
+            norm is that of ``sym(h(x) - h(x_e))`` wherever ``X`` is) instead of
+            ``sym(h(x) - h(x_e))``. A true vector field: integrate it with the ``exp`` (or
+            ``dc``) solver; the ``ts`` solver reads a field as a velocity in the chart at
+            ``x_e``, which this one is not. Only for manifolds with an SPD component.
     """
 
     hidden: int = 64
@@ -77,6 +83,7 @@ class SNMODEConfig:
     manek_kolter: bool = False
     centered: bool = False
     chart: bool = False
+    body_frame: bool = False
 
     def __post_init__(self):
         for name in ("hidden", "depth", "features", "feature_hidden", "icnn_hidden", "icnn_depth"):
@@ -95,7 +102,7 @@ class SNMODEConfig:
                 raise ValueError(
                     f"SNMODEConfig.{name}: must be a finite number {rel} {lo}, got {v!r}"
                 )
-        for name in ("manek_kolter", "centered", "chart"):
+        for name in ("manek_kolter", "centered", "chart", "body_frame"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"SNMODEConfig.{name}: must be true or false")
 
@@ -261,6 +268,11 @@ class SNMODE(nn.Module):
         self._kinds = component_kinds(self.manifold)
         if self.config.chart:
             require_blocks(self._kinds, self.manifold.name)
+        if self.config.body_frame and not any(k == "P" for k, _ in self._kinds or ()):
+            raise ValueError(
+                f"SNMODEConfig.body_frame: {self.manifold.name} has no SPD component to read "
+                "in a body frame"
+            )
         m = self.manifold.ambient_size
         c = self.config
         if seed is not None:
@@ -412,10 +424,16 @@ class SNMODE(nn.Module):
         return consts
 
     def g(self, x, consts: dict | None = None):
-        """Base field ``proj_x(h(x) - h(x_e))`` (Manek–Kolter: ``proj_x(h(x))``)."""
-        out = self.h(self._inputs(self._flat(x))[0], first=consts["h_first"] if consts else None)
+        """Base field ``proj_x(h(x) - h(x_e))`` (Manek–Kolter: ``proj_x(h(x))``); with
+        `SNMODEConfig.body_frame` its body-frame form on SPD components."""
+        xf = self._flat(x)
+        out = self.h(self._inputs(xf)[0], first=consts["h_first"] if consts else None)
         if not self.config.manek_kolter:
             out = out - (consts or self.constants())["h_e"]
+        if self.config.body_frame:
+            m = self.manifold.ambient_size
+            g = base_field(get_ops(xf), self._kinds, xf.reshape(-1, m), out.reshape(-1, m), True)
+            return self.manifold.from_flat(g[0].reshape(out.shape))
         return self.manifold.proj(x, self.manifold.from_flat(out))
 
     def lyapunov(self, x, consts: dict | None = None):
@@ -472,7 +490,16 @@ class SNMODE(nn.Module):
     def _field_info(self) -> tuple:
         """The static part of `snmode_drake.runtime.field`'s ``info`` tuple."""
         c = self.config
-        return (self._kinds, c.alpha, c.eps, c.rehu_d, c.manek_kolter, c.icnn_hidden, c.chart)
+        return (
+            self._kinds,
+            c.alpha,
+            c.eps,
+            c.rehu_d,
+            c.manek_kolter,
+            c.icnn_hidden,
+            c.chart,
+            c.body_frame,
+        )
 
     def evaluate(self, x, consts: dict | None = None) -> dict:
         """``{"f", "V", "grad_V", "g"}`` in one pass of the runtime's arithmetic
@@ -485,8 +512,8 @@ class SNMODE(nn.Module):
         packed, layout = consts["packed"]
         ts = unpack(packed, layout)
         n_us = len(consts["U"])
-        *head, chart = self._field_info()
-        info = (*head, torch.finfo(x.dtype).tiny ** 0.5, chart)
+        *head, chart, body = self._field_info()
+        info = (*head, torch.finfo(x.dtype).tiny ** 0.5, chart, body)
         f, cache = stable_field_forward(
             get_ops(xf),
             info,

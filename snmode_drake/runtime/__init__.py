@@ -112,12 +112,16 @@ class Model:
         if missing:
             raise ModelFileError(f"{path}: config lacks {missing}")
         self.config = {k: cfg[k] for k in _CONFIG_KEYS}
-        self.config["chart"] = bool(cfg.get("chart", False))  # absent in older files
+        for key in ("chart", "body_frame"):  # absent in older files
+            self.config[key] = bool(cfg.get(key, False))
         if self.config["chart"]:
             try:
                 require_blocks(component_kinds(self.manifold), self.manifold.name)
             except ValueError as e:
                 raise ModelFileError(f"{path}: {e}") from None
+        kinds = component_kinds(self.manifold)
+        if self.config["body_frame"] and not any(k == "P" for k, _ in kinds or ()):
+            raise ModelFileError(f"{path}: body_frame needs an SPD component; {self.manifold.name}")
         if bool(cfg["manek_kolter"]) != (meta["variant"] == "manek_kolter"):
             raise ModelFileError(f"{path}: variant {meta['variant']!r} disagrees with the config")
         want = expected_shapes(self.manifold, self.config)
@@ -176,6 +180,7 @@ class Model:
             int(c["icnn_hidden"]),
             math.sqrt(float(np.finfo(np.float64).tiny)),
             c["chart"],
+            c["body_frame"],
         )
         self._xe_flat = self.manifold.to_flat(self.x_e)
         self._single_numpy = self._single = None

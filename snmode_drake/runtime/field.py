@@ -181,6 +181,69 @@ def _proj_vjp(xp, kinds, x, v, cot):
     return xp.concat(list(vb), axis=-1), xp.concat(list(xb), axis=-1)
 
 
+def _spd_sqrt(xp, X):
+    """``(R, w, Q)``: ``R = X^1/2`` for a batch of SPD matrices ``X = Q diag(w) Q^T``. With torch
+    ``R`` is one autograd node whose backward stays finite at repeated eigenvalues
+    (`TorchOps.sym_fn`); ``w, Q`` serve the hand-written backward (`_base_field_vjp`)."""
+    w, Q = xp.eigh(X)
+    if getattr(xp, "name", "") == "torch":
+        return xp.sym_fn(X, "sqrt"), w, Q
+    return (Q * xp.sqrt(w)[:, None, :]) @ xp.mT(Q), w, Q
+
+
+def base_field(xp, kinds, x, r, body: bool):
+    """``(g, roots)``: the base field ``proj_x(r)`` from the network's output ``r (N, m)``, and
+    with ``body`` on each SPD component ``X^1/2 sym(R) X^1/2`` (``R`` the component of ``r``):
+    ``r`` read in a body frame at ``x``, so that ``||g||_x = ||sym(R)||_F`` under the
+    affine-invariant metric wherever ``x`` is. ``roots``: per component None or `_spd_sqrt`'s
+    triple, for `_base_field_vjp`."""
+    if not body:
+        return _proj(xp, kinds, x, r), None
+    parts, roots = [], []
+    for kind, s in kinds:
+        if kind == "P":
+            root = _spd_sqrt(xp, _mat(x, s))
+            R = root[0]
+            parts.append(_flat(xp, _sym(xp, R @ _sym(xp, _mat(r, s)) @ R)))
+        else:
+            root = None
+            parts.append(_proj1(xp, kind, x[:, s], r[:, s]))
+        roots.append(root)
+    return (parts[0] if len(parts) == 1 else xp.concat(parts, axis=-1)), roots
+
+
+def _base_field_vjp(xp, kinds, x, r, roots, cot):
+    """``(r_bar, x_bar)`` of `base_field` for the cotangent ``cot`` (``roots`` from it). On an
+    SPD component ``g = R S R`` with ``R = X^1/2``, ``S = sym(r)``: ``r_bar = sym(R C R)`` and
+    ``R_bar = C R S + S R C`` (``C = sym(cot)``), carried to ``X`` by the Daleckii-Krein formula
+    of the square root."""
+    if roots is None:
+        return _proj_vjp(xp, kinds, x, r, cot)
+    rb, xb = [], []
+    for (kind, s), root in zip(kinds, roots, strict=True):
+        if kind == "P":
+            R, w, Q = root
+            C, S = _sym(xp, _mat(cot, s)), _sym(xp, _mat(r, s))
+            rb.append(_flat(xp, _sym(xp, R @ C @ R)))
+            Rb = C @ R @ S + S @ R @ C
+            xb.append(_flat(xp, _sym(xp, _dk_sqrt(xp, w, Q, Rb))))
+        else:
+            a, b = _proj_vjp1(xp, kind, x[:, s], r[:, s], cot[:, s])
+            rb.append(a)
+            xb.append(b)
+    if len(rb) == 1:
+        return rb[0], xb[0]
+    return xp.concat(rb, axis=-1), xp.concat(xb, axis=-1)
+
+
+def _dk_sqrt(xp, w, Q, G):
+    """The cotangent of ``X = Q diag(w) Q^T`` for the cotangent ``G`` of ``X^1/2``:
+    ``Q ((Q^T sym(G) Q) / (sqrt(w_i) + sqrt(w_j))) Q^T`` (finite at repeated eigenvalues)."""
+    Qt = xp.mT(Q)
+    rw = xp.sqrt(w)
+    return Q @ ((Qt @ _sym(xp, G) @ Q) / (rw[:, :, None] + rw[:, None, :])) @ Qt
+
+
 def _log_sqdist(xp, kinds, x, y, geo=None):
     """``log_x(y)``, ``d(x, y)^2`` and what the backward needs, exactly as the manifolds
     compute them (`Sphere._log_parts`, `SPD.log_sqdist`)."""
@@ -326,13 +389,14 @@ def stable_field_forward(
     """``(f, cache)``: the stable field on a flat batch ``x (N, m)``; ``cache`` also holds
     ``V`` and ``G`` (= grad V) and what `stable_field_backward` needs.
 
-    ``info = (kinds, alpha, eps, rehu_d, manek_kolter, icnn_width, tiny, chart)`` with
+    ``info = (kinds, alpha, eps, rehu_d, manek_kolter, icnn_width, tiny, chart, body)`` with
     ``kinds`` from `component_kinds`, or None together with ``manifold`` for the generic path
     (forward only); ``chart``: the networks read SPD(2) components in the log chart at the goal
-    (`snmode_drake.runtime.chart`), else the flat ambient coordinates. ``value_only``: ``V``
+    (`snmode_drake.runtime.chart`), else the flat ambient coordinates; ``body``: the base field
+    reads ``h`` in a body frame on SPD components (`base_field`). ``value_only``: ``V``
     alone, as ``(None, {"V": V})``, without the base network and the gradient.
     """
-    kinds, alpha, eps, dr, mk, width, tiny, chart = info
+    kinds, alpha, eps, dr, mk, width, tiny, chart, body = info
     N, m = x.shape
     geo = None if kinds is not None else _Generic(manifold, x, x_e)
     sp = None
@@ -366,7 +430,10 @@ def stable_field_forward(
         ys.append(a)
     hout = a @ hp[-2].T + hp[-1]
     r = hout[:N] - hout[N:] if not mk else hout[:N]
-    g = _proj(xp, kinds, x, r) if geo is None else geo.proj(r)
+    if geo is None:
+        g, roots = base_field(xp, kinds, x, r, body)
+    else:
+        g, roots = geo.proj(r), None
     # convex part C(F(x)) (folded weights) and its Euclidean gradient, on all rows
     yv, pre, zs, sig, cval = _convex(xp, aH, X, W, bW, u, Us, width)
     L = len(Us) + 1
@@ -424,6 +491,7 @@ def stable_field_forward(
         deltas=deltas,
         ms=ms,
         r=r,
+        roots=roots,
         yv=yv,
         aH=aH,
         om=om,
@@ -453,7 +521,7 @@ def stable_field_forward(
 def stable_field_backward(xp, info, c, fb):
     """Gradients ``(x, W, bW, u, Us, Wt, bt, hp)`` of ``<fb, f>`` (reverse mode through
     `stable_field_forward`, step by step)."""
-    kinds, alpha, eps, dr, mk, width, tiny, chart = info
+    kinds, alpha, eps, dr, mk, width, tiny, chart, body = info
     x, W, u, A1, Us, hp = c["x"], c["W"], c["u"], c["A1"], c["Us"], c["hp"]
     ys, zs, sig, deltas, ms = c["ys"], c["zs"], c["sig"], c["deltas"], c["ms"]
     aH, G, g, n, k = c["aH"], c["G"], c["g"], c["n"], c["k"]
@@ -525,8 +593,8 @@ def stable_field_backward(xp, info, c, fb):
     aH_b = aH_b + yv_b[:, :nH]
     apre_b = aH_b * (1 - aH * aH)
     X_b = yv_b[:, nH:]
-    # base field g = proj_x(r), r = h(x) - h(x_e)
-    r_b, xg_b = _proj_vjp(xp, kinds, x, c["r"], g_b)
+    # base field g = proj_x(r) (or its body-frame form), r = h(x) - h(x_e)
+    r_b, xg_b = _base_field_vjp(xp, kinds, x, c["r"], c["roots"], g_b)
     x_b = x_b + xg_b
     last = xp.zeros_like(r_b[:1]) if mk else -xp.sum(r_b, axis=0, keepdims=True)
     y_b = xp.concat([r_b, last], axis=0)

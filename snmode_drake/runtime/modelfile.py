@@ -93,7 +93,7 @@ def check_config(config, where: str = "config") -> None:
     """Raise ModelFileError naming the entry unless ``config`` has the architecture sizes as
     positive integers, ``alpha >= 0`` and ``eps``, ``rehu_d > 0`` as finite numbers (the
     rules of `snmode_drake.model.snmode.SNMODEConfig`), and ``manek_kolter`` (and ``chart``,
-    where present) a boolean."""
+    ``body_frame``, where present) a boolean."""
     import math
 
     if not isinstance(config, dict):
@@ -110,8 +110,9 @@ def check_config(config, where: str = "config") -> None:
         if not number or not math.isfinite(v) or v < lo or (strict and v == lo):
             rel = ">" if strict else ">="
             raise ModelFileError(f"{where}.{key}: must be a finite number {rel} {lo}, got {v!r}")
-    if not isinstance(config.get("chart", False), bool):
-        raise ModelFileError(f"{where}.chart: must be true or false, got {config['chart']!r}")
+    for key in ("chart", "body_frame"):
+        if not isinstance(config.get(key, False), bool):
+            raise ModelFileError(f"{where}.{key}: must be true or false, got {config[key]!r}")
     if not isinstance(config.get("manek_kolter"), bool):
         raise ModelFileError(
             f"{where}.manek_kolter: must be true or false, got {config.get('manek_kolter')!r}"

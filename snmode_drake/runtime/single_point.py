@@ -261,7 +261,7 @@ class SinglePoint:
         if compiled and not available():
             raise RuntimeError("the compiled single-point path needs numba")
         Wf, bf, u, Us, Wt, bt, hp = model._weights
-        kinds, alpha, eps, dr, mk, width, tiny, _ = model._info
+        kinds, alpha, eps, dr, mk, width, tiny = model._info[:7]
         m = model.manifold.ambient_size
         nH = Wf.shape[1] - m
         h1 = Wt.shape[0] - nH

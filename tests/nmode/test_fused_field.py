@@ -18,6 +18,8 @@ CONFIGS = {
     "deep-mk": SNMODEConfig(depth=3, icnn_depth=3, manek_kolter=True, rehu_d=0.01),
     "centered": SNMODEConfig(centered=True),
     "chart": SNMODEConfig(centered=True, chart=True),
+    "body": SNMODEConfig(body_frame=True),
+    "chart-body": SNMODEConfig(centered=True, chart=True, body_frame=True),
 }
 
 
@@ -28,8 +30,13 @@ def points(m, xe, n=300):
 
 SPECS = ["S3", "R3", "S2xR2", "R3xS3", "(R3xS3)^3", "SPD2", "SPD3", "R2xSPD2"]
 # the centred ICNN changes only the linear term's weights: one manifold of each kind; the
-# chart inputs exist for SPD(2) components
-ONLY = {"centered": ("S3", "R3xS3", "SPD2"), "chart": ("SPD2", "R2xSPD2")}
+# chart inputs exist for SPD(2) components, the body frame for SPD components
+ONLY = {
+    "centered": ("S3", "R3xS3", "SPD2"),
+    "chart": ("SPD2", "R2xSPD2"),
+    "body": ("SPD2", "SPD3", "R2xSPD2"),
+    "chart-body": ("SPD2", "R2xSPD2"),
+}
 CASES = [(spec, name) for name in CONFIGS for spec in SPECS if spec in ONLY.get(name, SPECS)]
 
 
@@ -114,12 +121,18 @@ def test_fused_is_exact_at_the_equilibrium_and_zero_on_the_cut_locus():
 
 
 @pytest.mark.parametrize(
-    ("spec", "chart"), [("R3xS3", False), ("R2xSPD2", False), ("R2xSPD2", True)]
+    ("spec", "chart", "body"),
+    [
+        ("R3xS3", False, False),
+        ("R2xSPD2", False, False),
+        ("R2xSPD2", True, False),
+        ("R2xSPD2", True, True),
+    ],
 )
-def test_torch_backend_of_the_fused_code_matches_numpy(spec, chart):
+def test_torch_backend_of_the_fused_code_matches_numpy(spec, chart, body):
     # Non-CPU tensors run the same code on torch ops: exercise that path on the CPU.
     m = get_manifold(spec)
-    model = SNMODE(m, m.origin(), SNMODEConfig(chart=chart), seed=6)
+    model = SNMODE(m, m.origin(), SNMODEConfig(chart=chart, body_frame=body), seed=6)
     c = model.constants()
     x = points(m, model.x_e.numpy(), 50)
     packed, layout = c["packed"]
@@ -127,7 +140,17 @@ def test_torch_backend_of_the_fused_code_matches_numpy(spec, chart):
     n_us = len(c["U"])
     args = [*ts[:3], ts[3 : 3 + n_us], *ts[3 + n_us : 5 + n_us], ts[5 + n_us :]]
     cfg = model.config
-    info = (model._kinds, cfg.alpha, cfg.eps, cfg.rehu_d, False, cfg.icnn_hidden, 1e-150, chart)
+    info = (
+        model._kinds,
+        cfg.alpha,
+        cfg.eps,
+        cfg.rehu_d,
+        False,
+        cfg.icnn_hidden,
+        1e-150,
+        chart,
+        body,
+    )
     with torch.no_grad():
         ft, cache_t = fused.stable_field_forward(get_ops(x), info, x, model.x_e, *args)
     np_args = [
@@ -176,3 +199,29 @@ def test_manifolds_without_a_fast_path_run_the_generic_path():
     for a, b in zip(*grads, strict=True):
         assert (a - b).abs().max() <= 1e-9 * (1 + b.abs().max())
     assert torch.equal(model.f(model.x_e), torch.zeros(2, 2, dtype=torch.float64))
+
+
+def test_body_frame_base_field_is_the_root_conjugate_of_the_network_output():
+    # Independent of the field code: g = X^1/2 sym(h(x) - h(x_e)) X^1/2 with scipy's sqrtm;
+    # its affine-invariant norm is the Frobenius norm of sym(h(x) - h(x_e)).
+    from scipy.linalg import sqrtm
+
+    m = get_manifold("SPD2")
+    model = SNMODE(m, m.random_point(rng=1, scale=0.5), SNMODEConfig(body_frame=True), seed=2)
+    x = torch.tensor(m.random_point(30, rng=3, scale=2.0))
+    with torch.no_grad():
+        g = model.g(x).numpy()
+        r = (model.h(x.reshape(30, 4)) - model.h(model.x_e.reshape(4))).reshape(30, 2, 2).numpy()
+    for X, R, G in zip(x.numpy(), r, g, strict=True):
+        S = 0.5 * (R + R.T)
+        Xh = np.real(sqrtm(X))
+        assert np.abs(G - Xh @ S @ Xh).max() < 1e-12 * (1 + np.abs(G).max())
+        Xi = np.linalg.inv(X)
+        assert np.isclose(np.sqrt(np.trace(Xi @ G @ Xi @ G)), np.linalg.norm(S), rtol=1e-10)
+    assert torch.equal(model.f(model.x_e), torch.zeros(2, 2, dtype=torch.float64))
+
+
+def test_body_frame_needs_an_spd_component():
+    m = get_manifold("R3xS3")
+    with pytest.raises(ValueError, match="body_frame"):
+        SNMODE(m, m.origin(), SNMODEConfig(body_frame=True))
