@@ -206,12 +206,14 @@ def test_single_point_exp_matches_the_manifold(spec):
             )
 
 
-def test_body_frame_model_round_trips_through_the_numpy_runtime(tmp_path):
-    """A body-frame SPD model (`SNMODEConfig.body_frame`) keeps its base field in the file:
-    the numpy runtime gives the torch model's f, g and V, and L_f V <= -alpha V holds."""
+@pytest.mark.parametrize("spec", ["R2xSPD2", "R3xS3"])
+def test_body_frame_model_round_trips_through_the_numpy_runtime(tmp_path, spec):
+    """A body-frame model (`SNMODEConfig.body_frame`) keeps its base field in the file: the
+    numpy runtime gives the torch model's f, g and V (``f_single`` too), and L_f V <= -alpha V
+    holds."""
     from snmode_drake.model.snmode import SNMODEConfig
 
-    m = get_manifold("R2xSPD2")
+    m = get_manifold(spec)
     model = SNMODE(m, m.random_point(rng=0, scale=0.3), SNMODEConfig(body_frame=True), seed=1)
     x = m.random_point(200, rng=2, scale=1.5)
     path = tmp_path / "body.npz"
@@ -229,3 +231,5 @@ def test_body_frame_model_round_trips_through_the_numpy_runtime(tmp_path):
     lf = m.inner(x, ev["grad_V"], ev["f"])
     assert (lf + rt.alpha * ev["V"] <= 1e-9 * (1 + ev["V"])).all()
     assert np.abs(rt.f(rt.x_e)).max() == 0.0
+    for xi, fi in zip(x[:5], f[:5], strict=True):
+        np.testing.assert_allclose(rt.f_single(xi), fi, rtol=1e-9, atol=1e-12 * np.abs(f).max())

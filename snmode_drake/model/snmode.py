@@ -32,7 +32,7 @@ from snmode_drake.backend import SOFTPLUS_THRESHOLD, get_ops
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.model.fused import StableField, component_kinds, pack
 from snmode_drake.runtime.chart import chart_inputs, chart_inputs_vjp, require_blocks
-from snmode_drake.runtime.field import base_field, stable_field_forward, unpack
+from snmode_drake.runtime.field import base_field, has_body_frame, stable_field_forward, unpack
 from snmode_drake.solvers import odeint
 
 
@@ -63,12 +63,13 @@ class SNMODEConfig:
             L^T``), the log chart at the goal (`snmode_drake.runtime.chart`), instead of its
             matrix entries: inputs as large as the distance to the goal, unbounded towards the
             boundary of SPD. Only for manifolds with an SPD(2) component.
-        body_frame: the base field on each SPD component is ``X^1/2 sym(h(x) - h(x_e)) X^1/2``
-            (the network's output read in a body frame at ``X``, so that its affine-invariant
-            norm is that of ``sym(h(x) - h(x_e))`` wherever ``X`` is) instead of
-            ``sym(h(x) - h(x_e))``. A true vector field: integrate it with the ``exp`` (or
-            ``dc``) solver; the ``ts`` solver reads a field as a velocity in the chart at
-            ``x_e``, which this one is not. Only for manifolds with an SPD component.
+        body_frame: the network's output ``r = h(x) - h(x_e)`` is read in a body frame at
+            ``x`` (`snmode_drake.runtime.field.base_field`): on each SPD component ``X^1/2
+            sym(r) X^1/2`` (its affine-invariant norm is that of ``sym(r)`` wherever ``X`` is),
+            on each S^3 component ``q (x) [0, r_1, r_2, r_3]``, instead of ``proj_x(r)``. A true
+            vector field: integrate it with the ``exp`` (or ``dc``) solver; the ``ts`` solver
+            reads a field as a velocity in the chart at ``x_e``, which this one is not. Only
+            for manifolds with an SPD or S^3 component.
     """
 
     hidden: int = 64
@@ -268,10 +269,10 @@ class SNMODE(nn.Module):
         self._kinds = component_kinds(self.manifold)
         if self.config.chart:
             require_blocks(self._kinds, self.manifold.name)
-        if self.config.body_frame and not any(k == "P" for k, _ in self._kinds or ()):
+        if self.config.body_frame and not has_body_frame(self._kinds):
             raise ValueError(
-                f"SNMODEConfig.body_frame: {self.manifold.name} has no SPD component to read "
-                "in a body frame"
+                f"SNMODEConfig.body_frame: {self.manifold.name} has no SPD or S^3 component to "
+                "read in a body frame"
             )
         m = self.manifold.ambient_size
         c = self.config
@@ -425,7 +426,7 @@ class SNMODE(nn.Module):
 
     def g(self, x, consts: dict | None = None):
         """Base field ``proj_x(h(x) - h(x_e))`` (Manek–Kolter: ``proj_x(h(x))``); with
-        `SNMODEConfig.body_frame` its body-frame form on SPD components."""
+        `SNMODEConfig.body_frame` its body-frame form on SPD and S^3 components."""
         xf = self._flat(x)
         out = self.h(self._inputs(xf)[0], first=consts["h_first"] if consts else None)
         if not self.config.manek_kolter:

@@ -25,7 +25,7 @@ from snmode_drake.backend import get_ops
 from snmode_drake.manifolds import SPD, Manifold, Product, Sphere, get_manifold
 from snmode_drake.runtime import parallel, single_point
 from snmode_drake.runtime.chart import require_blocks
-from snmode_drake.runtime.field import component_kinds, stable_field_forward
+from snmode_drake.runtime.field import component_kinds, has_body_frame, stable_field_forward
 from snmode_drake.runtime.modelfile import ModelFile, ModelFileError, read_model_file
 
 #: |‖q‖ - 1| up to which `prepare` renormalises a quaternion (or any sphere component);
@@ -119,9 +119,10 @@ class Model:
                 require_blocks(component_kinds(self.manifold), self.manifold.name)
             except ValueError as e:
                 raise ModelFileError(f"{path}: {e}") from None
-        kinds = component_kinds(self.manifold)
-        if self.config["body_frame"] and not any(k == "P" for k, _ in kinds or ()):
-            raise ModelFileError(f"{path}: body_frame needs an SPD component; {self.manifold.name}")
+        if self.config["body_frame"] and not has_body_frame(component_kinds(self.manifold)):
+            raise ModelFileError(
+                f"{path}: body_frame needs an SPD or S^3 component; {self.manifold.name} has none"
+            )
         if bool(cfg["manek_kolter"]) != (meta["variant"] == "manek_kolter"):
             raise ModelFileError(f"{path}: variant {meta['variant']!r} disagrees with the config")
         want = expected_shapes(self.manifold, self.config)

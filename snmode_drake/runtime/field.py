@@ -191,22 +191,51 @@ def _spd_sqrt(xp, X):
     return (Q * xp.sqrt(w)[:, None, :]) @ xp.mT(Q), w, Q
 
 
+def _cross(xp, a, b):
+    """Row-wise ``a x b`` of ``(N, 3)`` arrays."""
+    a0, a1, a2 = a[:, 0:1], a[:, 1:2], a[:, 2:3]
+    b0, b1, b2 = b[:, 0:1], b[:, 1:2], b[:, 2:3]
+    return xp.concat([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _body_kind(kind, s) -> str | None:
+    """The body frame a component has: ``"P"`` (SPD), ``"Q"`` (S^3, unit quaternions) or None."""
+    if kind == "P":
+        return "P"
+    if kind == "S" and s.stop - s.start == 4:
+        return "Q"
+    return None
+
+
+def has_body_frame(kinds) -> bool:
+    """Whether ``kinds`` (`component_kinds`) has a component with a body frame (`base_field`)."""
+    return any(_body_kind(k, s) for k, s in kinds or ())
+
+
 def base_field(xp, kinds, x, r, body: bool):
-    """``(g, roots)``: the base field ``proj_x(r)`` from the network's output ``r (N, m)``, and
-    with ``body`` on each SPD component ``X^1/2 sym(R) X^1/2`` (``R`` the component of ``r``):
-    ``r`` read in a body frame at ``x``, so that ``||g||_x = ||sym(R)||_F`` under the
-    affine-invariant metric wherever ``x`` is. ``roots``: per component None or `_spd_sqrt`'s
-    triple, for `_base_field_vjp`."""
+    """``(g, roots)``: the base field ``proj_x(r)`` from the network's output ``r (N, m)``, or
+    with ``body`` ``r`` read in a body frame at ``x`` on the components that have one:
+
+    - SPD: ``X^1/2 sym(R) X^1/2`` (``R`` the component of ``r``), so that ``||g||_x =
+      ||sym(R)||_F`` under the affine-invariant metric wherever ``X`` is;
+    - S^3 (quaternions ``[w, x, y, z]``): ``q (x) [0, r_1, r_2, r_3]`` (Hamilton product; ``r_0``
+      unused), the velocity of ``q (x) exp([0, s v])``, ``|g| = |v|``.
+
+    ``roots``: per component None or `_spd_sqrt`'s triple, for `_base_field_vjp`."""
     if not body:
         return _proj(xp, kinds, x, r), None
     parts, roots = [], []
     for kind, s in kinds:
-        if kind == "P":
+        root, frame = None, _body_kind(kind, s)
+        if frame == "P":
             root = _spd_sqrt(xp, _mat(x, s))
             R = root[0]
             parts.append(_flat(xp, _sym(xp, R @ _sym(xp, _mat(r, s)) @ R)))
+        elif frame == "Q":
+            q0, qv, v = x[:, s][:, :1], x[:, s][:, 1:], r[:, s][:, 1:]
+            w = -xp.sum(qv * v, axis=-1, keepdims=True)
+            parts.append(xp.concat([w, q0 * v + _cross(xp, qv, v)], axis=-1))
         else:
-            root = None
             parts.append(_proj1(xp, kind, x[:, s], r[:, s]))
         roots.append(root)
     return (parts[0] if len(parts) == 1 else xp.concat(parts, axis=-1)), roots
@@ -216,17 +245,30 @@ def _base_field_vjp(xp, kinds, x, r, roots, cot):
     """``(r_bar, x_bar)`` of `base_field` for the cotangent ``cot`` (``roots`` from it). On an
     SPD component ``g = R S R`` with ``R = X^1/2``, ``S = sym(r)``: ``r_bar = sym(R C R)`` and
     ``R_bar = C R S + S R C`` (``C = sym(cot)``), carried to ``X`` by the Daleckii-Krein formula
-    of the square root."""
+    of the square root. On S^3, ``g = (-q_v.v, q_0 v + q_v x v)`` with the cotangent ``(c_0,
+    c_v)``: ``v_bar = q_0 c_v - c_0 q_v + c_v x q_v``, ``q_0_bar = c_v.v``, ``q_v_bar = -c_0 v +
+    v x c_v``."""
     if roots is None:
         return _proj_vjp(xp, kinds, x, r, cot)
     rb, xb = [], []
     for (kind, s), root in zip(kinds, roots, strict=True):
-        if kind == "P":
+        frame = _body_kind(kind, s)
+        if frame == "P":
             R, w, Q = root
             C, S = _sym(xp, _mat(cot, s)), _sym(xp, _mat(r, s))
             rb.append(_flat(xp, _sym(xp, R @ C @ R)))
             Rb = C @ R @ S + S @ R @ C
             xb.append(_flat(xp, _sym(xp, _dk_sqrt(xp, w, Q, Rb))))
+        elif frame == "Q":
+            q0, qv, v = x[:, s][:, :1], x[:, s][:, 1:], r[:, s][:, 1:]
+            c0, cv = cot[:, s][:, :1], cot[:, s][:, 1:]
+            vb = q0 * cv - c0 * qv + _cross(xp, cv, qv)
+            rb.append(xp.concat([xp.zeros_like(c0), vb], axis=-1))
+            xb.append(
+                xp.concat(
+                    [xp.sum(cv * v, axis=-1, keepdims=True), -c0 * v + _cross(xp, v, cv)], axis=-1
+                )
+            )
         else:
             a, b = _proj_vjp1(xp, kind, x[:, s], r[:, s], cot[:, s])
             rb.append(a)
@@ -393,7 +435,7 @@ def stable_field_forward(
     ``kinds`` from `component_kinds`, or None together with ``manifold`` for the generic path
     (forward only); ``chart``: the networks read SPD(2) components in the log chart at the goal
     (`snmode_drake.runtime.chart`), else the flat ambient coordinates; ``body``: the base field
-    reads ``h`` in a body frame on SPD components (`base_field`). ``value_only``: ``V``
+    reads ``h`` in a body frame on SPD and S^3 components (`base_field`). ``value_only``: ``V``
     alone, as ``(None, {"V": V})``, without the base network and the gradient.
     """
     kinds, alpha, eps, dr, mk, width, tiny, chart, body = info

@@ -241,12 +241,13 @@ def compiled_kernel() -> dict:
 
 def supports(model) -> bool:
     """Whether ``model`` (a `snmode_drake.runtime.Model`) has this path: a product of ``R^n``
-    and ``S^n`` with an ICNN of depth 2."""
+    and ``S^n`` with an ICNN of depth 2 and the ambient base field (no ``body_frame``)."""
     kinds = model._info[0]
     return (
         kinds is not None
         and all(kind in "RS" for kind, _ in kinds)
         and model.config["icnn_depth"] == 2
+        and not model.config.get("body_frame", False)
     )
 
 

@@ -34,7 +34,7 @@ SPECS = ["S3", "R3", "S2xR2", "R3xS3", "(R3xS3)^3", "SPD2", "SPD3", "R2xSPD2"]
 ONLY = {
     "centered": ("S3", "R3xS3", "SPD2"),
     "chart": ("SPD2", "R2xSPD2"),
-    "body": ("SPD2", "SPD3", "R2xSPD2"),
+    "body": ("S3", "R3xS3", "(R3xS3)^3", "SPD2", "SPD3", "R2xSPD2"),
     "chart-body": ("SPD2", "R2xSPD2"),
 }
 CASES = [(spec, name) for name in CONFIGS for spec in SPECS if spec in ONLY.get(name, SPECS)]
@@ -221,7 +221,25 @@ def test_body_frame_base_field_is_the_root_conjugate_of_the_network_output():
     assert torch.equal(model.f(model.x_e), torch.zeros(2, 2, dtype=torch.float64))
 
 
-def test_body_frame_needs_an_spd_component():
-    m = get_manifold("R3xS3")
+def test_body_frame_on_s3_is_the_left_translated_network_output():
+    # Independent of the field code: g = q (x) [0, v], v = (h(q) - h(q_e))[1:], by the
+    # project's quaternion product; g is tangent and |g| = |v|.
+    from snmode_drake.quaternion import quat_mul
+
+    m = get_manifold("S3")
+    model = SNMODE(m, m.random_point(rng=1), SNMODEConfig(body_frame=True), seed=2)
+    q = torch.tensor(m.random_point(30, rng=3))
+    with torch.no_grad():
+        g = model.g(q).numpy()
+        r = (model.h(q) - model.h(model.x_e)).numpy()
+    p = np.concatenate([np.zeros((30, 1)), r[:, 1:]], axis=1)
+    want = quat_mul(q.numpy(), p)
+    assert np.abs(g - want).max() < 1e-14
+    assert np.abs(np.sum(g * q.numpy(), axis=1)).max() < 1e-14
+    np.testing.assert_allclose(np.linalg.norm(g, axis=1), np.linalg.norm(r[:, 1:], axis=1))
+
+
+def test_body_frame_needs_an_spd_or_s3_component():
+    m = get_manifold("R2xS2")
     with pytest.raises(ValueError, match="body_frame"):
         SNMODE(m, m.origin(), SNMODEConfig(body_frame=True))
