@@ -238,6 +238,11 @@ class TrainConfig:
             )
         for name in STAGES:
             getattr(self, name).validate(name)
+        if self.model.body_frame and self.solver == "ts":
+            raise ConfigError(
+                "model.body_frame: a body-frame field is a vector field on the manifold; the ts "
+                "solver reads a field as a velocity in the chart at the goal: use solver exp or dc"
+            )
 
     def stage(self, name: str) -> StageConfig:
         return getattr(self, name)

@@ -52,6 +52,7 @@ def test_partial_yaml_applies_over_the_manifold_defaults(tmp_path):
         ({"direct": "yes"}, "direct: must be true or false"),
         ({"pin_start": "yes"}, "pin_start: must be true or false"),
         ({"standardize": "zscore"}, "standardize: must be one of none, scalar, coordinate"),
+        ({"solver": "ts", "model": {"body_frame": True}}, "model.body_frame: .* use solver exp"),
     ],
 )
 def test_bad_values_name_the_key(data, message):
