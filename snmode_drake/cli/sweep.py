@@ -49,28 +49,44 @@ ROBOT_OPTIONS = (
 )
 
 
-def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
-    from snmode_drake.analysis.field_sweep import MAX_STEPS, TOL
-    from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS
-    from snmode_drake.solvers import METHODS, SOLVERS
+_SWEEP_DESCRIPTION = (
+    "--level field (default; numpy only): integrate the learned field alone on its "
+    "manifold from --starts starts (uniform on sphere parts, all of S3; a box around x_e "
+    "on Euclidean parts; a geodesic ball on SPD parts), all at once with error-controlled "
+    "steps, and report the convergence fraction (d(x(T), x_e) <= --tol), the time to "
+    "converge, the empirical exponential rate of V against alpha, the bound "
+    "V <= V0 exp(-alpha t) and the worst increase of V between steps; starts on the cut "
+    "locus of x_e (f = 0 there) are counted apart. --level robot (Drake): closed-loop "
+    "Panda rollouts from --joint-starts perturbed joint configurations and --pose-starts "
+    "perturbed end-effector poses (solved by IK), in parallel over --workers processes, "
+    "with a CSV and plots in --out-dir. Exit status 0 when every start (off the cut "
+    "locus; reachable) converged, 1 otherwise, 2 on bad input."
+)
 
+
+def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``snmode sweep``: the options both levels read, the field sweep's group, the
+    robot sweep's group; the handler is `_run_sweep`. The order of the calls is the order of
+    the options in the usage line."""
     p = subparsers.add_parser(
         "sweep",
         help="stability sweep over initial conditions: the field alone, or the robot in Drake",
-        description=(
-            "--level field (default; numpy only): integrate the learned field alone on its "
-            "manifold from --starts starts (uniform on sphere parts, all of S3; a box around x_e "
-            "on Euclidean parts; a geodesic ball on SPD parts), all at once with error-controlled "
-            "steps, and report the convergence fraction (d(x(T), x_e) <= --tol), the time to "
-            "converge, the empirical exponential rate of V against alpha, the bound "
-            "V <= V0 exp(-alpha t) and the worst increase of V between steps; starts on the cut "
-            "locus of x_e (f = 0 there) are counted apart. --level robot (Drake): closed-loop "
-            "Panda rollouts from --joint-starts perturbed joint configurations and --pose-starts "
-            "perturbed end-effector poses (solved by IK), in parallel over --workers processes, "
-            "with a CSV and plots in --out-dir. Exit status 0 when every start (off the cut "
-            "locus; reachable) converged, 1 otherwise, 2 on bad input."
-        ),
+        description=_SWEEP_DESCRIPTION,
     )
+    _add_shared_options(p)
+    _add_field_options(p.add_argument_group("--level field"))
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=FORCE_HELP + "; the field sweep's --plot, the robot sweep's files in --out-dir",
+    )
+    _add_robot_options(p.add_argument_group("--level robot"))
+    p.set_defaults(handler=_run_sweep)
+
+
+def _add_shared_options(p: argparse.ArgumentParser) -> None:
+    """The model file and the options of both levels: ``--level``, ``--seed``,
+    ``--duration``, ``--json``."""
     p.add_argument("model", help="model file (.npz) written by snmode")
     p.add_argument(
         "--level",
@@ -88,7 +104,16 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
         "diagrams/robot_sweep.py)",
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
-    f = p.add_argument_group("--level field")
+
+
+def _add_field_options(f: argparse._ArgumentGroup) -> None:
+    """The field sweep's options into the group ``f``: starts, step control, convergence
+    radius, sampling region, solver, step budget, ``--plot``, ``--threads``; defaults from
+    `field_sweep` and `runtime.sampling`."""
+    from snmode_drake.analysis.field_sweep import MAX_STEPS, TOL
+    from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS
+    from snmode_drake.solvers import METHODS, SOLVERS
+
     f.add_argument(
         "--starts", type=int, default=10_000, help="sampled starts (default: %(default)s)"
     )
@@ -127,12 +152,12 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
     )
     f.add_argument("--plot", default=None, help="also draw the basin to this picture (PNG)")
     add_threads(f)
-    p.add_argument(
-        "--force",
-        action="store_true",
-        help=FORCE_HELP + "; the field sweep's --plot, the robot sweep's files in --out-dir",
-    )
-    r = p.add_argument_group("--level robot")
+
+
+def _add_robot_options(r: argparse._ArgumentGroup) -> None:
+    """The robot sweep's options into the group ``r`` (the flags of `ROBOT_OPTIONS`): None
+    by default (``--payload``: 0), which `run_sweep_robot` replaces by the defaults of
+    `diagrams.robot_sweep`."""
     r.add_argument("--joint-starts", type=int, default=None, help="perturbed joint starts (50)")
     r.add_argument("--pose-starts", type=int, default=None, help="perturbed pose starts (50)")
     r.add_argument(
@@ -160,7 +185,6 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
         "(default: diagrams.reference.ReferenceLimits' 4)",
     )
     r.add_argument("--out-dir", default=None, help="folder for the CSV and plots")
-    p.set_defaults(handler=_run_sweep)
 
 
 def run_sweep_field(args) -> int:
