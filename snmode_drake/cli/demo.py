@@ -100,23 +100,29 @@ def _run_demo(args: argparse.Namespace) -> int:
     )
 
 
+_DEMO_DESCRIPTION = (
+    "Run the package's embedded shelving model (trained by `snmode train --dataset "
+    "shelving`) on the simulated Panda in Drake: the nominal rollout from the first "
+    "demonstration's start and --perturbed ones (joints +-0.3 rad, or the pose +-10 cm "
+    "and +-30 deg), printed as a table; writes rollouts.csv, rollouts.png (errors "
+    "against time), recording.html (Meshcat recording of the nominal motion) and "
+    "sweep.png (a field sweep of the learned field and its basin) into --out. Exit "
+    "status 0 when every reachable rollout converged (<= 2 mm, <= 1 deg), 1 otherwise, "
+    "2 on bad input. --train trains a fresh model on the shelving demos first (the "
+    "embedded model's command). "
+    "--synthetic runs the older demo instead: a small sNMODE fitted on --manifold and "
+    "its stability certificate (no drake needed)."
+)
+
+
 def _add_demo(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``snmode demo``: the options both demos read (``--out``, ``--seed``,
+    ``--force``), the Drake demo's group and the synthetic demo's; the handler is
+    `_run_demo`, and ``synthetic_options`` (the synthetic-only flags given) starts empty."""
     p = subparsers.add_parser(
         "demo",
         help="run the embedded shelving model on the simulated Panda: rollouts, table, recording",
-        description=(
-            "Run the package's embedded shelving model (trained by `snmode train --dataset "
-            "shelving`) on the simulated Panda in Drake: the nominal rollout from the first "
-            "demonstration's start and --perturbed ones (joints +-0.3 rad, or the pose +-10 cm "
-            "and +-30 deg), printed as a table; writes rollouts.csv, rollouts.png (errors "
-            "against time), recording.html (Meshcat recording of the nominal motion) and "
-            "sweep.png (a field sweep of the learned field and its basin) into --out. Exit "
-            "status 0 when every reachable rollout converged (<= 2 mm, <= 1 deg), 1 otherwise, "
-            "2 on bad input. --train trains a fresh model on the shelving demos first (the "
-            "embedded model's command). "
-            "--synthetic runs the older demo instead: a small sNMODE fitted on --manifold and "
-            "its stability certificate (no drake needed)."
-        ),
+        description=_DEMO_DESCRIPTION,
     )
     p.add_argument(
         "--out",
@@ -129,7 +135,15 @@ def _add_demo(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--force", action="store_true", help="replace the files of an earlier run in --out"
     )
-    g = p.add_argument_group("the Drake demo")
+    _add_drake_options(p.add_argument_group("the Drake demo"))
+    _add_synthetic_options(p.add_argument_group("the synthetic demo"))
+    p.set_defaults(handler=_run_demo, synthetic_options=[])
+
+
+def _add_drake_options(g: argparse._ArgumentGroup) -> None:
+    """The Drake demo's options into the group ``g``: ``--model`` or ``--train`` (exclusive),
+    the rollouts, the sweep, the payload and the recording. None by default: `_run_demo`
+    fills in the defaults of `diagrams.shelving_demo`."""
     src = g.add_mutually_exclusive_group()
     src.add_argument(
         "--model",
@@ -174,15 +188,20 @@ def _add_demo(subparsers: argparse._SubParsersAction) -> None:
         help="also render the recording to DIR/recording.png (headless Chromium)",
     )
 
-    class SyntheticOption(argparse.Action):
-        """Stores the value and notes the option: it belongs to ``--synthetic``."""
 
-        def __call__(self, parser, namespace, values, option_string=None):
-            setattr(namespace, self.dest, values)
-            given = getattr(namespace, "synthetic_options", [])
-            namespace.synthetic_options = [*given, option_string]
+class _SyntheticOption(argparse.Action):
+    """Stores the value and notes the option: it belongs to ``--synthetic``."""
 
-    g = p.add_argument_group("the synthetic demo")
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        given = getattr(namespace, "synthetic_options", [])
+        namespace.synthetic_options = [*given, option_string]
+
+
+def _add_synthetic_options(g: argparse._ArgumentGroup) -> None:
+    """The synthetic demo's options into the group ``g``: ``--synthetic`` and those only it
+    reads (`_SyntheticOption`: each given one is listed in ``synthetic_options``, so that
+    `_run_demo` refuses it without ``--synthetic``)."""
     g.add_argument(
         "--synthetic",
         action="store_true",
@@ -191,21 +210,20 @@ def _add_demo(subparsers: argparse._SubParsersAction) -> None:
     g.add_argument(
         "--manifold",
         default="S3",
-        action=SyntheticOption,
+        action=_SyntheticOption,
         help="manifold to fit on (default: %(default)s)",
     )
     g.add_argument(
         "--steps",
         type=int,
         default=300,
-        action=SyntheticOption,
+        action=_SyntheticOption,
         help="training steps (default: %(default)s)",
     )
     g.add_argument(
         "--points",
         type=int,
         default=10000,
-        action=SyntheticOption,
+        action=_SyntheticOption,
         help="sampled points for the certificate check (default: %(default)s)",
     )
-    p.set_defaults(handler=_run_demo, synthetic_options=[])

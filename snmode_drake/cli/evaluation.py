@@ -7,88 +7,86 @@ import argparse
 from snmode_drake.cli.common import DATASET_HELP, FORCE_HELP, ROOT_HELP, add_threads
 
 
-def _run_eval(args: argparse.Namespace) -> int:
-    """``snmode eval``: errors print ``snmode eval: <message>``; 2 for bad input, 1 when a
-    solution leaves the manifold."""
-    import json
+def _fail(message, status: int = 2) -> int:
+    """Print ``snmode eval: <message>`` to stderr; returns ``status`` (2: bad input)."""
     import sys
 
-    import numpy as np
+    print(f"snmode eval: {message}", file=sys.stderr)
+    return status
 
-    from snmode_drake.cli.common import apply_threads
 
-    if not apply_threads(args, "eval"):
-        return 2
+def _load_inputs(args: argparse.Namespace):
+    """The model and its demonstrations for ``args``: returns ``(model, data)``, a runtime
+    `Model` and `eval_dataset`'s result, after printing to stderr where the demonstrations
+    came from when that is not what was asked. Checks ``--plot`` and ``--curve`` before the
+    work, so that a bad file name loses nothing. Raises ModelFileError, ValueError
+    (a bad output file, ``--curve`` for a file without learning curves, ``--stride`` < 1),
+    FileNotFoundError or NotImplementedError."""
+    import sys
 
-    from snmode_drake.analysis.evaluate import (
-        eval_dataset,
-        evaluate,
-        plot_curves,
-        plot_reproduction,
-    )
-    from snmode_drake.analysis.metrics import FLOW_METHOD
+    from snmode_drake.analysis.evaluate import eval_dataset
     from snmode_drake.fileio import check_output
     from snmode_drake.runtime import load_model
-    from snmode_drake.runtime.modelfile import ModelFileError
 
-    try:
-        for flag, path in (("--plot", args.plot), ("--curve", args.curve)):
-            if path:  # before the work, so that a bad file name loses nothing
-                check_output(path, flag, force=args.force)
-        model = load_model(args.model, allow_unstable=True)
-        data = eval_dataset(model, dataset=args.dataset, root=args.root, manifold=args.manifold)
-        if data.load_error is not None:
-            print(f"snmode eval: {data.load_error}", file=sys.stderr)
-        if data.from_model_file:
-            print(
-                f"snmode eval: using the {data.dataset.n_demos} demos the model file holds (the "
-                "training grid's samples); --dataset NAME for others",
-                file=sys.stderr,
-            )
-        curves = model.provenance.get("curves")
-        if args.curve and not curves:
-            raise ValueError(
-                f"--curve: {args.model} records no learning curves (a model file from an older "
-                "snmode train, or not trained by it)"
-            )
-        if args.stride is not None and args.stride < 1:
-            raise ValueError(f"--stride: must be a positive integer, got {args.stride}")
-    except (ModelFileError, ValueError, FileNotFoundError, NotImplementedError) as e:
-        print(f"snmode eval: {e}", file=sys.stderr)
-        return 2
-    try:
-        result = evaluate(model, data, solver=args.solver, method=args.method, stride=args.stride)
-    except np.linalg.LinAlgError as e:  # a ValueError, but the model's fault, not the input's
-        print(f"snmode eval: {e}", file=sys.stderr)
-        return 1
-    except (ValueError, NotImplementedError) as e:  # e.g. the dataset is on another manifold
-        print(f"snmode eval: {e}", file=sys.stderr)
-        return 2
-    ds, rep, report = data.dataset, result.reproduction, dict(result.report)
+    for flag, path in (("--plot", args.plot), ("--curve", args.curve)):
+        if path:
+            check_output(path, flag, force=args.force)
+    model = load_model(args.model, allow_unstable=True)
+    data = eval_dataset(model, dataset=args.dataset, root=args.root, manifold=args.manifold)
+    if data.load_error is not None:
+        print(f"snmode eval: {data.load_error}", file=sys.stderr)
+    if data.from_model_file:
+        print(
+            f"snmode eval: using the {data.dataset.n_demos} demos the model file holds (the "
+            "training grid's samples); --dataset NAME for others",
+            file=sys.stderr,
+        )
+    if args.curve and not model.provenance.get("curves"):
+        raise ValueError(
+            f"--curve: {args.model} records no learning curves (a model file from an older "
+            "snmode train, or not trained by it)"
+        )
+    if args.stride is not None and args.stride < 1:
+        raise ValueError(f"--stride: must be a positive integer, got {args.stride}")
+    return model, data
+
+
+def _draw(args: argparse.Namespace, model, ds, rep, report: dict) -> int | None:
+    """Draw ``--plot`` (the demos of the dataset ``ds`` against the reproduction ``rep``) and
+    ``--curve`` (the model file's learning curves), those asked for, and add their paths to
+    ``report`` under ``"plot"`` and ``"curve"``. Returns None, or 2 after printing why a
+    picture could not be drawn."""
+    from snmode_drake.analysis.evaluate import plot_curves, plot_reproduction
+
     if args.plot:
         try:
             plot_reproduction(rep, model.manifold, model.x_e, args.plot, title=f"{ds.name}")
         except (ValueError, NotImplementedError, OSError) as e:
-            print(f"snmode eval: --plot: {e}", file=sys.stderr)
-            return 2
+            return _fail(f"--plot: {e}")
         report["plot"] = args.plot
     if args.curve:
         try:
             init = model.provenance.get("init", {})
             plot_curves(
-                curves,
+                model.provenance.get("curves"),
                 args.curve,
                 title=f"{args.model} ({ds.name})",
                 start_rmse=init.get("start_rmse"),
                 fine_tune_loss=init.get("loss"),
             )
         except (ValueError, OSError) as e:
-            print(f"snmode eval: --curve: {e}", file=sys.stderr)
-            return 2
+            return _fail(f"--curve: {e}")
         report["curve"] = args.curve
-    if args.json:
-        print(json.dumps(report, indent=2))
-        return 0
+    return None
+
+
+def _print_table(args: argparse.Namespace, ds, result, report: dict) -> None:
+    """Print the human-readable report of `evaluate`'s ``result`` on the dataset ``ds``: the
+    settings, the RMSE over all demos and per demo, the continuous flow's RMSE and path
+    distance, and the pictures written."""
+    from snmode_drake.analysis.metrics import FLOW_METHOD
+
+    rep = result.reproduction
     print(
         f"{ds.name}: solver {report['solver']}/{report['method']}, stride "
         f"{report['stride']} ({report['samples']} samples per demo)"
@@ -109,6 +107,41 @@ def _run_eval(args: argparse.Namespace) -> int:
         print(f"wrote {args.plot}")
     if args.curve:
         print(f"wrote {args.curve}")
+
+
+def _run_eval(args: argparse.Namespace) -> int:
+    """``snmode eval``: errors print ``snmode eval: <message>``; 2 for bad input, 1 when a
+    solution leaves the manifold."""
+    import json
+
+    import numpy as np
+
+    from snmode_drake.cli.common import apply_threads
+
+    if not apply_threads(args, "eval"):
+        return 2
+
+    from snmode_drake.analysis.evaluate import evaluate
+    from snmode_drake.runtime.modelfile import ModelFileError
+
+    try:
+        model, data = _load_inputs(args)
+    except (ModelFileError, ValueError, FileNotFoundError, NotImplementedError) as e:
+        return _fail(e)
+    try:
+        result = evaluate(model, data, solver=args.solver, method=args.method, stride=args.stride)
+    except np.linalg.LinAlgError as e:  # a ValueError, but the model's fault, not the input's
+        return _fail(e, 1)
+    except (ValueError, NotImplementedError) as e:  # e.g. the dataset is on another manifold
+        return _fail(e)
+    report = dict(result.report)
+    failed = _draw(args, model, data.dataset, result.reproduction, report)
+    if failed is not None:
+        return failed
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    _print_table(args, data.dataset, result, report)
     return 0
 
 
