@@ -4,11 +4,16 @@ picture (`plot_basin`) and the table ``snmode sweep --level field`` prints (`for
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from snmode_drake.analysis.field_sweep import BOUND_TOL, SweepReport
 from snmode_drake.manifolds import SPD, Euclidean, Product, Sphere
+
+if TYPE_CHECKING:
+    from matplotlib.colors import Colormap, Normalize
 
 
 # --- picture ----------------------------------------------------------------------------------
@@ -51,28 +56,26 @@ def _views(
     return out
 
 
-def plot_basin(report: SweepReport, out, *, title: str | None = None):
-    """Draw the basin of a `SweepReport` to ``out`` (PNG; `datasets.plot.save_figure`).
+@dataclass(frozen=True)
+class _Marks:
+    """How `plot_basin` marks the starts of a report with ``n`` starts."""
 
-    Top row: the starts in the view of each component (S^3: axis-angle ``r``, R^3: positions,
-    SPD(2): Mandel coordinates; at most two components), coloured by time to converge;
-    not converged: red crosses; on the cut locus: black triangles; ``x_e``: a black star.
-    Bottom row: ``V(t)/V_0`` of the traced starts (log scale) against the bound
-    ``exp(-alpha t)``, and time to converge against the initial distance. Returns the path."""
+    tc: np.ndarray  #: (n,) time to converge (NaN where not converged)
+    norm: Normalize  #: time to converge -> [0, 1], over the converged starts' range
+    cmap: Colormap  #: viridis without its yellow end
+    #: the not converged, by how they ended: ``(mask (n,), colour, label)``
+    groups: list[tuple[np.ndarray, str, str]]
+    size: float  #: converged dots, pt^2 (smaller above 2000 starts)
+    cross: float  #: not-converged crosses, pt^2
+    cross_lw: float  #: their line width, pt
+
+
+def _marks(r: SweepReport) -> _Marks:
+    """The colours, groups and marker sizes `plot_basin` draws ``r``'s starts with."""
     from matplotlib import colormaps
     from matplotlib.colors import ListedColormap, Normalize
-    from matplotlib.figure import Figure
 
-    from snmode_drake.datasets.plot import _ball, save_figure
-    from snmode_drake.manifolds import get_manifold
-
-    r = report
-    m = get_manifold(r.manifold)
-    views = _views(m, r.x_e, r.starts)
-    goal = _views(m, r.x_e, r.x_e[None])
-    off = ~r.on_cut
-    conv = r.converged
-    bad = off & ~conv
+    bad = ~r.on_cut & ~r.converged
     # not converged, by how they ended: red at the duration (or non-finite), orange out of steps
     groups = [
         (bad & (r.status == "step budget"), "orange", "gave up: step budget"),
@@ -81,68 +84,78 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
     tc = r.time_to_converge
     vmin = float(np.nanmin(tc)) if np.isfinite(tc).any() else 0.0
     vmax = float(np.nanmax(tc)) if np.isfinite(tc).any() else 1.0
-    norm = Normalize(vmin, max(vmax, vmin + 1e-12))
-    # viridis without its yellow end, which reads as the orange of "step budget"
-    cmap = ListedColormap(colormaps["viridis"](np.linspace(0.0, 0.8, 256)))
-    ncols = max(len(views), 2)
-    fig = Figure(figsize=(6.0 * ncols, 10.4), dpi=100)
-    gs = fig.add_gridspec(2, ncols, height_ratios=(1.25, 1.0))
     n = len(r.starts)
-    size = 6 if n <= 2000 else 2
     cross, cross_lw = (18, 0.8) if n <= 2000 else (6, 0.5)
-    sc = None
-    for k, (name, p, labels, is_s3) in enumerate(views):
-        three = p.shape[-1] == 3
-        ax = fig.add_subplot(gs[0, k], projection="3d" if three else None)
-        if three:
-            ax.computed_zorder = False  # draw in call order: the converged over the crosses
-        if is_s3:
-            _ball(ax, math.pi, small=False)
-        for sel, color, label in groups:
-            if sel.any():
-                ax.scatter(*p[sel].T, marker="x", color=color, s=cross, lw=cross_lw, label=label)
-        sc = ax.scatter(
-            *p[conv].T,
-            c=tc[conv],
-            cmap=cmap,
-            norm=norm,
-            s=size,
-            alpha=0.8,
-            lw=0,
-            label="converged",
-            **({"depthshade": False} if three else {}),
-        )
-        if r.on_cut.any():
-            ax.scatter(*p[r.on_cut].T, marker="^", color="k", s=18, label="on cut locus")
-        g = goal[k][1][0]
-        ax.plot(*([v] for v in g), marker="*", color="k", ms=9, ls="none", label="x_e", zorder=10)
-        ax.set_xlabel(labels[0])
-        ax.set_ylabel(labels[1])
-        if three:
-            ax.set_zlabel(labels[2])
-            ax.set_box_aspect((1, 1, 1))
-        else:
-            ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title(name, fontsize=10)
-        leg = ax.legend(fontsize=8, loc="upper left", frameon=False)
-        for hnd in leg.legend_handles:
-            if hasattr(hnd, "set_sizes"):  # scatter markers at a legible size
-                hnd.set_sizes([20])
-    if sc is not None:
-        from matplotlib.cm import ScalarMappable
+    return _Marks(
+        tc=tc,
+        norm=Normalize(vmin, max(vmax, vmin + 1e-12)),
+        # viridis without its yellow end, which reads as the orange of "step budget"
+        cmap=ListedColormap(colormaps["viridis"](np.linspace(0.0, 0.8, 256))),
+        groups=groups,
+        size=6 if n <= 2000 else 2,
+        cross=cross,
+        cross_lw=cross_lw,
+    )
 
-        cax = fig.add_axes((0.93, 0.56, 0.012, 0.3))
-        cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), cax=cax)
-        cb.set_label(f"time to converge (d <= {r.settings['tol']:g})")
-    # V(t)/V0 against the bound
-    # one view: time to converge beside it and V(t) below across; else both below
-    if len(views) == 1:
-        trace_cell, time_cell = gs[1, :], gs[0, 1]
-    elif not views:
-        trace_cell, time_cell = gs[:, 0], gs[:, 1]
+
+def _draw_view(fig, cell, view, goal: np.ndarray, r: SweepReport, mk: _Marks) -> None:
+    """One component's view of the starts in the grid cell ``cell``: the not converged as
+    crosses, the converged coloured by time to converge, those on the cut locus as black
+    triangles, ``goal`` (x_e in the view, (2,) or (3,)) as a black star. ``view`` is one of
+    `_views`' tuples."""
+    from snmode_drake.datasets.plot import _ball
+
+    name, p, labels, is_s3 = view
+    three = p.shape[-1] == 3
+    ax = fig.add_subplot(cell, projection="3d" if three else None)
+    if three:
+        ax.computed_zorder = False  # draw in call order: the converged over the crosses
+    if is_s3:
+        _ball(ax, math.pi, small=False)
+    for sel, color, label in mk.groups:
+        if sel.any():
+            ax.scatter(*p[sel].T, marker="x", color=color, s=mk.cross, lw=mk.cross_lw, label=label)
+    conv = r.converged
+    ax.scatter(
+        *p[conv].T,
+        c=mk.tc[conv],
+        cmap=mk.cmap,
+        norm=mk.norm,
+        s=mk.size,
+        alpha=0.8,
+        lw=0,
+        label="converged",
+        **({"depthshade": False} if three else {}),
+    )
+    if r.on_cut.any():
+        ax.scatter(*p[r.on_cut].T, marker="^", color="k", s=18, label="on cut locus")
+    ax.plot(*([v] for v in goal), marker="*", color="k", ms=9, ls="none", label="x_e", zorder=10)
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    if three:
+        ax.set_zlabel(labels[2])
+        ax.set_box_aspect((1, 1, 1))
     else:
-        trace_cell, time_cell = gs[1, 0], gs[1, 1]
-    ax = fig.add_subplot(trace_cell)
+        ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(name, fontsize=10)
+    leg = ax.legend(fontsize=8, loc="upper left", frameon=False)
+    for hnd in leg.legend_handles:
+        if hasattr(hnd, "set_sizes"):  # scatter markers at a legible size
+            hnd.set_sizes([20])
+
+
+def _draw_colorbar(fig, r: SweepReport, mk: _Marks) -> None:
+    """The time-to-converge colour bar, right of the views."""
+    from matplotlib.cm import ScalarMappable
+
+    cax = fig.add_axes((0.93, 0.56, 0.012, 0.3))
+    cb = fig.colorbar(ScalarMappable(norm=mk.norm, cmap=mk.cmap), cax=cax)
+    cb.set_label(f"time to converge (d <= {r.settings['tol']:g})")
+
+
+def _draw_traces(ax, r: SweepReport, mk: _Marks) -> None:
+    """``V(t)/V_0`` of the traced starts on ``ax`` (log scale), coloured like their starts,
+    against the bound ``exp(-alpha t)`` and the stopping level of the largest ``V_0``."""
     t_end = 0.0
     for i, t, V in r.traces:
         ok = V > 0
@@ -150,8 +163,8 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
             t[ok],
             V[ok] / r.V0[i],
             lw=0.8,
-            color=cmap(norm(tc[i]))
-            if conv[i]
+            color=mk.cmap(mk.norm(mk.tc[i]))
+            if r.converged[i]
             else ("orange" if r.status[i] == "step budget" else "red"),
         )
         t_end = max(t_end, float(t[-1]) if len(t) else 0.0)
@@ -160,7 +173,7 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
         tt, np.exp(-r.alpha * tt), "k--", lw=1.5, label=f"bound exp(-alpha t), alpha = {r.alpha:g}"
     )
     ax.axhline(
-        r.settings["stop at V <="] / max(float(np.max(r.V0[off], initial=0)), 1e-300),
+        r.settings["stop at V <="] / max(float(np.max(r.V0[~r.on_cut], initial=0)), 1e-300),
         color="0.5",
         lw=0.8,
         ls=":",
@@ -171,38 +184,96 @@ def plot_basin(report: SweepReport, out, *, title: str | None = None):
     ax.set_title(f"V along {len(r.traces)} trajectories", fontsize=10)
     ax.legend(fontsize=8, frameon=False, loc="lower left")
     ax.grid(True, which="major", lw=0.3)
-    # time to converge against the initial distance
-    ax = fig.add_subplot(time_cell)
+
+
+def _draw_time_to_converge(ax, r: SweepReport, mk: _Marks) -> None:
+    """Time to converge against the initial distance on ``ax``; the not converged as crosses
+    at their last time."""
+    conv = r.converged
     ax.scatter(
-        r.initial_distance[conv], tc[conv], c=tc[conv], cmap=cmap, norm=norm, s=size, lw=0, zorder=2
+        r.initial_distance[conv],
+        mk.tc[conv],
+        c=mk.tc[conv],
+        cmap=mk.cmap,
+        norm=mk.norm,
+        s=mk.size,
+        lw=0,
+        zorder=2,
     )
-    for sel, color, label in groups:
+    for sel, color, label in mk.groups:
         if sel.any():
             ax.scatter(
                 r.initial_distance[sel],
                 r.final_time[sel],
                 marker="x",
                 color=color,
-                s=cross,
-                lw=cross_lw,
+                s=mk.cross,
+                lw=mk.cross_lw,
                 label=f"{label} (at its last time)",
                 zorder=1,
             )
-    if bad.any():
+    if (~r.on_cut & ~conv).any():
         ax.legend(fontsize=8, frameon=True, framealpha=0.8, loc="best")
     ax.set_xlabel("d(x(0), x_e)")
     ax.set_ylabel("time to converge")
     ax.set_title("time to converge against the initial distance", fontsize=10)
     ax.grid(True, lw=0.3)
+
+
+def _bottom_cells(gs, n_views: int):
+    """The grid cells of the ``V(t)`` traces and of the time-to-converge plot: with one view,
+    time to converge beside it and the traces below across; with none, side by side over
+    both rows; else both below."""
+    if n_views == 1:
+        return gs[1, :], gs[0, 1]
+    if not n_views:
+        return gs[:, 0], gs[:, 1]
+    return gs[1, 0], gs[1, 1]
+
+
+def _suptitle(r: SweepReport, title: str | None) -> str:
+    """The figure's title: ``title`` (default: the model, its manifold and alpha), then the
+    starts, the share converged and the solver."""
     s = r.summary()
     frac = s["convergence fraction"]
-    fig.suptitle(
+    return (
         (title or f"{r.model or 'model'} ({r.manifold}, alpha = {r.alpha:g})")
         + f"\n{s['starts']} starts ({r.settings['region']}): "
         + (f"{100 * frac:.2f}% converged" if frac is not None else "none off the cut locus")
-        + f", {s['on cut locus']} on the cut locus; {r.settings['solver']}/{r.settings['method']}",
-        fontsize=11,
+        + f", {s['on cut locus']} on the cut locus; {r.settings['solver']}/{r.settings['method']}"
     )
+
+
+def plot_basin(report: SweepReport, out, *, title: str | None = None):
+    """Draw the basin of a `SweepReport` to ``out`` (PNG; `datasets.plot.save_figure`).
+
+    Top row: the starts in the view of each component (S^3: axis-angle ``r``, R^3: positions,
+    SPD(2): Mandel coordinates; at most two components), coloured by time to converge;
+    not converged: red crosses; on the cut locus: black triangles; ``x_e``: a black star.
+    Bottom row: ``V(t)/V_0`` of the traced starts (log scale) against the bound
+    ``exp(-alpha t)``, and time to converge against the initial distance. Returns the path;
+    raises what `save_figure` raises (ValueError for an unsupported format, OSError)."""
+    from matplotlib.figure import Figure
+
+    from snmode_drake.datasets.plot import save_figure
+    from snmode_drake.manifolds import get_manifold
+
+    r = report
+    m = get_manifold(r.manifold)
+    views = _views(m, r.x_e, r.starts)
+    goal = _views(m, r.x_e, r.x_e[None])
+    mk = _marks(r)
+    ncols = max(len(views), 2)
+    fig = Figure(figsize=(6.0 * ncols, 10.4), dpi=100)
+    gs = fig.add_gridspec(2, ncols, height_ratios=(1.25, 1.0))
+    for k, view in enumerate(views):
+        _draw_view(fig, gs[0, k], view, goal[k][1][0], r, mk)
+    if views:
+        _draw_colorbar(fig, r, mk)
+    trace_cell, time_cell = _bottom_cells(gs, len(views))
+    _draw_traces(fig.add_subplot(trace_cell), r, mk)
+    _draw_time_to_converge(fig.add_subplot(time_cell), r, mk)
+    fig.suptitle(_suptitle(r, title), fontsize=11)
     fig.subplots_adjust(left=0.06, right=0.9, bottom=0.06, top=0.9, wspace=0.25, hspace=0.25)
     return save_figure(fig, out, dpi=100)
 
