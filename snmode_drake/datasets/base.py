@@ -320,119 +320,196 @@ class Dataset:
           negated when its dot product with the (already corrected) sample ``j - 1`` is
           negative; the number of flips is recorded in ``meta["sign_flips"]``.
         - ``goal`` defaults to the last sample of demo 0 (after the sign correction).
+
+        ``name`` defaults to ``csv:<file stem>``; ``meta`` records the source, ``units``
+        (default: "as in the file"), the demo ids in file order, the sign flips and where the
+        goal came from, and the given ``meta`` is merged over it. Raises FileNotFoundError for
+        a missing file and ValueError for a file the rules above refuse (naming its line where
+        there is one), or for what the constructor refuses.
         """
         m = get_manifold(manifold)
         path = Path(path)
         where = f"csv {path}"
-        expected = ["demo", "t", *csv_columns(m)]
-        try:
-            f = open(path, newline="", encoding="utf-8")
-        except FileNotFoundError:
-            raise FileNotFoundError(f"{where}: no such file") from None
-        with f:
-            rows = list(csv.reader(f))
-        if not rows:
-            raise ValueError(f"{where}: empty file (expected the header {','.join(expected)})")
-        header = [h.strip().lower() for h in rows[0]]
-        if header != [e.lower() for e in expected]:
-            raise ValueError(
-                f"{where}: header {','.join(rows[0])!r} does not match the layout for {m.name}: "
-                f"expected {','.join(expected)!r}"
-            )
-        ids: list[str] = []
-        blocks: dict[str, list[list[float]]] = {}
-        lines: dict[str, list[int]] = {}
-        for lineno, row in enumerate(rows[1:], start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            if len(row) != len(expected):
-                raise ValueError(
-                    f"{where}: line {lineno} has {len(row)} fields, expected {len(expected)}"
-                )
-            demo = row[0].strip()
-            if not demo:
-                raise ValueError(f"{where}: line {lineno} has an empty demo id")
-            if demo not in blocks:
-                blocks[demo] = []
-                lines[demo] = []
-                ids.append(demo)
-            elif ids[-1] != demo:
-                raise ValueError(
-                    f"{where}: line {lineno}: rows of demo {demo!r} are not contiguous "
-                    "(write each demo as one block of rows)"
-                )
-            try:
-                values = [float(c) for c in row[1:]]
-            except ValueError:
-                raise ValueError(f"{where}: line {lineno} has a non-numeric value") from None
-            if not all(math.isfinite(v) for v in values):
-                raise ValueError(f"{where}: line {lineno} has a non-finite value")
-            blocks[demo].append(values)
-            lines[demo].append(lineno)
-        if not ids:
-            raise ValueError(f"{where}: no data rows after the header")
-        counts = {d: len(blocks[d]) for d in ids}
-        if len(set(counts.values())) > 1:
-            listing = ", ".join(f"{d!r}: {c}" for d, c in counts.items())
-            raise ValueError(
-                f"{where}: ragged demos (samples per demo: {listing}); every demo must have the "
-                "same number of samples on one time grid (resample before loading)"
-            )
-        data = np.array([blocks[d] for d in ids], dtype=np.float64)
-        linenos = np.array([lines[d] for d in ids])
-        times_all = data[..., 0]
-        for i, d in enumerate(ids):
-            steps = np.diff(times_all[i])
-            if np.any(steps <= 0):
-                j = int(np.argmax(steps <= 0)) + 1
-                raise ValueError(
-                    f"{where}: line {linenos[i, j]} (demo {d!r}): time {times_all[i, j]!r} is "
-                    "not after the previous row's; times must increase within a demo"
-                )
-            off = float(np.max(np.abs(times_all[i] - times_all[0])))
-            if off > CSV_TIME_ATOL:
-                raise ValueError(
-                    f"{where}: demo {d!r}: its times differ from demo {ids[0]!r}'s by up to "
-                    f"{off:.3g} s; all demos must share one time grid"
-                )
+        columns = ["demo", "t", *csv_columns(m)]
+        rows = _read_csv_rows(path, where, columns, m.name)
+        ids, data, linenos = _csv_demos(rows, where, len(columns))
+        times = data[..., 0]
+        _check_csv_times(times, ids, linenos, where)
         points = data[..., 1:]
-        flips = 0
-        for s, unit in _sphere_slices(m):
-            q = points[..., s]
-            err = np.abs(np.linalg.norm(q, axis=-1) - 1.0)
-            if np.any(err > CSV_UNIT_ATOL):
-                i, j = np.unravel_index(int(np.argmax(err > CSV_UNIT_ATOL)), err.shape)
-                raise ValueError(
-                    f"{where}: line {linenos[i, j]} (demo {ids[i]!r}): columns "
-                    f"{','.join(expected[2 + s.start : 2 + s.stop])} are not a unit vector "
-                    f"(| |q| - 1 | = {err[i, j]:.3g} > {CSV_UNIT_ATOL:g})"
-                )
-            q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-            if unit == "quaternion":
-                q, n = sign_continuous(q)
-                flips += n
-            points[..., s] = q
+        flips = _normalise_sphere_parts(m, points, ids, linenos, columns, where)
         pts = m.from_flat(points)
         _check_on_manifold(m, pts, f"{where}: demos", linenos=linenos)
         g = pts[0, -1] if goal is None else np.asarray(goal, dtype=np.float64)
-        info = {
-            "source": str(path),
-            "units": units or "as in the file",
-            "demo_ids": ids,
-            "sign_flips": int(flips),
-            "goal": "last sample of demo 0" if goal is None else "given",
-        }
-        info.update(meta or {})
         return cls(
             name=name or f"csv:{path.stem}",
             manifold=m,
             demos=pts,
-            times=times_all[0],
+            times=times[0],
             goal=g,
-            meta=info,
+            meta=_csv_meta(path, units, ids, flips, goal is None, meta),
             require_common_goal=require_common_goal,
             goal_atol=goal_atol,
         )
+
+
+# --- csv reading: the steps of Dataset.from_csv -----------------------------------------------
+def _csv_meta(
+    path: Path,
+    units: str | None,
+    ids: list[str],
+    flips: int,
+    goal_from_file: bool,
+    meta: dict[str, Any] | None,
+) -> dict[str, Any]:
+    """The ``meta`` of a dataset read from the CSV file ``path``: its source, units, demo ids
+    in file order, quaternion sign flips and where the goal came from, with ``meta`` (the
+    caller's) merged over them."""
+    info = {
+        "source": str(path),
+        "units": units or "as in the file",
+        "demo_ids": ids,
+        "sign_flips": int(flips),
+        "goal": "last sample of demo 0" if goal_from_file else "given",
+    }
+    info.update(meta or {})
+    return info
+
+
+def _read_csv_rows(path: Path, where: str, columns: list[str], manifold: str) -> list[list[str]]:
+    """The rows of the CSV file ``path`` (the header first) once its header matches
+    ``columns`` (case-insensitively). ``where`` leads every message, ``manifold`` (a name)
+    is named in the header's. Raises FileNotFoundError for a missing file, ValueError for an
+    empty file or another header."""
+    try:
+        f = open(path, newline="", encoding="utf-8")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{where}: no such file") from None
+    with f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise ValueError(f"{where}: empty file (expected the header {','.join(columns)})")
+    header = [h.strip().lower() for h in rows[0]]
+    if header != [c.lower() for c in columns]:
+        raise ValueError(
+            f"{where}: header {','.join(rows[0])!r} does not match the layout for {manifold}: "
+            f"expected {','.join(columns)!r}"
+        )
+    return rows
+
+
+def _csv_demos(
+    rows: list[list[str]], where: str, n_fields: int
+) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """The data rows of ``rows`` (the header first; blank rows skipped), as
+    ``(ids, data, linenos)``: the demo ids in file order, ``data`` (n_demos, n_samples,
+    n_fields - 1) float64 (column 0 the time, then the coordinates) and ``linenos``
+    (n_demos, n_samples), each sample's 1-based line in the file. Raises ValueError for a
+    row of another length, an empty demo id, a demo's rows not contiguous, a non-numeric or
+    non-finite value, no data rows, or demos of different lengths."""
+    ids: list[str] = []
+    blocks: dict[str, list[list[float]]] = {}
+    lines: dict[str, list[int]] = {}
+    for lineno, row in enumerate(rows[1:], start=2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        demo = _csv_demo_id(row, lineno, where, n_fields)
+        if demo not in blocks:
+            blocks[demo] = []
+            lines[demo] = []
+            ids.append(demo)
+        elif ids[-1] != demo:
+            raise ValueError(
+                f"{where}: line {lineno}: rows of demo {demo!r} are not contiguous "
+                "(write each demo as one block of rows)"
+            )
+        blocks[demo].append(_csv_values(row, lineno, where))
+        lines[demo].append(lineno)
+    if not ids:
+        raise ValueError(f"{where}: no data rows after the header")
+    counts = {d: len(blocks[d]) for d in ids}
+    if len(set(counts.values())) > 1:
+        listing = ", ".join(f"{d!r}: {c}" for d, c in counts.items())
+        raise ValueError(
+            f"{where}: ragged demos (samples per demo: {listing}); every demo must have the "
+            "same number of samples on one time grid (resample before loading)"
+        )
+    data = np.array([blocks[d] for d in ids], dtype=np.float64)
+    return ids, data, np.array([lines[d] for d in ids])
+
+
+def _csv_demo_id(row: list[str], lineno: int, where: str, n_fields: int) -> str:
+    """The demo id of a data row (stripped). Raises ValueError for a row of other than
+    ``n_fields`` fields or an empty id."""
+    if len(row) != n_fields:
+        raise ValueError(f"{where}: line {lineno} has {len(row)} fields, expected {n_fields}")
+    demo = row[0].strip()
+    if not demo:
+        raise ValueError(f"{where}: line {lineno} has an empty demo id")
+    return demo
+
+
+def _csv_values(row: list[str], lineno: int, where: str) -> list[float]:
+    """The time and coordinates of a data row (all but its first field). Raises ValueError
+    for a non-numeric or non-finite value."""
+    try:
+        values = [float(c) for c in row[1:]]
+    except ValueError:
+        raise ValueError(f"{where}: line {lineno} has a non-numeric value") from None
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{where}: line {lineno} has a non-finite value")
+    return values
+
+
+def _check_csv_times(times: np.ndarray, ids: list[str], linenos: np.ndarray, where: str) -> None:
+    """Check the time stamps ``times`` (n_demos, n_samples), s: strictly increasing within
+    each demo and within `CSV_TIME_ATOL` of demo 0's. Raises ValueError naming the line or
+    the demo."""
+    for i, d in enumerate(ids):
+        steps = np.diff(times[i])
+        if np.any(steps <= 0):
+            j = int(np.argmax(steps <= 0)) + 1
+            raise ValueError(
+                f"{where}: line {linenos[i, j]} (demo {d!r}): time {times[i, j]!r} is "
+                "not after the previous row's; times must increase within a demo"
+            )
+        off = float(np.max(np.abs(times[i] - times[0])))
+        if off > CSV_TIME_ATOL:
+            raise ValueError(
+                f"{where}: demo {d!r}: its times differ from demo {ids[0]!r}'s by up to "
+                f"{off:.3g} s; all demos must share one time grid"
+            )
+
+
+def _normalise_sphere_parts(
+    m: Manifold,
+    points: np.ndarray,
+    ids: list[str],
+    linenos: np.ndarray,
+    columns: list[str],
+    where: str,
+) -> int:
+    """Normalise, in place, the sphere factors of ``points`` (n_demos, n_samples, flat
+    coordinates of ``m``) and make the quaternions (``S3`` factors) sign-continuous along each
+    demo (`sign_continuous`). Returns the number of quaternions negated. Raises ValueError,
+    naming the line and its ``columns``, for a factor off unit norm by more than
+    `CSV_UNIT_ATOL`."""
+    flips = 0
+    for s, unit in _sphere_slices(m):
+        q = points[..., s]
+        err = np.abs(np.linalg.norm(q, axis=-1) - 1.0)
+        if np.any(err > CSV_UNIT_ATOL):
+            i, j = np.unravel_index(int(np.argmax(err > CSV_UNIT_ATOL)), err.shape)
+            raise ValueError(
+                f"{where}: line {linenos[i, j]} (demo {ids[i]!r}): columns "
+                f"{','.join(columns[2 + s.start : 2 + s.stop])} are not a unit vector "
+                f"(| |q| - 1 | = {err[i, j]:.3g} > {CSV_UNIT_ATOL:g})"
+            )
+        q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+        if unit == "quaternion":
+            q, n = sign_continuous(q)
+            flips += n
+        points[..., s] = q
+    return flips
 
 
 def csv_columns(manifold: str | Manifold) -> list[str]:
