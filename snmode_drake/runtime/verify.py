@@ -66,28 +66,28 @@ def chunk_columns(model: Model, xc: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
-def verify(
-    model: Model,
-    *,
-    points: int = 100_000,
-    seed: int = 0,
-    box: float = BOX_HALF_WIDTH,
-    spd_radius: float = SPD_RADIUS,
-    progress: bool = False,
-    threads: int | None = None,
-    client=None,
-) -> dict:
-    """Evaluate the certificate; returns a JSON-ready report with ``"passed"``. The points
-    run in chunks on ``threads`` workers (default `parallel.threads`), or with ``client`` (a
-    ``distributed.Client``, `snmode_drake.runtime.cluster.connect`) on the cluster's workers;
-    the report does not depend on where they ran."""
+def _sample(
+    model: Model, points: int, seed: int, box: float, spd_radius: float
+) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+    """The certificate's points: `certificate_points`' groups plus the model file's
+    demonstrations (group ``"demos"``) where it has them. Returns ``(groups, names, x)``:
+    each group's points ``(n_group, *point_shape)``, then all points ``x (n, *point_shape)``
+    and each one's group name ``names (n,)``."""
     m = model.manifold
     groups = certificate_points(m, model.x_e, points, box=box, spd_radius=spd_radius, rng=seed)
     if model.demos is not None:
         groups["demos"] = model.demos.reshape(-1, *m.point_shape)
     names = np.concatenate([[g] * len(v) for g, v in groups.items()])
     x = np.concatenate(list(groups.values()))
-    tiny = math.sqrt(float(np.finfo(np.float64).tiny))
+    return groups, names, x
+
+
+def _all_columns(
+    model: Model, x: np.ndarray, progress: bool, threads: int | None, client
+) -> dict[str, np.ndarray]:
+    """`chunk_columns` over all the points ``x`` (n, *point_shape), in chunks of `CHUNK`: on
+    ``threads`` workers, or on the cluster of ``client`` when it is not None; a progress bar
+    on stderr with ``progress``. Returns each column over all points, (n,), in point order."""
     lock = threading.Lock()
     parts_of = parallel.chunks(len(x), CHUNK)
     with tqdm(total=len(x), desc="verify", unit="pt", disable=not progress, mininterval=0.5) as bar:
@@ -105,46 +105,90 @@ def verify(
 
             parts = parallel.map_chunks(columns, parts_of, threads)
     cols = {k: [p[k] for p in parts] for k in parts[0]}
-    c = {k: np.concatenate(v) for k, v in cols.items()}
+    return {k: np.concatenate(v) for k, v in cols.items()}
+
+
+def _margins(model: Model, c: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Per point, from `_all_columns`' ``c``: ``"lyap"`` (L_f V + alpha V) and its bound
+    ``"lyap_bound"``, the finite-difference bound ``"fd_bound"``, the masks ``"off"`` (off the
+    cut locus) and ``"away"`` (off it and off x_e), and ``"ratio"`` (V / d^2; inf where not
+    away)."""
     off = ~c["cut"]
     away = off & (c["d2"] > 0)
+    return {
+        "off": off,
+        "away": away,
+        "lyap": c["lf"] + model.alpha * c["V"],
+        "lyap_bound": TOL * (1 + np.abs(c["lg"]) + model.alpha * c["V"]),
+        "fd_bound": FD_TOL * (1 + c["nf2"] + c["V"]),
+        "ratio": np.where(away, c["V"] / np.where(away, c["d2"], 1.0), np.inf),
+    }
+
+
+def _checks(model: Model, c: dict[str, np.ndarray], mg: dict[str, np.ndarray]) -> dict:
+    """The conditions of the module docstring, each as ``name: (passed, value)`` with the
+    value of `CHECK_TEXT`'s ``measured`` (None where no point is away from x_e)."""
     at = model.evaluate(model.x_e)
-    lyap = c["lf"] + model.alpha * c["V"]
-    lyap_bound = TOL * (1 + np.abs(c["lg"]) + model.alpha * c["V"])
-    fd_bound = FD_TOL * (1 + c["nf2"] + c["V"])
-    ratio = np.where(away, c["V"] / np.where(away, c["d2"], 1.0), np.inf)
+    off, away, lyap, ratio = mg["off"], mg["away"], mg["lyap"], mg["ratio"]
+    tiny = math.sqrt(float(np.finfo(np.float64).tiny))
     zero_grad = away & (c["ng2"] <= tiny)
-
-    def worst(score, n=5):
-        idx = np.argsort(-np.where(off, score, -np.inf))[:n]
-        return [
-            {
-                "group": str(names[i]),
-                "x": x[i].tolist(),
-                "V": float(c["V"][i]),
-                "L_f V + alpha V": float(lyap[i]),
-                "fd": float(c["fd"][i]),
-            }
-            for i in idx
-        ]
-
-    checks = {
+    return {
         "V(x_e) = 0": (abs(float(at["V"])) <= EXACT_TOL, float(at["V"])),
         "f(x_e) = 0": (float(np.abs(at["f"]).max()) <= EXACT_TOL, float(np.abs(at["f"]).max())),
         "V >= eps d^2": (
             bool(ratio[away].min() >= model.eps * (1 - TOL)) if away.any() else True,
             float(ratio[away].min()) if away.any() else None,
         ),
-        "L_f V + alpha V <= 0": (bool(np.all((lyap <= lyap_bound)[off])), float(lyap[off].max())),
+        "L_f V + alpha V <= 0": (
+            bool(np.all((lyap <= mg["lyap_bound"])[off])),
+            float(lyap[off].max()),
+        ),
         "finite-difference decrease": (
-            bool(np.all((c["fd"] <= fd_bound)[off])),
+            bool(np.all((c["fd"] <= mg["fd_bound"])[off])),
             float(c["fd"][off].max()),
         ),
         "grad V != 0": (not bool(zero_grad.any()), float(zero_grad.mean())),
     }
+
+
+def _worst(score, names, x, c, mg, n: int = 5) -> list[dict]:
+    """The ``n`` points off the cut locus with the largest ``score`` (n_points,), largest
+    first: each one's group, point, V, L_f V + alpha V and finite-difference quotient."""
+    idx = np.argsort(-np.where(mg["off"], score, -np.inf))[:n]
+    return [
+        {
+            "group": str(names[i]),
+            "x": x[i].tolist(),
+            "V": float(c["V"][i]),
+            "L_f V + alpha V": float(mg["lyap"][i]),
+            "fd": float(c["fd"][i]),
+        }
+        for i in idx
+    ]
+
+
+def verify(
+    model: Model,
+    *,
+    points: int = 100_000,
+    seed: int = 0,
+    box: float = BOX_HALF_WIDTH,
+    spd_radius: float = SPD_RADIUS,
+    progress: bool = False,
+    threads: int | None = None,
+    client=None,
+) -> dict:
+    """Evaluate the certificate; returns a JSON-ready report with ``"passed"``. The points
+    run in chunks on ``threads`` workers (default `parallel.threads`), or with ``client`` (a
+    ``distributed.Client``, `snmode_drake.runtime.cluster.connect`) on the cluster's workers;
+    the report does not depend on where they ran."""
+    groups, names, x = _sample(model, points, seed, box, spd_radius)
+    c = _all_columns(model, x, progress, threads, client)
+    mg = _margins(model, c)
+    checks = _checks(model, c, mg)
     return {
         "model": model.path,
-        "manifold": m.name,
+        "manifold": model.manifold.name,
         "variant": model.variant,
         "alpha": model.alpha,
         "eps": model.eps,
@@ -160,8 +204,8 @@ def verify(
             for k, (ok, val) in checks.items()
         },
         # ranked by the quantity relative to its tolerance scale: the nearest to failing first
-        "worst (L_f V + alpha V)": worst(lyap / lyap_bound),
-        "worst (finite difference)": worst(c["fd"] / fd_bound),
+        "worst (L_f V + alpha V)": _worst(mg["lyap"] / mg["lyap_bound"], names, x, c, mg),
+        "worst (finite difference)": _worst(c["fd"] / mg["fd_bound"], names, x, c, mg),
         "settings": {
             "box": box,
             "spd_radius": spd_radius,
