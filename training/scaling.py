@@ -13,8 +13,10 @@ paper's loss are unchanged. So training runs on the data divided by ``c = det(x_
     C(F(x)) = C'(F'(x / c))   the ICNN's weights on the carried-over x (and w_x) / c
 
 (with `SNMODEConfig.chart` the networks' inputs do not change under the scaling, so only
-``h``'s last layer is multiplied), which gives ``g(x) = c g'(x/c)``, ``V(x) = V'(x/c)``,
-``grad V(x) = c grad V'(x/c)`` and ``f(x) = c f'(x/c)``: the solutions are the scaled
+``h``'s last layer is multiplied; with `SNMODEConfig.body_frame` the base field ``x^1/2 r(x)
+x^1/2`` scales with ``x`` by itself, so ``h``'s last layer is not), which gives
+``g(x) = c g'(x/c)``, ``V(x) = V'(x/c)``, ``grad V(x) = c grad V'(x/c)`` and
+``f(x) = c f'(x/c)``: the solutions are the scaled
 solutions, the certificate the same. Other manifolds train at their own scale (``c = 1``).
 
 Independently of that, `input_standardization` gives the centre and scale with which the
@@ -91,8 +93,9 @@ def rescale_model(model: SNMODE, c: float) -> SNMODE:
     if c == 1.0:
         return out
     out.x_e.mul_(c)
-    out.h.layers[-1].weight.mul_(c)
-    out.h.layers[-1].bias.mul_(c)
+    if not out.config.body_frame:  # x^1/2 r x^1/2 carries the factor c itself
+        out.h.layers[-1].weight.mul_(c)
+        out.h.layers[-1].bias.mul_(c)
     if out.config.chart:  # the chart of x / c at x_e / c is the chart of x at x_e
         return out
     out.h.layers[0].weight.div_(c)

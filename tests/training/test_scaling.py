@@ -18,11 +18,11 @@ from training.scaling import (
 from training.trainer import Trainer
 
 
-@pytest.mark.parametrize("chart", [False, True])
-def test_rescaled_model_is_the_scaled_model(chart):
+@pytest.mark.parametrize(("chart", "body"), [(False, False), (True, False), (True, True)])
+def test_rescaled_model_is_the_scaled_model(chart, body):
     m = get_manifold("SPD2")
     x_e = np.array([[1.2, 0.3], [0.3, 0.9]])
-    cfg = SNMODEConfig(hidden=16, features=4, icnn_hidden=16, chart=chart)
+    cfg = SNMODEConfig(hidden=16, features=4, icnn_hidden=16, chart=chart, body_frame=body)
     a = SNMODE("SPD2", x_e, cfg, seed=0)
     c = 100.0
     b = rescale_model(a, c)
@@ -37,13 +37,17 @@ def test_rescaled_model_is_the_scaled_model(chart):
         torch.testing.assert_close(back.state_dict()[k], v, rtol=1e-12, atol=1e-15)
 
 
-def test_spd_training_at_unit_scale_matches_the_runtime(tmp_path):
+@pytest.mark.parametrize(("solver", "body"), [("ts", False), ("exp", True)])
+def test_spd_training_at_unit_scale_matches_the_runtime(tmp_path, solver, body):
+    import dataclasses
+
     ds = small_dataset("SPD2")
     big = ds.replace(demos=100 * ds.demos, goal=100 * ds.goal)
     c = spd_scale(big)
     assert c == np.exp(np.linalg.slogdet(big.goal)[1] / 2)
     np.testing.assert_allclose(np.linalg.det(scaled_dataset(big, c).goal), 1.0)
     cfg = tiny_config("SPD2", steps=10)
+    cfg = cfg.replace(solver=solver, model=dataclasses.replace(cfg.model, body_frame=body))
     result = Trainer(big, cfg, seed=0, progress=False).run()
     np.testing.assert_allclose(result.model.x_e.numpy(), big.goal)
     # the exported model on the data's scale reproduces the training's own evaluation
@@ -55,7 +59,7 @@ def test_spd_training_at_unit_scale_matches_the_runtime(tmp_path):
             "SPD2",
             big.demos,
             big.times,
-            solver="ts",
+            solver=solver,
             method=cfg.method,
             x_ref=big.goal,
             stride=1,
