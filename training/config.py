@@ -30,6 +30,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from snmode_drake.checks import check_positive
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.model.snmode import SNMODEConfig
 from snmode_drake.solvers import METHODS, SOLVERS
@@ -101,18 +102,16 @@ class StageConfig:
             )
         if self.eval_every < 1:
             raise ConfigError(f"{where}.eval_every: must be >= 1, got {self.eval_every}")
-        for name, lo, strict in (
-            ("lr", 0.0, True),
-            ("weight_decay", 0.0, False),
-            ("lr_final", 0.0, False),
-            ("lambda_ms", 0.0, False),
-            ("time_share", 0.0, False),
+        for name, strict in (
+            ("lr", True),
+            ("weight_decay", False),
+            ("lr_final", False),
+            ("lambda_ms", False),
+            ("time_share", False),
         ):
-            v = getattr(self, name)
-            bad = not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v)
-            if bad or v < lo or (strict and v == lo):
-                rel = ">" if strict else ">="
-                raise ConfigError(f"{where}.{name}: must be a finite number {rel} {lo}, got {v!r}")
+            check_positive(
+                f"{where}.{name}", getattr(self, name), zero_ok=not strict, error=ConfigError
+            )
         if self.lr_final > 1:
             raise ConfigError(f"{where}.lr_final: must be in [0, 1], got {self.lr_final!r}")
 
@@ -223,10 +222,7 @@ class TrainConfig:
             if not isinstance(v, int) or isinstance(v, bool) or v < low:
                 raise ConfigError(f"{name}: must be an integer >= {low}, got {v!r}")
         for name in ("lyapunov_projection", "lyapunov_alive"):
-            v = getattr(self, name)
-            bad = not isinstance(v, int | float) or isinstance(v, bool) or not math.isfinite(v)
-            if bad or v < 0:
-                raise ConfigError(f"{name}: must be a finite number >= 0, got {v!r}")
+            check_positive(name, getattr(self, name), zero_ok=True, error=ConfigError)
         for name in ("direct", "pin_start", "lyapunov_keep_best"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: must be true or false, got {getattr(self, name)!r}")

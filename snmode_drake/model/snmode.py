@@ -20,7 +20,6 @@ This module imports torch; the deployment runtime does not use it.
 from __future__ import annotations
 
 import copy
-import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -29,6 +28,7 @@ from torch import nn
 from torch.nn import functional as Fn
 
 from snmode_drake.backend import SOFTPLUS_THRESHOLD, get_ops
+from snmode_drake.checks import check_positive
 from snmode_drake.manifolds import Manifold, get_manifold
 from snmode_drake.model.fused import StableField, component_kinds, pack
 from snmode_drake.runtime.chart import chart_inputs, chart_inputs_vjp, require_blocks
@@ -91,18 +91,8 @@ class SNMODEConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ValueError(f"SNMODEConfig.{name}: must be a positive integer, got {v!r}")
-        for name, lo, strict in (("alpha", 0.0, False), ("eps", 0.0, True), ("rehu_d", 0.0, True)):
-            v = getattr(self, name)
-            if (
-                not isinstance(v, int | float)
-                or not math.isfinite(v)
-                or v < lo
-                or (strict and v == lo)
-            ):
-                rel = ">" if strict else ">="
-                raise ValueError(
-                    f"SNMODEConfig.{name}: must be a finite number {rel} {lo}, got {v!r}"
-                )
+        for name, strict in (("alpha", False), ("eps", True), ("rehu_d", True)):
+            check_positive(f"SNMODEConfig.{name}", getattr(self, name), zero_ok=not strict)
         for name in ("manek_kolter", "centered", "chart", "body_frame"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"SNMODEConfig.{name}: must be true or false")

@@ -36,6 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
+from snmode_drake.checks import check_positive
+
 FORMAT = "snmode-drake model"
 FORMAT_VERSION = 1
 VARIANTS = ("snmode", "manek_kolter")
@@ -94,7 +96,6 @@ def check_config(config, where: str = "config") -> None:
     positive integers, ``alpha >= 0`` and ``eps``, ``rehu_d > 0`` as finite numbers (the
     rules of `snmode_drake.model.snmode.SNMODEConfig`), and ``manek_kolter`` (and ``chart``,
     ``body_frame``, where present) a boolean."""
-    import math
 
     if not isinstance(config, dict):
         raise ModelFileError(f"{where}: expected a mapping, got {type(config).__name__}")
@@ -106,10 +107,7 @@ def check_config(config, where: str = "config") -> None:
             if not isinstance(v, int) or isinstance(v, bool) or v < lo:
                 raise ModelFileError(f"{where}.{key}: must be a positive integer, got {v!r}")
             continue
-        number = isinstance(v, int | float) and not isinstance(v, bool)
-        if not number or not math.isfinite(v) or v < lo or (strict and v == lo):
-            rel = ">" if strict else ">="
-            raise ModelFileError(f"{where}.{key}: must be a finite number {rel} {lo}, got {v!r}")
+        check_positive(f"{where}.{key}", v, zero_ok=not strict, error=ModelFileError)
     for key in ("chart", "body_frame"):
         if not isinstance(config.get(key, False), bool):
             raise ModelFileError(f"{where}.{key}: must be true or false, got {config[key]!r}")
