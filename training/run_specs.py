@@ -51,7 +51,11 @@ def spec_config(config: str, manifold):
 
 #: entries added after specs were recorded, with the value every older config had implicitly:
 #: left out of the digest at that value, so adding an entry changes no recorded digest
-ADDED_LATER = {("model", "centered"): False, ("model", "chart"): False}
+ADDED_LATER = {
+    ("model", "centered"): False,
+    ("model", "chart"): False,
+    ("model", "body_frame"): False,
+}
 
 
 def config_digest(cfg) -> str:
