@@ -252,7 +252,9 @@ class TrainConfig:
 
 # Documented defaults per manifold kind (applied over the dataclass defaults).
 #   S^3, R^3 x S^3 and products: Exp (the paper's choice for them).
-#   SPD(2): TS (the paper's choice; cheaper manifold operations).
+#   SPD(2): DC with a body-frame base field (the paper's TS reads a field as a velocity in the
+#   chart at the goal; a body-frame field is a vector field on SPD, which DC integrates to the
+#   stepper's order, Exp only to first order on SPD).
 MANIFOLD_DEFAULTS: dict[str, dict[str, Any]] = {
     # a base network of width 128 (64 elsewhere) fit every rlasa-s3 and legible shape better
     # (rlasa-s3:Multi_Models_4 0.0112 -> 0.0078, rlasa2-s3:GShape:legible 0.051 -> 0.035) and
@@ -269,11 +271,17 @@ MANIFOLD_DEFAULTS: dict[str, dict[str, Any]] = {
     # original shapes (issue 25's note of stop 26)
     # the networks read SPD(2) in the log chart at the goal (SNMODEConfig.chart), with a centred
     # ICNN: V's learned part then grows with the distance to the goal (issue 25's note of stop 37)
+    # the base field in the body frame (SNMODEConfig.body_frame, the improved set's own
+    # construction S^1/2 W S^1/2) with the DC solver, flow RMSE against the TS default:
+    # rlasa2-spd:Sshape 0.138 -> 0.121, CShape 0.118 -> 0.110, Zshape 0.101 -> 0.083,
+    # Multi_Models_3 0.059 -> 0.021 (SDS-RM 0.033); with the Exp solver the stride-10 grid ran
+    # 0.115 while the flow was 0.170 (Sshape): Exp is first order on SPD (issue 25's note of
+    # stop 39)
     "spd": {
-        "solver": "ts",
+        "solver": "dc",
         "lyapunov_projection": 1.0,
         "stride": 10,
-        "model": {"chart": True, "centered": True},
+        "model": {"chart": True, "centered": True, "body_frame": True},
     },
     "euclidean": {"solver": "exp"},
     "product": {"solver": "exp"},

@@ -329,6 +329,8 @@ rlasa2-spd-CShape-ambient-ts-pin:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -358,6 +360,8 @@ rlasa2-spd-CShape-ambient-ts-std-pin-retuned:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -389,6 +393,8 @@ rlasa2-spd-CShape-ambient-ts-std-pin:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -418,6 +424,8 @@ rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ev5:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -454,6 +462,8 @@ rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f2-ms01-ev5:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -489,6 +499,8 @@ rlasa2-spd-CShape-ambient-ts-wide-g4-p100-f4-ms01-ev5:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -524,6 +536,8 @@ rlasa2-spd-CShape-ambient-ts-wide-g4:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -559,6 +573,8 @@ rlasa2-spd-CShape-ambient-ts-wide:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -598,6 +614,8 @@ rlasa2-spd-CShape-ambient-ts:
   dataset: rlasa2-spd:CShape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -630,6 +648,8 @@ rlasa2-spd-Leaf_1-ambient-ts-from-mm3:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -667,6 +687,8 @@ rlasa2-spd-Leaf_1-ambient-ts-pin-retuned:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -700,6 +722,8 @@ rlasa2-spd-Leaf_1-ambient-ts-pin:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -729,6 +753,8 @@ rlasa2-spd-Leaf_1-ambient-ts-std-pin:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -758,6 +784,8 @@ rlasa2-spd-Leaf_1-ambient-ts-wide-p100-f2-ev5:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -793,6 +821,8 @@ rlasa2-spd-Leaf_1-ambient-ts-wide-p100-f2:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -829,6 +859,8 @@ rlasa2-spd-Leaf_1-ambient-ts-wide-p100:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -864,6 +896,8 @@ rlasa2-spd-Leaf_1-ambient-ts-wide:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -903,6 +937,8 @@ rlasa2-spd-Leaf_1-ambient-ts:
   dataset: rlasa2-spd:Leaf_1:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -935,6 +971,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-pin:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -964,6 +1002,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.depth=3
@@ -999,6 +1039,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms003-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.depth=3
@@ -1034,6 +1076,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms01-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.depth=3
@@ -1066,6 +1110,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-ms03-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.depth=3
@@ -1097,6 +1143,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned-d3-g3-f3-p100-ev5:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.depth=3
@@ -1130,6 +1178,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin-retuned:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -1163,6 +1213,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-std-pin:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -1192,6 +1244,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts-wide:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1231,6 +1285,8 @@ rlasa2-spd-Multi_Models_3-ambient-ts:
   dataset: rlasa2-spd:Multi_Models_3:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -1263,6 +1319,7 @@ rlasa2-spd-Sshape-ambient-dc-wide-flr3-f4-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1298,6 +1355,8 @@ rlasa2-spd-Sshape-ambient-ts-from-mm3:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -1333,6 +1392,8 @@ rlasa2-spd-Sshape-ambient-ts-pin:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -1361,6 +1422,8 @@ rlasa2-spd-Sshape-ambient-ts-std-pin-retuned:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -1393,6 +1456,8 @@ rlasa2-spd-Sshape-ambient-ts-std-pin:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -1421,6 +1486,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1458,6 +1525,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f16-ms02-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1493,6 +1562,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f16-ms03-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1528,6 +1599,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f2-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1563,6 +1636,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f32-ms02-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1598,6 +1673,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1633,6 +1710,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ms01-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1668,6 +1747,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f4-ms3-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1702,6 +1783,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1737,6 +1820,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms01-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1772,6 +1857,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms02-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1807,6 +1894,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1842,6 +1931,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr3-f8-ms03-lf001-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1878,6 +1969,8 @@ rlasa2-spd-Sshape-ambient-ts-wide-flr6-f8-ms03-ev5:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1913,6 +2006,8 @@ rlasa2-spd-Sshape-ambient-ts-wide:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -1952,6 +2047,8 @@ rlasa2-spd-Sshape-ambient-ts:
   dataset: rlasa2-spd:Sshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -1983,6 +2080,8 @@ rlasa2-spd-Zshape-ambient-ts-from-mm3:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -2018,6 +2117,8 @@ rlasa2-spd-Zshape-ambient-ts-pin:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -2047,6 +2148,8 @@ rlasa2-spd-Zshape-ambient-ts-std-pin-retuned:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -2077,6 +2180,8 @@ rlasa2-spd-Zshape-ambient-ts-std-pin:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler
@@ -2106,6 +2211,8 @@ rlasa2-spd-Zshape-ambient-ts-wide:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - model.hidden=128
@@ -2148,6 +2255,8 @@ rlasa2-spd-Zshape-ambient-ts:
   dataset: rlasa2-spd:Zshape:ambient
   manifold: SPD2
   sets:
+  - model.body_frame=false
+  - solver=ts
   - model.chart=false
   - model.centered=false
   - method=euler

@@ -100,7 +100,7 @@ def _add_train(subparsers: argparse._SubParsersAction) -> None:
         "--solver",
         choices=SOLVERS,
         default=None,
-        help="manifold ODE solver (default: the config's; exp on S3 and R3xS3, ts on SPD2)",
+        help="manifold ODE solver (default: the config's; exp on S3 and R3xS3, dc on SPD2)",
     )
     p.add_argument(
         "--method",

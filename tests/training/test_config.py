@@ -16,7 +16,8 @@ from training.config import (
 def test_defaults_per_manifold():
     assert default_config("S3").solver == "exp"
     assert default_config("R3xS3").solver == "exp"
-    assert default_config("SPD2").solver == "ts"
+    assert default_config("SPD2").solver == "dc"
+    assert default_config("SPD2").model.body_frame and default_config("SPD2").model.chart
     assert default_config("(R3xS3)^3").solver == "exp"
 
 
@@ -33,7 +34,7 @@ def test_partial_yaml_applies_over_the_manifold_defaults(tmp_path):
     path = tmp_path / "c.yaml"
     path.write_text("stride: 2\nshoot_f:\n  lr: 1e-4\nmodel:\n  alpha: 0.5\n")
     cfg = load_config(path, "SPD2")
-    assert cfg.solver == "ts" and cfg.stride == 2
+    assert cfg.solver == "dc" and cfg.stride == 2
     assert cfg.shoot_f.lr == 1e-4 and cfg.shoot_f.steps == TrainConfig().shoot_f.steps
     assert cfg.model.alpha == 0.5
 

@@ -61,7 +61,7 @@ def test_config_prints_the_manifold_defaults_with_the_sets_applied(capsys):
     want = default_config("SPD2").to_dict()
     want["shoot_f"]["steps"], want["stride"] = 7, 3
     assert yaml.safe_load(text) == want
-    assert want["solver"] == "ts"  # the manifold's default, not the general one
+    assert want["solver"] == "dc"  # the manifold's default, not the general one
 
 
 def test_a_one_change_config_is_its_base_with_one_set(tmp_path, capsys):

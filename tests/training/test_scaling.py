@@ -107,7 +107,14 @@ def test_standardised_training_exports_ordinary_weights(mode, tmp_path):
     path = result.model.save(tmp_path / "m.npz")
     rt = load_model(path)
     rep = reproduction(
-        rt.f, "SPD2", big.demos, big.times, solver="ts", method=cfg.method, x_ref=big.goal, stride=1
+        rt.f,
+        "SPD2",
+        big.demos,
+        big.times,
+        solver=cfg.solver,
+        method=cfg.method,
+        x_ref=big.goal,
+        stride=1,
     )
     assert abs(rep.rmse - result.rmse) < 1e-9 * max(1.0, result.rmse)
 
