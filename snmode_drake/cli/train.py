@@ -183,7 +183,7 @@ def _run_config(args: argparse.Namespace) -> int:
     try:
         out = None
         if args.out is not None:
-            out = check_output(args.out, "--out", force=True)
+            out = check_output(args.out, "--out", suffixes=(".yaml", ".yml"), force=True)
             if out.exists() and not args.force:
                 raise ValueError(f"--out {out}: exists (--force to overwrite)")
             if args.config is not None and out.resolve() == Path(args.config).resolve():
@@ -225,7 +225,9 @@ def _add_config(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--root", default=None, help=ROOT_HELP)
     p.add_argument("--config", default=None, help="YAML training config to start from")
     add_set(p)
-    p.add_argument("--out", default=None, help="YAML file to write (default: stdout)")
+    p.add_argument(
+        "--out", default=None, help="YAML file to write, .yaml or .yml (default: stdout)"
+    )
     p.add_argument("--force", action="store_true", help="overwrite an existing --out")
     p.add_argument(
         "--header",

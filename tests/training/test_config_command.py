@@ -91,12 +91,22 @@ def test_a_one_change_config_is_its_base_with_one_set(tmp_path, capsys):
         (["--dataset", "rlasa9:GShape"], "unknown family 'rlasa9'"),
         (["--config", "/nonexistent.yaml"], "cannot be read"),
         (["--out", "/nonexistent/dir/c.yaml"], "does not exist"),
+        (["--out", "c.json"], "--out c.json: give a .yaml or .yml file name"),
+        (["--out", "c"], "--out c: give a .yaml or .yml file name"),
     ],
 )
-def test_bad_input_is_named_and_nothing_is_written(args, message, tmp_path, capsys):
+def test_bad_input_is_named_and_nothing_is_written(args, message, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     assert main(["config", *args]) == 2
     captured = capsys.readouterr()
     assert message in captured.err and captured.out == ""
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_yml_out_is_written(tmp_path, capsys):
+    out = tmp_path / "c.YML"
+    assert main(["config", "--out", str(out)]) == 0
+    assert load_config(out).shoot_f.steps == default_config().shoot_f.steps
 
 
 def test_an_existing_out_is_kept_unless_force(tmp_path, capsys):
