@@ -201,9 +201,10 @@ def test_a_checksum_catches_edits_of_the_metadata_and_of_the_arrays(saved, tmp_p
     [
         ("eps", -0.001, "eps: must be a finite number > 0"),
         ("eps", 0.0, "eps: must be a finite number > 0"),
-        ("alpha", -0.1, "alpha: must be a finite number >= 0"),
+        ("alpha", -0.1, "alpha: must be a finite number > 0"),
+        ("alpha", 0.0, "alpha: must be a finite number > 0"),
         ("rehu_d", 0.0, "rehu_d: must be a finite number > 0"),
-        ("alpha", "fast", "alpha: must be a finite number >= 0"),
+        ("alpha", "fast", "alpha: must be a finite number > 0"),
         ("hidden", 0, "hidden: must be a positive integer"),
         ("manek_kolter", 1, "manek_kolter: must be true or false"),
     ],

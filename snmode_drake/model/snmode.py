@@ -47,7 +47,8 @@ class SNMODEConfig:
         feature_hidden: width of ``H``'s one hidden layer (tanh).
         icnn_hidden: width of the ICNN ``C`` (softplus activations, non-negative hidden weights).
         icnn_depth: hidden layers of ``C``.
-        alpha: exponential rate: ``L_f V <= -alpha V``  (1/s, in the time unit of the data).
+        alpha: exponential rate: ``L_f V <= -alpha V``  (1/s, in the time unit of the data;
+            > 0).
         eps: weight of ``d(x, x_e)^2`` in ``V`` (``V >= eps d^2``).
         rehu_d: width of the smoothed ReLU's quadratic zone.
         manek_kolter: use the unconstrained base field ``g(x) = proj_x(h(x))`` of Manek & Kolter
@@ -91,8 +92,8 @@ class SNMODEConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ValueError(f"SNMODEConfig.{name}: must be a positive integer, got {v!r}")
-        for name, strict in (("alpha", False), ("eps", True), ("rehu_d", True)):
-            check_positive(f"SNMODEConfig.{name}", getattr(self, name), zero_ok=not strict)
+        for name in ("alpha", "eps", "rehu_d"):  # alpha = 0 would certify no rate at all
+            check_positive(f"SNMODEConfig.{name}", getattr(self, name))
         for name in ("manek_kolter", "centered", "chart", "body_frame"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"SNMODEConfig.{name}: must be true or false")

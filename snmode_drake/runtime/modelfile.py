@@ -85,7 +85,7 @@ _CONFIG_RULES = (
     ("feature_hidden", 1, False),
     ("icnn_hidden", 1, False),
     ("icnn_depth", 1, False),
-    ("alpha", 0.0, False),
+    ("alpha", 0.0, True),
     ("eps", 0.0, True),
     ("rehu_d", 0.0, True),
 )
@@ -93,7 +93,7 @@ _CONFIG_RULES = (
 
 def check_config(config, where: str = "config") -> None:
     """Raise ModelFileError naming the entry unless ``config`` has the architecture sizes as
-    positive integers, ``alpha >= 0`` and ``eps``, ``rehu_d > 0`` as finite numbers (the
+    positive integers, ``alpha``, ``eps`` and ``rehu_d`` as finite numbers > 0 (the
     rules of `snmode_drake.model.snmode.SNMODEConfig`), and ``manek_kolter`` (and ``chart``,
     ``body_frame``, where present) a boolean."""
 
