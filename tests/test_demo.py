@@ -54,3 +54,11 @@ def test_synthetic_demo_refuses_an_existing_model_file_before_fitting(tmp_path, 
     assert main(["demo", "--synthetic", "--out", str(out)]) == 2
     assert "exists; --force to replace it" in capsys.readouterr().err
     assert out.read_bytes() == b"keep"
+
+
+@pytest.mark.parametrize("extra", [[], ["--synthetic"]])
+def test_a_negative_seed_is_refused_before_any_work(extra, tmp_path, capsys):
+    out = tmp_path / ("m.npz" if extra else "demo")
+    assert main(["demo", *extra, "--seed", "-1", "--out", str(out)]) == 2
+    assert capsys.readouterr().err == "snmode demo: --seed must be an integer >= 0, got -1\n"
+    assert list(tmp_path.iterdir()) == []

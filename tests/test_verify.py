@@ -98,6 +98,21 @@ def test_verify_refuses_no_points_as_bad_input(files, capsys):
     assert "--points must be in 1..5,000,000" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--box", "-1"], "--box: must be a finite number > 0, got -1.0"),
+        (["--box", "nan"], "--box: must be a finite number > 0, got nan"),
+        (["--spd-radius", "0"], "--spd-radius: must be a finite number > 0, got 0.0"),
+        (["--seed", "-1"], "--seed must be an integer >= 0, got -1"),
+    ],
+)
+def test_verify_refuses_a_bad_box_radius_or_seed_before_sampling(files, capsys, argv, message):
+    assert main(["verify", str(files[0]), "--points", "10", *argv]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == f"snmode verify: {message}\n" and captured.out == ""
+
+
 def test_verify_missing_file(tmp_path, capsys):
     assert main(["verify", str(tmp_path / "none.npz")]) == 2
     assert "snmode verify: model file not found" in capsys.readouterr().err

@@ -83,6 +83,14 @@ def apply_threads(args: argparse.Namespace, command: str) -> bool:
     return True
 
 
+def check_seed(seed, flag: str = "--seed") -> int:
+    """``seed`` if it is an integer >= 0 (a random seed numpy takes), else ValueError naming
+    ``flag`` and the value, for the commands to refuse before any work starts."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"{flag} must be an integer >= 0, got {seed!r}")
+    return seed
+
+
 def request_of(cls, args: argparse.Namespace):
     """The request dataclass ``cls`` (e.g. `training.run.TrainRequest`) of a command's parsed
     flags: each field from the flag of the same name, ``sets`` from the repeatable ``--set``.

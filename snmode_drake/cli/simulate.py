@@ -7,7 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from snmode_drake.cli.common import FORCE_HELP, RECORD_DURATION, SIMULATE_DURATION, add_payload
+from snmode_drake.cli.common import (
+    FORCE_HELP,
+    RECORD_DURATION,
+    SIMULATE_DURATION,
+    add_payload,
+    check_seed,
+)
 
 
 def _check_out(path, suffix: str, option: str, force: bool) -> None:
@@ -21,6 +27,11 @@ def _run_simulate(args: argparse.Namespace) -> int:
     """One closed-loop rollout (`diagrams.rollout.simulate_rollout`) from a perturbed start:
     the final errors, convergence time, V's largest rise and the joint-limit margins (or JSON),
     and with ``--plot`` its logs. 0 converged, 1 not (or stopped), 2 bad input."""
+    try:
+        check_seed(args.seed)
+    except ValueError as e:
+        print(f"snmode simulate: {e}", file=sys.stderr)
+        return 2
     try:
         from diagrams.rollout import simulate_rollout
         from diagrams.rollout_report import plot_rollout, rollout_text

@@ -8,7 +8,8 @@ import sys
 
 
 def _run_verify(args: argparse.Namespace) -> int:
-    from snmode_drake.cli.common import apply_threads
+    from snmode_drake.checks import check_positive
+    from snmode_drake.cli.common import apply_threads, check_seed
     from snmode_drake.runtime import load_model
     from snmode_drake.runtime.modelfile import ModelFileError
     from snmode_drake.runtime.verify import MAX_POINTS, format_report, verify
@@ -21,6 +22,13 @@ def _run_verify(args: argparse.Namespace) -> int:
             f"each), got {args.points}",
             file=sys.stderr,
         )
+        return 2
+    try:
+        check_seed(args.seed)
+        check_positive("--box", args.box)
+        check_positive("--spd-radius", args.spd_radius)
+    except ValueError as e:
+        print(f"snmode verify: {e}", file=sys.stderr)
         return 2
     try:
         model = load_model(args.model, allow_unstable=True)

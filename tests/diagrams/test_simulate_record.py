@@ -86,6 +86,7 @@ def test_simulate_json(models, capsys):
         ("R3xS3", {"scene": "moon"}, "argument --scene: invalid choice: 'moon'"),
         ("R3xS3", {"payload": 5.0}, "rated payload"),
         ("R3xS3", {"payload": -0.5}, "payload must be a mass"),
+        ("R3xS3", {"seed": -1}, "--seed must be an integer >= 0, got -1"),
     ],
 )
 def test_simulate_bad_input_exits_2_with_a_message(models, tmp_path, capsys, which, kw, match):
