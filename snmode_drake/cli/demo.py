@@ -8,7 +8,33 @@ import sys
 from snmode_drake.fileio import bad_input
 
 
+def _check_out_folder(out, names, force: bool) -> None:
+    """ValueError naming ``--out`` unless the folder ``out`` can be made (the nearest folder
+    that exists above it can be written) or, where it exists, each of the files ``names`` can
+    be written in it (`snmode_drake.fileio.check_output`, existing ones only with ``force``),
+    checked before any rollout. A file at ``out`` is left to `run_demo` to name."""
+    from pathlib import Path
+
+    from snmode_drake.fileio import check_output
+
+    out = Path(out)
+    if out.is_dir():
+        for name in names:
+            check_output(out / name, "--out", force=force)
+    elif not out.exists():
+        missing = out
+        while not missing.parent.exists() and missing.parent != missing:
+            missing = missing.parent
+        check_output(missing, "--out")
+
+
 def _run_demo(args: argparse.Namespace) -> int:
+    from snmode_drake.cli.common import check_seed
+
+    try:
+        check_seed(args.seed)
+    except ValueError as e:
+        return bad_input(f"snmode demo: {e}")
     drake_only = {
         "--model": args.model is not None,
         "--train": args.train,
@@ -42,6 +68,7 @@ def _run_demo(args: argparse.Namespace) -> int:
         from diagrams.shelving_demo import (
             DEFAULT_OUT,
             DURATION,
+            FILES,
             PERTURBED,
             SWEEP_STARTS,
             refuse_earlier,
@@ -59,6 +86,15 @@ def _run_demo(args: argparse.Namespace) -> int:
     if refused:
         print(f"snmode demo: {refused}", file=sys.stderr)
         return 2
+    names = [FILES["csv"], FILES["plot"]]
+    names += [FILES["recording"]] if not args.no_record else []
+    names += [FILES["screenshot"]] if args.screenshot and not args.no_record else []
+    names += [FILES["sweep"]] if args.sweep_starts > 0 else []
+    names += ["shelving.npz"] if args.train else []
+    try:
+        _check_out_folder(args.out, names, args.force)
+    except ValueError as e:
+        return bad_input(f"snmode demo: {e}")
     if args.train:
         # trained here: diagrams/ never imports torch (nor training)
         try:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import re
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -138,6 +139,7 @@ def test_unreachable_start_is_reported_and_left_out_of_the_status(tmp_path, caps
         (["--out", "model.npz"], "the Drake demo writes a folder"),
         (["--model", "no-such-model.npz"], "no-such-model.npz"),
         (["--perturbed", "-1"], "--perturbed must be >= 0"),
+        (["--seed", "-1"], "--seed must be an integer >= 0, got -1"),
     ],
 )
 def test_bad_input_exits_2(argv, message, tmp_path, monkeypatch, capsys):
@@ -154,6 +156,41 @@ def test_a_folder_of_an_earlier_demo_is_refused_without_force(tmp_path, capsys):
         assert main(["demo", "--out", str(out), *extra]) == 2
         assert "holds an earlier demo's rollouts.csv; --force" in capsys.readouterr().err
     assert (out / "rollouts.csv").read_text() == "an earlier run"
+
+
+def _no_rollouts(*args, **kwargs):
+    raise AssertionError("a rollout ran before --out was checked")
+
+
+@pytest.mark.parametrize(
+    ("out", "message"),
+    [
+        ("/proc/x", "--out /proc/x: cannot write in /proc"),
+        ("/proc/x/y", "--out /proc/x: cannot write in /proc"),
+        ("/sys", "--out /sys/rollouts.csv: cannot write in /sys"),
+    ],
+)
+def test_an_out_folder_that_cannot_be_written_is_refused_before_the_rollouts(
+    out, message, capsys, monkeypatch
+):
+    if not Path("/proc").is_dir() or not Path("/sys").is_dir():
+        pytest.skip("needs Linux's /proc and /sys")
+    monkeypatch.setattr(demo, "run_rollouts", _no_rollouts)
+    assert main(["demo", "--out", out, "--force"]) == 2
+    assert capsys.readouterr().err.startswith(f"snmode demo: {message}")
+
+
+def test_an_output_file_blocked_by_a_folder_is_refused_before_the_rollouts(
+    tmp_path, capsys, monkeypatch
+):
+    monkeypatch.setattr(demo, "run_rollouts", _no_rollouts)
+    out = tmp_path / "demo"
+    (out / "sweep.png").mkdir(parents=True)
+    assert main(["demo", "--out", str(out), "--force"]) == 2
+    assert f"--out {out / 'sweep.png'}: is a folder" in capsys.readouterr().err
+    # without a sweep, sweep.png is not written: the folder is no obstacle
+    with pytest.raises(AssertionError, match="a rollout ran"):
+        main(["demo", "--out", str(out), "--force", "--sweep-starts", "0", "--no-record"])
 
 
 def test_train_trains_on_shelving_into_the_folder_then_runs_it(tmp_path, capsys, monkeypatch):
