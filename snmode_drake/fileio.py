@@ -69,15 +69,52 @@ def check_output(
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise ValueError(f"{flag} {p}: folder {parent} does not exist")
-    try:
-        fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
-        os.close(fd)
-        os.unlink(tmp)
-    except OSError as e:
-        raise ValueError(f"{flag} {p}: cannot write in {parent} ({e.strerror or e})") from None
+    _probe(parent, flag, p, "cannot write in")
     if p.exists() and not force:
         raise ValueError(f"{flag} {p}: exists; --force to replace it")
     return p
+
+
+def check_output_dir(
+    path: str | os.PathLike,
+    flag: str = "--out",
+    *,
+    names: Sequence[str] = (),
+    force: bool = False,
+) -> Path:
+    """``path`` as a `Path` if it is a folder that the files ``names`` can be written into, or
+    one that can be made, checked before any work starts; else ValueError naming ``flag``
+    and the problem: a file at ``path``; a folder that cannot be written, or where one of
+    ``names`` is refused by `check_output` (a folder in the way, or a file that exists already
+    unless ``force``); a folder that does not exist and cannot be made (the nearest folder
+    above it that exists cannot be written). Nothing is made."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"{flag} {p}: is a file, not a folder")
+    if p.is_dir():
+        _probe(p, flag, p, "cannot write in")
+        for name in names:
+            check_output(p / name, flag, force=force)
+        return p
+    missing = p
+    while not missing.parent.exists() and missing.parent != missing:
+        missing = missing.parent
+    parent = missing.parent
+    if not parent.is_dir():
+        raise ValueError(f"{flag} {p}: {parent} is a file, not a folder")
+    _probe(parent, flag, p, "cannot make it in")
+    return p
+
+
+def _probe(folder: Path, flag: str, p: Path, what: str) -> None:
+    """ValueError ``{flag} {p}: {what} {folder} (why)`` unless a file can be made in
+    ``folder`` (made and removed at once)."""
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{p.name}.", suffix=".probe")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as e:
+        raise ValueError(f"{flag} {p}: {what} {folder} ({e.strerror or e})") from None
 
 
 def interrupted_path(path: str | os.PathLike) -> Path:

@@ -5,7 +5,7 @@ import stat
 
 import pytest
 
-from snmode_drake.fileio import umask, write_atomic, write_csv_atomic
+from snmode_drake.fileio import check_output_dir, umask, write_atomic, write_csv_atomic
 
 
 def test_write_replaces_the_file_whole_with_umask_permissions(tmp_path):
@@ -37,3 +37,33 @@ def test_csv_rows_with_writer_options(tmp_path):
     assert not p.exists() and os.listdir(tmp_path) == []
     write_csv_atomic(p, rows, ["a", "b"], extrasaction="ignore", lineterminator="\n")
     assert p.read_text() == "a,b\n1,2\n3,4\n"
+
+
+def test_check_output_dir_takes_a_folder_that_is_there_or_can_be_made(tmp_path):
+    assert check_output_dir(tmp_path, names=("a.csv",)) == tmp_path
+    new = tmp_path / "new" / "deeper"
+    assert check_output_dir(new, "--out-dir", names=("a.csv",)) == new
+    assert list(tmp_path.iterdir()) == []  # nothing made, no probe left
+    (tmp_path / "a.csv").write_text("x")
+    assert check_output_dir(tmp_path, names=("a.csv",), force=True) == tmp_path
+
+
+def test_check_output_dir_names_the_flag_and_the_problem(tmp_path):
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    (tmp_path / "b.png").mkdir()
+    cases = [
+        (a_file, (), f"--out-dir {a_file}: is a file, not a folder"),
+        (a_file / "sub", (), f"--out-dir {a_file / 'sub'}: {a_file} is a file, not a folder"),
+        (tmp_path, ("a.csv", "b.png"), f"--out-dir {tmp_path / 'b.png'}: is a folder"),
+        (tmp_path, ("file",), f"--out-dir {a_file}: exists; --force to replace it"),
+    ]
+    if os.path.isdir("/proc") and os.path.isdir("/sys"):
+        cases += [
+            ("/proc/x/y", (), "--out-dir /proc/x/y: cannot make it in /proc ("),
+            ("/sys", ("a.csv",), "--out-dir /sys: cannot write in /sys ("),
+        ]
+    for path, names, message in cases:
+        with pytest.raises(ValueError) as e:
+            check_output_dir(path, "--out-dir", names=names)
+        assert str(e.value).startswith(message)

@@ -5,27 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from snmode_drake.fileio import bad_input
-
-
-def _check_out_folder(out, names, force: bool) -> None:
-    """ValueError naming ``--out`` unless the folder ``out`` can be made (the nearest folder
-    that exists above it can be written) or, where it exists, each of the files ``names`` can
-    be written in it (`snmode_drake.fileio.check_output`, existing ones only with ``force``),
-    checked before any rollout. A file at ``out`` is left to `run_demo` to name."""
-    from pathlib import Path
-
-    from snmode_drake.fileio import check_output
-
-    out = Path(out)
-    if out.is_dir():
-        for name in names:
-            check_output(out / name, "--out", force=force)
-    elif not out.exists():
-        missing = out
-        while not missing.parent.exists() and missing.parent != missing:
-            missing = missing.parent
-        check_output(missing, "--out")
+from snmode_drake.fileio import bad_input, check_output_dir
 
 
 def _run_demo(args: argparse.Namespace) -> int:
@@ -92,7 +72,7 @@ def _run_demo(args: argparse.Namespace) -> int:
     names += [FILES["sweep"]] if args.sweep_starts > 0 else []
     names += ["shelving.npz"] if args.train else []
     try:
-        _check_out_folder(args.out, names, args.force)
+        check_output_dir(args.out, "--out", names=names, force=args.force)
     except ValueError as e:
         return bad_input(f"snmode demo: {e}")
     if args.train:

@@ -29,7 +29,7 @@ from diagrams.robot_sweep import (
     write_csv,
 )
 from diagrams.sweep_plot import plot_sweep
-from snmode_drake.fileio import write_atomic
+from snmode_drake.fileio import check_output_dir, write_atomic
 
 
 class _BadInput(Exception):
@@ -124,8 +124,9 @@ def _scene_options(scene: str, payload: float, centering: float | None) -> dict[
 
 
 def _check_paths(model: str, out_dir: Path, force: bool) -> None:
-    """Refuse, with `_BadInput`, an ``out_dir`` that is a file or holds an earlier sweep's
-    files (unless ``force``), and a ``model`` that is not a file."""
+    """Refuse, with `_BadInput`, an ``out_dir`` that is a file, holds an earlier sweep's files
+    (unless ``force``) or cannot be made or written (`check_output_dir`), and a ``model`` that
+    is not a file."""
     if out_dir.exists() and not out_dir.is_dir():
         raise _BadInput(f"--out-dir {out_dir}: is a file")
     earlier = [n for n in (CSV_NAME, PLOT_NAME, SUMMARY_NAME) if (out_dir / n).exists()]
@@ -134,6 +135,12 @@ def _check_paths(model: str, out_dir: Path, force: bool) -> None:
             f"--out-dir {out_dir}: holds an earlier sweep's {', '.join(earlier)}; --force to "
             "replace them, or another folder"
         )
+    try:
+        check_output_dir(
+            out_dir, "--out-dir", names=(CSV_NAME, PLOT_NAME, SUMMARY_NAME), force=True
+        )
+    except ValueError as e:
+        raise _BadInput(str(e)) from None
     if not Path(model).is_file():
         raise _BadInput(f"model file not found: {model}")
 

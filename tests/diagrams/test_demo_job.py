@@ -165,9 +165,9 @@ def _no_rollouts(*args, **kwargs):
 @pytest.mark.parametrize(
     ("out", "message"),
     [
-        ("/proc/x", "--out /proc/x: cannot write in /proc"),
-        ("/proc/x/y", "--out /proc/x: cannot write in /proc"),
-        ("/sys", "--out /sys/rollouts.csv: cannot write in /sys"),
+        ("/proc/x", "--out /proc/x: cannot make it in /proc"),
+        ("/proc/x/y", "--out /proc/x/y: cannot make it in /proc"),
+        ("/sys", "--out /sys: cannot write in /sys"),
     ],
 )
 def test_an_out_folder_that_cannot_be_written_is_refused_before_the_rollouts(

@@ -263,6 +263,33 @@ def test_the_command_exits_2_on_bad_input(models, tmp_path, capsys, monkeypatch,
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize(
+    "out_dir, message",
+    [
+        ("/proc/x", "--out-dir /proc/x: cannot make it in /proc"),
+        ("/sys", "--out-dir /sys: cannot write in /sys"),
+        ("blocked", "sweep_robot.png: is a folder"),
+    ],
+)
+def test_an_out_dir_that_cannot_be_written_is_refused_before_the_rollouts(
+    models, tmp_path, capsys, monkeypatch, out_dir, message
+):
+    if out_dir.startswith("/") and not Path(out_dir).parent.is_dir():
+        pytest.skip("needs Linux's /proc and /sys")
+    if out_dir == "blocked":
+        out_dir = tmp_path / "blocked"
+        (out_dir / sweep.PLOT_NAME).mkdir(parents=True)
+    import snmode_drake.cli.sweep_robot as cli_sweep_robot
+
+    def no_rollouts(*args, **kwargs):
+        raise AssertionError("a rollout ran before --out-dir was checked")
+
+    monkeypatch.setattr(cli_sweep_robot, "robot_sweep", no_rollouts)
+    assert run_sweep_robot(_args(models["R3xS3"], out_dir, force=True)) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("snmode sweep: --out-dir ") and message in err
+
+
 def test_a_shelving_sweep_reports_the_task_per_rollout(tmp_path, panda_cache_root):
     """In the shelving scene each row carries the task's outcome and the summary counts it
     over the converged rollouts from a clear start (the embedded model; 2 joint starts)."""
