@@ -241,6 +241,46 @@ def test_robot_options_are_refused_at_the_field_level(files, capsys, option):
 
 
 @pytest.mark.parametrize(
+    "given, named",
+    [
+        (["--starts", "5"], "--starts"),
+        (
+            ["--max-steps", "3", "--tol", "0.1", "--starts", "5", "--starts", "6"],
+            "--max-steps, --tol, --starts",
+        ),
+        (["--solver", "ts", "--plot", "x.png", "--dt", "0.1"], "--solver, --plot, --dt"),
+        (["--box", "1", "--spd-radius", "1", "--method", "euler"], "--box, --spd-radius, --method"),
+    ],
+)
+def test_field_options_are_refused_at_the_robot_level(files, tmp_path, capsys, given, named):
+    """Only the options given are named (not the field level's defaults), before any drake
+    import or rollout: nothing is written."""
+    from snmode_drake.cli import main
+
+    out = tmp_path / "robot"
+    argv = ["sweep", str(files["R3xS3"]), "--level", "robot", "--out-dir", str(out), *given]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == f"snmode sweep: {named}: options of --level field (this is a robot sweep)\n"
+    assert not out.exists()
+
+
+def test_the_robot_level_takes_the_shared_options_and_the_field_defaults(files, monkeypatch):
+    import sys
+    import types
+
+    from snmode_drake.cli import main
+
+    seen = []
+    fake = types.ModuleType("snmode_drake.cli.sweep_robot")
+    fake.run_sweep_robot = lambda args: seen.append(args) or 0
+    monkeypatch.setitem(sys.modules, "snmode_drake.cli.sweep_robot", fake)
+    argv = ["sweep", str(files["R3xS3"]), "--level", "robot", "--seed", "2", "--duration", "1"]
+    assert main([*argv, "--json", "--threads", "1", "--joint-starts", "1"]) == 0
+    assert len(seen) == 1 and seen[0].field_options == [] and seen[0].starts == 10_000
+
+
+@pytest.mark.parametrize(
     "change",
     [
         {"model": "missing.npz"},

@@ -14,6 +14,14 @@ def _run_sweep(args: argparse.Namespace) -> int:
     if not apply_threads(args, "sweep"):
         return 2
     if args.level == "robot":
+        field_only = list(dict.fromkeys(getattr(args, "field_options", [])))
+        if field_only:
+            print(
+                f"snmode sweep: {', '.join(field_only)}: options of --level field (this is a "
+                "robot sweep)",
+                file=sys.stderr,
+            )
+            return 2
         try:
             from snmode_drake.cli.sweep_robot import run_sweep_robot
         except ImportError as e:  # drake missing
@@ -24,8 +32,6 @@ def _run_sweep(args: argparse.Namespace) -> int:
         opt for opt, dest in ROBOT_OPTIONS if getattr(args, dest, None) not in (None, 0.0)
     ]
     if robot_only:
-        import sys
-
         print(
             f"snmode sweep: {', '.join(robot_only)}: options of --level robot (this is a field "
             "sweep)",
@@ -81,7 +87,16 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
         help=FORCE_HELP + "; the field sweep's --plot, the robot sweep's files in --out-dir",
     )
     _add_robot_options(p.add_argument_group("--level robot"))
-    p.set_defaults(handler=_run_sweep)
+    p.set_defaults(handler=_run_sweep, field_options=[])
+
+
+class _FieldOption(argparse.Action):
+    """Stores the value and notes the option in ``field_options``: it belongs to
+    ``--level field``, and `_run_sweep` refuses it at ``--level robot`` (given, not defaulted)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        namespace.field_options = [*getattr(namespace, "field_options", []), option_string]
 
 
 def _add_shared_options(p: argparse.ArgumentParser) -> None:
@@ -109,48 +124,44 @@ def _add_shared_options(p: argparse.ArgumentParser) -> None:
 def _add_field_options(f: argparse._ArgumentGroup) -> None:
     """The field sweep's options into the group ``f``: starts, step control, convergence
     radius, sampling region, solver, step budget, ``--plot``, ``--threads``; defaults from
-    `field_sweep` and `runtime.sampling`."""
+    `field_sweep` and `runtime.sampling`. Each but ``--threads`` (which `_run_sweep` applies
+    at both levels) is a `_FieldOption`."""
     from snmode_drake.analysis.field_sweep import MAX_STEPS, TOL
     from snmode_drake.runtime.sampling import BOX_HALF_WIDTH, SPD_RADIUS
     from snmode_drake.solvers import METHODS, SOLVERS
 
-    f.add_argument(
-        "--starts", type=int, default=10_000, help="sampled starts (default: %(default)s)"
-    )
-    f.add_argument(
-        "--dt", type=float, default=None, help="fixed time step (default: error-controlled)"
-    )
-    f.add_argument(
+    def add(*flags, **kwargs) -> None:
+        f.add_argument(*flags, action=_FieldOption, **kwargs)
+
+    add("--starts", type=int, default=10_000, help="sampled starts (default: %(default)s)")
+    add("--dt", type=float, default=None, help="fixed time step (default: error-controlled)")
+    add(
         "--tol",
         type=float,
         default=TOL,
         help="convergence radius, manifold distance (default: %(default)s)",
     )
-    f.add_argument(
+    add(
         "--box",
         type=float,
         default=BOX_HALF_WIDTH,
         help="half-width of the box around x_e on Euclidean parts (default: %(default)s)",
     )
-    f.add_argument(
+    add(
         "--spd-radius",
         type=float,
         default=SPD_RADIUS,
         help="geodesic radius around x_e on SPD parts (default: %(default)s)",
     )
-    f.add_argument(
-        "--solver", choices=SOLVERS, default="exp", help="manifold solver (default: %(default)s)"
-    )
-    f.add_argument(
-        "--method", choices=tuple(METHODS), default="rk4", help="stepper (default: %(default)s)"
-    )
-    f.add_argument(
+    add("--solver", choices=SOLVERS, default="exp", help="manifold solver (default: %(default)s)")
+    add("--method", choices=tuple(METHODS), default="rk4", help="stepper (default: %(default)s)")
+    add(
         "--max-steps",
         type=int,
         default=MAX_STEPS,
         help="step attempts per start before it is given up (default: %(default)s)",
     )
-    f.add_argument("--plot", default=None, help="also draw the basin to this picture (PNG)")
+    add("--plot", default=None, help="also draw the basin to this picture (PNG)")
     add_threads(f)
 
 
