@@ -48,6 +48,28 @@ def reports(files):
     return {spec: field_sweep(load_model(p), starts=N[spec], seed=1) for spec, p in files.items()}
 
 
+def test_the_progress_bar_never_reads_done_before_the_last_start(files, capsys, monkeypatch):
+    """tqdm's percentage rounds 4996 of 5000 up to 100 %: the bar shows the count instead, and
+    it ends at all starts."""
+    import tqdm
+
+    import snmode_drake.analysis.field_sweep as fs
+
+    formats = []
+
+    class Recording(tqdm.tqdm):
+        def __init__(self, *a, **kw):
+            formats.append(kw.get("bar_format"))
+            super().__init__(*a, **kw)
+
+    monkeypatch.setattr(fs, "tqdm", Recording)
+    field_sweep(load_model(files["S3"]), starts=20, seed=1, progress=True)
+    assert len(formats) == 1 and formats[0] is not None
+    late = tqdm.tqdm.format_meter(4996, 5000, 3.0, prefix="sweep", bar_format=formats[0])
+    assert "4996/5000" in late and "100" not in late and "%" not in late
+    assert "20/20" in capsys.readouterr().err
+
+
 def args(model, **kw) -> argparse.Namespace:
     base = dict(
         model=str(model),

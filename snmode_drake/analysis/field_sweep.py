@@ -383,7 +383,16 @@ def field_sweep(
     out.d0[:] = d0
     trace_ids = set(np.flatnonzero(off)[:TRACES].tolist())
     traces: dict[int, list] = {i: [] for i in trace_ids}
-    with tqdm(total=n, desc="sweep", unit="start", disable=not progress, mininterval=0.5) as bar:
+    # the count, not tqdm's percentage: 4996 of 5000 would read as 100 % (rounded up)
+    bar_format = "{desc}: {n_fmt}/{total_fmt} |{bar}| [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
+    with tqdm(
+        total=n,
+        desc="sweep",
+        unit="start",
+        disable=not progress,
+        mininterval=0.5,
+        bar_format=bar_format,
+    ) as bar:
         bar.update(int(on_cut.sum()))
         # trial stages past float range are rejected (non-finite), not warned about
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
