@@ -415,6 +415,7 @@ class Trainer:
         interrupted = False
         diverged = None
         carry = 0.0
+        g_kept: tuple[float, dict] | None = None  # the best g of stages 1a and 1b
         try:
             if self.fine_tune:  # the given model is the one to beat
                 self.start_rmse = self.evaluate("f")[0]
@@ -428,6 +429,13 @@ class Trainer:
                 self.stage_times[name] = time.perf_counter() - t_stage
                 if name in STAGE_FIELD:
                     self.stage_rmse[name] = rmse = self.evaluate(STAGE_FIELD[name])[0]
+                    if STAGE_FIELD[name] == "g":
+                        if g_kept is not None and not rmse <= g_kept[0]:
+                            # stage 1b made g worse than 1a (a short or unstable run): 1a's g
+                            self.model.load_state_dict(g_kept[1])
+                            self.stage_rmse[name] = rmse = g_kept[0]
+                        elif math.isfinite(rmse):
+                            g_kept = (rmse, copy.deepcopy(self.model.state_dict()))
                     if STAGE_FIELD[name] == "f" and math.isfinite(rmse):
                         # the assembled f of stage 2 is the model stages 3 and 4 must beat
                         self.best = (rmse, copy.deepcopy(self.model.state_dict()))

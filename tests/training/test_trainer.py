@@ -242,6 +242,33 @@ def test_a_stage_3_that_makes_f_worse_returns_stage_2s_model(s3_data):
     assert math.isfinite(result.rmse)
 
 
+def test_a_stage_1b_that_makes_g_worse_returns_stage_1as_g(s3_data):
+    """Stage 1b (shooting g) never ends with a worse g than stage 1a's (here a learning rate
+    far too high): the 1a model comes back."""
+    cfg = tiny_config(steps=30)
+    cfg = cfg.replace(
+        shoot_g=dataclasses.replace(cfg.shoot_g, lr=0.3, steps=5),
+        lyapunov=dataclasses.replace(cfg.lyapunov, steps=0),
+        shoot_f=dataclasses.replace(cfg.shoot_f, steps=0),
+        reproduce=dataclasses.replace(cfg.reproduce, steps=0),
+    )
+    tr = Trainer(s3_data, cfg, seed=0, progress=False)
+    seen = {}
+    run_stage = tr._run_stage
+
+    def run_and_evaluate(name, stage, deadline):
+        run_stage(name, stage, deadline)
+        seen[name] = tr.evaluate("g")[0]
+
+    tr._run_stage = run_and_evaluate
+    result = tr.run()
+    assert seen["shoot_g"] > 2 * seen["tangent"]  # the stage itself made g worse
+    # (two evaluations of one model may differ in the last bit: torch's threaded sums)
+    assert result.stage_rmse["shoot_g"] == pytest.approx(seen["tangent"], rel=1e-12)
+    assert result.stage_rmse["tangent"] == pytest.approx(seen["tangent"], rel=1e-12)
+    assert tr.evaluate("g")[0] == pytest.approx(seen["tangent"], rel=1e-12)
+
+
 def test_each_stage_ends_with_the_rmse_of_the_field_it_trains(s3_data, monkeypatch):
     """g after stages 1a and 1b, the stable f after stage 2, the best model after stages 3
     and 4."""
