@@ -25,7 +25,10 @@ def small_dataset(spec: str = "S3", n_samples: int = 41) -> Dataset:
 def tiny_config(spec: str = "S3", steps: int = 30):
     stage = StageConfig(steps=steps, lr=3e-3, shot_min=2, shot_max=6, eval_every=10)
     cfg = default_config(spec)
+    # SPD: the tiny model's base field is the ambient one, integrated by TS as before
+    solver = "ts" if cfg.model.body_frame else cfg.solver
     return cfg.replace(
+        solver=solver,
         model=cfg.model.__class__(hidden=16, features=4, feature_hidden=16, icnn_hidden=16),
         stride=1,
         tangent=stage.__class__(**{**stage.__dict__, "lr": 1e-2}),
