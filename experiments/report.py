@@ -179,6 +179,17 @@ def floor_section(path: Path | None = None) -> list[str]:
     return out + ["", _floor_provenance(data), ""]
 
 
+def _latest_per_dataset(rows: list[dict]) -> list[dict]:
+    """The latest row (by date) of each dataset, in the order of the datasets' first rows: the
+    default recipe's solver is part of the recipe, so a row of a later default supersedes the
+    earlier default's whatever its solver."""
+    last: dict[str, dict] = {}
+    for r in rows:
+        if r["dataset"] not in last or r["date"] >= last[r["dataset"]]["date"]:
+            last[r["dataset"]] = r
+    return list(last.values())
+
+
 def main() -> int:
     from experiments.coverage_curve import coverage_section, load_curve
 
@@ -190,7 +201,9 @@ def main() -> int:
         "the machine named (a shared 2-core CPU unless stated), so they vary from run to run.",
         "",
     ]
-    defaults = latest([r for r in _rows("default") if ":scale=" not in r["dataset"]])
+    defaults = _latest_per_dataset(
+        latest([r for r in _rows("default") if ":scale=" not in r["dataset"]])
+    )
     lines += default_section(defaults)
     lines += paper_v_section(_rows("paper-v"), defaults)
     # one table per commit: each commit's seed rows are its own default recipe's

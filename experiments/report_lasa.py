@@ -6,6 +6,7 @@ strategies. Each function takes its rows and returns the section's Markdown line
 from __future__ import annotations
 
 import json
+import re
 import statistics
 from pathlib import Path
 
@@ -119,6 +120,27 @@ def sdsrm_rows(path: Path | None = None) -> dict[tuple[str, str], dict]:
         return {(r["dataset"], r["variant"]): r for r in csv.DictReader(fh)}
 
 
+#: ``--config`` files of rows in the default table whose YAML is a later commit's default
+#: (`snmode config` printed the same YAML there): the table counts those rows as that default
+CONFIG_IS_DEFAULT = {
+    "/tmp/exp/body/bodydc.yaml": (
+        "`snmode config --manifold SPD2 --set model.body_frame=true --set solver=dc` at "
+        "00af457, which is the SPD(2) default of e4d82da: `snmode config --manifold SPD2` "
+        "prints the same YAML there, and `snmode train --dataset NAME` trains the same model"
+    ),
+}
+
+
+def _config_notes(rows: list[dict]) -> list[str]:
+    """What `CONFIG_IS_DEFAULT` says of the ``--config`` files the rows' commands name."""
+    named = sorted({m for r in rows for m in re.findall(r"--config (\S+)", r["command"])})
+    return [
+        f"Rows run with `--config {c}`: {CONFIG_IS_DEFAULT[c]}."
+        for c in named
+        if c in CONFIG_IS_DEFAULT
+    ]
+
+
 def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
     """The default recipe (no config, seed 0) against SDS-RM on the same data: our RMSE with
     the model's own discretisation and with the continuous flow, SDS-RM's on the stride-10
@@ -129,7 +151,7 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
         return out + [
             "_Missing: run `python experiments/lasa.py comparison --families "
             "rlasa-s3,rlasa2-s3:legible,rlasa2-s3 --solvers exp --out results/default-s3.csv` "
-            "and the SPD families with `--solvers ts --out results/default-spd.csv`._",
+            "and the SPD families with `--solvers dc --out results/default-spd.csv`._",
             "",
         ]
     sdsrm = sdsrm_rows() if sdsrm is None else sdsrm
@@ -183,6 +205,9 @@ def default_section(rows: list[dict], sdsrm: dict | None = None) -> list[str]:
             "changed between those commits (`git log training/config.py` says when) rows of "
             "different commits are different recipes.",
         ]
+    notes = _config_notes(rows)
+    if notes:
+        out += ["", *notes]
     out += [
         "",
         f"At or below every target: {wins} of {total}. Training time per model: median "
