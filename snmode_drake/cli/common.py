@@ -97,3 +97,18 @@ def request_of(cls, args: argparse.Namespace):
     A field with no flag is an AttributeError: the parser and the request must agree."""
     values = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls) if f.name != "sets"}
     return cls(**values, sets=tuple(args.set or ()))
+
+
+def noting(attr: str) -> type[argparse.Action]:
+    """An argparse action that stores an option's value and appends the option string to the
+    list ``namespace.<attr>`` (set that list's default to ``[]``): which options of a group
+    the user actually gave, so that a handler can refuse them where they do not apply
+    (defaults never appear there). For options that take a value."""
+
+    class Noted(argparse.Action):
+        def __call__(self, parser, namespace, values, option_string=None):
+            setattr(namespace, self.dest, values)
+            setattr(namespace, attr, [*getattr(namespace, attr, []), option_string])
+
+    Noted.__name__ = Noted.__qualname__ = f"Noted[{attr}]"
+    return Noted

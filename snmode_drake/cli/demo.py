@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from snmode_drake.cli.common import noting
 from snmode_drake.fileio import bad_input, check_output_dir
 
 
@@ -205,13 +206,8 @@ def _add_drake_options(g: argparse._ArgumentGroup) -> None:
     )
 
 
-class _SyntheticOption(argparse.Action):
-    """Stores the value and notes the option: it belongs to ``--synthetic``."""
-
-    def __call__(self, parser, namespace, values, option_string=None):
-        setattr(namespace, self.dest, values)
-        given = getattr(namespace, "synthetic_options", [])
-        namespace.synthetic_options = [*given, option_string]
+#: stores the value and notes the option: it belongs to ``--synthetic``
+_SyntheticOption = noting("synthetic_options")
 
 
 def _add_synthetic_options(g: argparse._ArgumentGroup) -> None:

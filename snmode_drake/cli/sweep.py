@@ -7,7 +7,7 @@ import json
 import math
 import sys
 
-from snmode_drake.cli.common import FORCE_HELP, add_payload, add_threads, apply_threads
+from snmode_drake.cli.common import FORCE_HELP, add_payload, add_threads, apply_threads, noting
 
 
 def _run_sweep(args: argparse.Namespace) -> int:
@@ -90,13 +90,9 @@ def _add_sweep(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=_run_sweep, field_options=[])
 
 
-class _FieldOption(argparse.Action):
-    """Stores the value and notes the option in ``field_options``: it belongs to
-    ``--level field``, and `_run_sweep` refuses it at ``--level robot`` (given, not defaulted)."""
-
-    def __call__(self, parser, namespace, values, option_string=None):
-        setattr(namespace, self.dest, values)
-        namespace.field_options = [*getattr(namespace, "field_options", []), option_string]
+#: stores the value and notes the option in ``field_options``: it belongs to ``--level field``,
+#: and `_run_sweep` refuses it at ``--level robot`` (given, not defaulted)
+_FieldOption = noting("field_options")
 
 
 def _add_shared_options(p: argparse.ArgumentParser) -> None:
